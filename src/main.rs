@@ -109,9 +109,10 @@ enum Command {
     /// The whole chain on the embedded synthetic gait trial, against its exact answers.
     ///
     /// Every joint model (none, NNN, SSS, UHS) and inverse-dynamics method (VE, HM, WQ, GC);
-    /// prints angle ranges, peak moments, spreads, errors and timings; writes CSV files.
+    /// prints angle ranges, peak moments, spreads, errors and timings; writes CSV files and
+    /// PNG plots (joint angles by model, joint moments by method, against the truth).
     Demo {
-        /// Output folder of the CSV files.
+        /// Output folder of the CSV files and PNG plots.
         #[arg(long, default_value = "kid3d-out")]
         out: PathBuf,
     },

@@ -1,4 +1,4 @@
-//! The `kid3d` program end to end: `demo` writes its CSV files; `run` on the toolbox's gait
+//! The `kid3d` program end to end: `demo` writes its CSV files and PNG plots; `run` on the toolbox's gait
 //! data reproduces the toolbox's joint angles and GC moments (from the CSV output); bad
 //! input gives a non-zero exit and a message naming the culprit.
 
@@ -154,8 +154,65 @@ fn help_lists_the_commands() {
     }
 }
 
+/// Width, height and RGB pixels of a PNG file.
+fn read_png(path: &Path) -> (u32, u32, Vec<u8>) {
+    let file = std::fs::File::open(path).unwrap_or_else(|e| panic!("{}: {e}", path.display()));
+    let decoder = png::Decoder::new(std::io::BufReader::new(file));
+    let mut reader = decoder
+        .read_info()
+        .unwrap_or_else(|e| panic!("{}: not a PNG: {e}", path.display()));
+    let mut buf = vec![0; reader.output_buffer_size().unwrap()];
+    let info = reader.next_frame(&mut buf).unwrap();
+    assert_eq!(info.color_type, png::ColorType::Rgb, "{}", path.display());
+    buf.truncate(info.buffer_size());
+    (info.width, info.height, buf)
+}
+
+/// A demo figure is 1200 x 900, mostly white, with black text and frames, and curves in
+/// each of `colours` in every row of panels.
+fn check_figure(path: &Path, colours: &[[u8; 3]]) {
+    let name = path.display();
+    let (w, h, rgb) = read_png(path);
+    assert_eq!((w, h), (1200, 900), "{name}");
+    let pixels: Vec<[u8; 3]> = rgb.chunks_exact(3).map(|p| [p[0], p[1], p[2]]).collect();
+    let white = pixels.iter().filter(|p| **p == [255; 3]).count();
+    assert!(
+        white > pixels.len() / 2 && white < pixels.len() * 19 / 20,
+        "{name}: {white} white pixels"
+    );
+    let dark = pixels.iter().filter(|p| p.iter().all(|&c| c < 60)).count();
+    assert!(
+        dark > 20_000,
+        "{name}: {dark} dark pixels (text, frames, truth)"
+    );
+    // below the title and legend (the top 100 rows): each series' colour, and curves in
+    // every row of panels
+    let count = |rows: std::ops::Range<usize>, colour: &[u8; 3]| {
+        rows.flat_map(|y| pixels[y * w as usize..(y + 1) * w as usize].iter())
+            .filter(|p| *p == colour)
+            .count()
+    };
+    for colour in colours {
+        let n = count(100..h as usize, colour);
+        assert!(n > 150, "{name}: {n} pixels of {colour:?}");
+    }
+    let cell = (h as usize - 100) / 3;
+    for row in 0..3 {
+        let rows = 100 + row * cell..100 + (row + 1) * cell;
+        // coloured: neither white, grey nor black
+        let n = rows
+            .flat_map(|y| pixels[y * w as usize..(y + 1) * w as usize].iter())
+            .filter(|p| p.iter().max().unwrap() - p.iter().min().unwrap() > 60)
+            .count();
+        assert!(
+            n > 2000,
+            "{name}: {n} coloured pixels in row of panels {row}"
+        );
+    }
+}
+
 #[test]
-fn demo_runs_and_writes_csv() {
+fn demo_runs_and_writes_csv_and_png() {
     let out = temp_dir("demo");
     let stdout = ok(&["demo", "--quiet", "--out", out.to_str().unwrap()]);
     for text in [
@@ -163,10 +220,14 @@ fn demo_runs_and_writes_csv() {
         "Joint moments",
         "SSS",
         "UHS",
-        "python/examples",
+        "CSV files (24) written to",
+        "PNG plots (5) written to",
+        "angles.png",
+        "moments_UHS.png",
     ] {
         assert!(stdout.contains(text), "{text} not in:\n{stdout}");
     }
+    assert!(!stdout.contains("not drawn"), "{stdout}");
     assert!(stdout.contains(&out.display().to_string()));
     let mut files = vec!["truth.csv".to_string()];
     for model in ["none", "NNN", "SSS", "UHS"] {
@@ -201,6 +262,14 @@ fn demo_runs_and_writes_csv() {
         .map(|(g, w)| (g - w).abs())
         .fold(0.0, f64::max);
     assert!(worst < 10.0, "knee flexion error {worst} deg");
+    // the plots: the four models' colours in angles.png, the four methods' in each
+    // moments_<model>.png (the palette of src/cli/plot.rs, in order)
+    let palette = [[31, 100, 200], [235, 120, 10], [20, 150, 70], [200, 30, 40]];
+    check_figure(&out.join("angles.png"), &palette);
+    for model in ["none", "NNN", "SSS", "UHS"] {
+        // GC is drawn last and thinnest, on top of the three others: not counted
+        check_figure(&out.join(format!("moments_{model}.png")), &palette[..3]);
+    }
     std::fs::remove_dir_all(&out).unwrap();
 }
 

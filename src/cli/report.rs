@@ -164,18 +164,26 @@ pub fn print_run(o: &PipelineOutput, names: &[&str; 3]) {
     println!("Time per step (ms): {}", times.join(", "));
 }
 
-/// Where the CSV files went.
+/// Where the files went: the CSV files, then the PNG plots (if any), by name.
 pub fn print_files(dir: &Path, files: &[PathBuf]) {
     let dir = dir.canonicalize().unwrap_or_else(|_| dir.to_path_buf());
-    println!("CSV files ({}) written to {}:", files.len(), dir.display());
-    let names: Vec<String> = files
+    let (plots, tables): (Vec<&PathBuf>, Vec<&PathBuf>) = files
         .iter()
-        .map(|f| {
-            f.file_name()
-                .map_or_else(|| f.display().to_string(), |n| n.to_string_lossy().into())
-        })
-        .collect();
-    for chunk in names.chunks(4) {
-        println!("  {}", chunk.join("  "));
+        .partition(|f| f.extension().is_some_and(|e| e == "png"));
+    for (kind, group) in [("CSV files", tables), ("PNG plots", plots)] {
+        if kind == "PNG plots" && group.is_empty() {
+            continue;
+        }
+        println!("{kind} ({}) written to {}:", group.len(), dir.display());
+        let names: Vec<String> = group
+            .iter()
+            .map(|f| {
+                f.file_name()
+                    .map_or_else(|| f.display().to_string(), |n| n.to_string_lossy().into())
+            })
+            .collect();
+        for chunk in names.chunks(4) {
+            println!("  {}", chunk.join("  "));
+        }
     }
 }
