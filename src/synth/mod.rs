@@ -42,6 +42,28 @@
 //! * **Exact wrenches**: Newton–Euler with the analytic velocities and accelerations
 //!   (second-order jets of the Fourier series, [`jet`]), see [`model`].
 //!
+//! # What the measured trial allows
+//! Measured markers → SSS → inverse dynamics (any method, 100 Hz, 6 Hz cut-off) recovers
+//! the exact joint moments within, as a fraction of each joint's amplitude, about 1 %
+//! (ankle), 6–7 % (knee) and 5–7.5 % (hip) RMS over the interior frames (max 2, 13, 11 %),
+//! 20–24 % at the knee and hip in the first and last few frames (`tests/synth_invdyn.rs`,
+//! with the breakdown). The sources, none a defect of the truth (on the true motion without
+//! filtering every method recovers the exact wrenches to O(dt²)): the residual joint-centre
+//! error of the artefact under the ground force (the knee's largest part); the 6 Hz
+//! filter, which takes away part of the motion's 4th–6th harmonics (3.6–5.5 Hz; about 2.5 %
+//! at the knee, 4.5 % at the hip, more with GC), half of it from the 5th–6th harmonics of
+//! the fitted pelvis translation (peak pelvis acceleration 7 m/s² vertical, 5.5 m/s²
+//! lateral, above typical walking); at the ends, one-sided differences and the marker
+//! noise through the filter's end transient (the cycle is one, as the toolbox's data; the
+//! heel strikes themselves cause nothing extra).
+//!
+//! The toolbox's UHS model does not suit this subject's ankle: its universal joint holds
+//! `w(shank) · u(foot) = cos β(shank)`, i.e. the ankle's JCS `θ₂ = β − 90°` ≈ 15.8° at every
+//! frame (β ≈ 106° from the malleoli's 16° of tibial torsion), while the subject's `θ₂` is
+//! −5°…0°; its hinge knee likewise removes the subject's 6° of knee ab/adduction and 11°
+//! of axial rotation. The subject is realistic for SSS and NNN; UHS is shown as a model
+//! that mis-fits it.
+//!
 //! # Randomness
 //! [`rng::SplitMix64`] seeded with the seed; the artefact coefficients are drawn first
 //! (segment 1..=4, marker, coordinate, harmonic, cosine then sine), then the noise
