@@ -4,7 +4,10 @@
 //! * `inverse_dynamics_filtered`: the full pipeline from `Q` (kinematics with the toolbox's
 //!   filtering at f = 100 Hz, fc = 6 Hz, recursive dynamics, JCS components);
 //! * `inverse_dynamics_unfiltered`: the same without filtering;
-//! * `recursive_dynamics`: the recursive dynamics alone, from precomputed kinematics.
+//! * `recursive_dynamics`: the recursive dynamics alone, from precomputed kinematics;
+//! * `zero_phase_filter`: the toolbox's filter on 100,000 frames of `Vector3`: one series
+//!   allocating its result (`filtfilt`) against eight series at once in place
+//!   (`filtfilt_in_place_with`, what the kinematics use), in component-frames per second.
 //!
 //! Results are written into reused outputs (`*_into`), as a stream of trials would be
 //! processed. Needs `../shared/data/gait`; prints a message and measures nothing without it.
@@ -23,6 +26,7 @@ use kid3d::invdyn::{
     InverseDynamics, Kinematics, Method, Options, dynamics_into, inverse_dynamics_into,
     segment_kinematics_into,
 };
+use kid3d::rigid::signal::Butterworth;
 
 fn pipeline(c: &mut Criterion, name: &str, options: &Options, trials: &[(&str, &Trial)]) {
     let mut group = c.benchmark_group(name);
@@ -82,5 +86,43 @@ fn bench(c: &mut Criterion) {
     group.finish();
 }
 
-criterion_group!(benches, bench);
+fn filter(c: &mut Criterion) {
+    let n = 100_000;
+    let bw = Butterworth::lowpass(100.0, 6.0).expect("filter design");
+    let series: Vec<Vec<nalgebra::Vector3<f64>>> = (0..8)
+        .map(|s| {
+            (0..n)
+                .map(|i| {
+                    let t = i as f64 * 0.01 + s as f64;
+                    nalgebra::Vector3::new(t.sin(), (2.0 * t).cos(), (0.5 * t).sin())
+                })
+                .collect()
+        })
+        .collect();
+    let mut group = c.benchmark_group("zero_phase_filter");
+    group.sample_size(10);
+    group.throughput(Throughput::Elements(3 * n as u64));
+    group.bench_function("filtfilt_1_series", |b| {
+        b.iter(|| black_box(bw.filtfilt(black_box(&series[0])).expect("filter")));
+    });
+    group.throughput(Throughput::Elements(8 * 3 * n as u64));
+    let mut work = series.clone();
+    let mut buffer = Vec::new();
+    group.bench_function("in_place_8_series", |b| {
+        b.iter(|| {
+            let [s0, s1, s2, s3, s4, s5, s6, s7] = &mut work[..] else {
+                unreachable!("eight series")
+            };
+            bw.filtfilt_in_place_with(
+                [s0, s1, s2, s3, s4, s5, s6, s7].map(|s| s.as_mut_slice()),
+                &mut buffer,
+            )
+            .expect("filter");
+            black_box(&work);
+        });
+    });
+    group.finish();
+}
+
+criterion_group!(benches, bench, filter);
 criterion_main!(benches);

@@ -78,16 +78,6 @@ fn inertial(trial: &Trial, segment: usize) -> Result<&InertialParameters, InvDyn
     Ok(p)
 }
 
-impl JointWrench {
-    fn clear(&mut self) {
-        self.force.clear();
-        self.moment.clear();
-        self.force_jcs.clear();
-        self.moment_jcs.clear();
-        self.lagrange.clear();
-    }
-}
-
 /// Checks the ground wrench of the trial (finite).
 fn check_ground(trial: &Trial) -> Result<(), InvDynError> {
     for (frame, (f, m)) in trial.grf_force.iter().zip(&trial.grf_moment).enumerate() {
@@ -191,33 +181,112 @@ pub fn dynamics_into(
     check_ground(trial)?;
     out.resize_with(4, JointWrench::default);
     out.truncate(4);
+    // every series is overwritten whole: sized, not cleared (no zeroing pass when a
+    // buffer is reused at the same length)
+    let zero = Vector3::zeros();
     for j in out.iter_mut() {
-        j.clear();
+        j.force_jcs.clear();
+        j.moment_jcs.clear();
+        j.lagrange.clear();
+        j.force.resize(n, zero);
+        j.moment.resize(n, zero);
     }
-    out[0].force.extend_from_slice(&trial.grf_force);
-    out[0].moment.extend_from_slice(&trial.grf_moment);
+    out[0].force.copy_from_slice(&trial.grf_force);
+    out[0].moment.copy_from_slice(&trial.grf_moment);
     let g = opts.gravity;
     let seg = &kin.segments;
     let (j0, rest) = out.split_at_mut(1);
     let [j1, j2, j3] = rest else {
         unreachable!("four joints")
     };
-    let (f0, m0, cop) = (&j0[0].force, &j0[0].moment, &seg[0].rp);
-    for j in [&mut *j1, &mut *j2, &mut *j3] {
-        j.force.reserve(n);
-        j.moment.reserve(n);
+    let (f0, m0, cop) = (&j0[0].force[..n], &j0[0].moment[..n], &seg[0].rp[..n]);
+    // outputs written by index: no capacity check per frame
+    let out_f = [&mut j1.force[..n], &mut j2.force[..n], &mut j3.force[..n]];
+    let out_m = [
+        &mut j1.moment[..n],
+        &mut j2.moment[..n],
+        &mut j3.moment[..n],
+    ];
+    let lagrange = [&mut j1.lagrange, &mut j2.lagrange, &mut j3.lagrange];
+    let frames = Frames {
+        trial,
+        kin,
+        p,
+        f0,
+        m0,
+        cop,
+        g,
+        n,
+    };
+    #[cfg(target_arch = "x86_64")]
+    if std::arch::is_x86_feature_detected!("avx") {
+        // SAFETY: the processor supports AVX (checked just above), the only requirement
+        // of a function compiled with `target_feature(enable = "avx")`.
+        #[allow(unsafe_code)]
+        return unsafe { recurse_avx(&frames, out_f, out_m, lagrange) };
     }
-    // frame by frame, up the chain: the distal wrench stays in registers
+    recurse(&frames, out_f, out_m, lagrange)
+}
+
+/// What the frame loop of [`dynamics_into`] reads.
+struct Frames<'a> {
+    trial: &'a Trial,
+    kin: &'a Kinematics,
+    p: [&'a InertialParameters; 3],
+    f0: &'a [Vector3<f64>],
+    m0: &'a [Vector3<f64>],
+    cop: &'a [Vector3<f64>],
+    g: Vector3<f64>,
+    n: usize,
+}
+
+/// [`recurse`] compiled for AVX (no fused multiply-add: the same rounding).
+///
+/// # Safety
+/// The processor must support AVX.
+#[cfg(target_arch = "x86_64")]
+#[allow(unsafe_code)]
+#[target_feature(enable = "avx")]
+unsafe fn recurse_avx(
+    fr: &Frames,
+    out_f: [&mut [Vector3<f64>]; 3],
+    out_m: [&mut [Vector3<f64>]; 3],
+    lagrange: [&mut Vec<SVector<f64, 6>>; 3],
+) -> Result<(), InvDynError> {
+    recurse(fr, out_f, out_m, lagrange)
+}
+
+/// The frame loop of [`dynamics_into`]: frame by frame, up the chain (the distal wrench
+/// stays in registers), into the joint outputs sized `n`.
+#[inline(always)]
+fn recurse(
+    fr: &Frames,
+    out_f: [&mut [Vector3<f64>]; 3],
+    out_m: [&mut [Vector3<f64>]; 3],
+    mut lagrange: [&mut Vec<SVector<f64, 6>>; 3],
+) -> Result<(), InvDynError> {
+    let Frames {
+        trial,
+        kin,
+        p,
+        f0,
+        m0,
+        cop,
+        g,
+        n,
+    } = *fr;
+    let (seg, opts) = (&kin.segments, &kin.options);
     match kin.method {
         Method::VE | Method::WQ => {
             let ve = kin.method == Method::VE;
+            let s = [&seg[1], &seg[2], &seg[3]];
             for k in 0..n {
                 let (mut fd, mut md, mut pd) = (f0[k], m0[k], cop[k]);
-                for (i, j) in [(1, &mut *j1), (2, &mut *j2), (3, &mut *j3)] {
-                    let s = &seg[i];
+                for i in 0..3 {
+                    let s = s[i];
                     let (f, m) = if ve {
                         ve::newton_euler(
-                            p[i - 1],
+                            p[i],
                             &s.r[k],
                             &s.rp[k],
                             &s.omega[k],
@@ -230,7 +299,7 @@ pub fn dynamics_into(
                         )
                     } else {
                         wq::wrench_step(
-                            p[i - 1],
+                            p[i],
                             &wq::rotation(&s.q[k]),
                             &s.rp[k],
                             &s.omega[k],
@@ -242,22 +311,23 @@ pub fn dynamics_into(
                             &g,
                         )
                     };
-                    j.force.push(f);
-                    j.moment.push(m);
+                    out_f[i][k] = f;
+                    out_m[i][k] = m;
                     (fd, md, pd) = (f, m, s.rp[k]);
                 }
             }
         }
         Method::HM => {
             let js = [1, 2, 3].map(|i| hm::pseudo_inertia(p[i - 1], opts.compat));
+            let s = [&seg[1], &seg[2], &seg[3]];
             for k in 0..n {
                 let mut phi = hm::OriginWrench::at(&f0[k], &m0[k], &cop[k]);
-                for (i, j) in [(1, &mut *j1), (2, &mut *j2), (3, &mut *j3)] {
-                    let s = &seg[i];
-                    phi = hm::phi_step(&phi, &js[i - 1], &s.r[k], &s.rp[k], &s.h[k], &g);
+                for i in 0..3 {
+                    let s = s[i];
+                    phi = hm::phi_step(&phi, &js[i], &s.r[k], &s.rp[k], &s.h[k], &g);
                     let (f, m) = phi.about(&s.rp[k]);
-                    j.force.push(f);
-                    j.moment.push(m);
+                    out_f[i][k] = f;
+                    out_m[i][k] = m;
                 }
             }
         }
@@ -265,18 +335,18 @@ pub fn dynamics_into(
             let solver = opts.gc_solver;
             let models = [1, 2, 3].map(|i| seg[i].gc.expect("checked GC model"));
             if solver == crate::GcSolver::Direct {
-                for j in [&mut *j1, &mut *j2, &mut *j3] {
-                    j.lagrange.reserve(n);
+                for l in lagrange.iter_mut() {
+                    l.reserve(n);
                 }
             }
             for k in 0..n {
                 let (mut fd, mut md, mut pd) = (f0[k], m0[k], cop[k]);
-                for (i, j) in [(1, &mut *j1), (2, &mut *j2), (3, &mut *j3)] {
-                    let q = &trial.segments[i].q[k];
+                for i in 0..3 {
+                    let q = &trial.segments[i + 1].q[k];
                     let (f, m, l) = gc::wrench_step(
-                        &models[i - 1],
+                        &models[i],
                         q,
-                        &seg[i].qdd[k],
+                        &seg[i + 1].qdd[k],
                         &fd,
                         &md,
                         &pd,
@@ -284,14 +354,14 @@ pub fn dynamics_into(
                         solver,
                     )
                     .map_err(|what| InvDynError::Singular {
-                        segment: i,
+                        segment: i + 1,
                         frame: k,
                         what,
                     })?;
-                    j.force.push(f);
-                    j.moment.push(m);
+                    out_f[i][k] = f;
+                    out_m[i][k] = m;
                     if let Some(l) = l {
-                        j.lagrange.push(l);
+                        lagrange[i].push(l);
                     }
                     (fd, md, pd) = (f, m, q.rp);
                 }

@@ -274,19 +274,18 @@ pub(crate) fn kinematics(
     let n = q.len();
     let h = ctx.inv_dt;
     let model = SegmentModel::new(q, p, ctx.compat, segment)?;
-    let [raw, filtered] = &mut scratch.v12;
+    let [dq, qdd] = &mut scratch.v12;
     let aq = |j: usize| to12(&q[j]);
-    raw.clear();
-    raw.extend((0..n).map(|i| grad(n, i, h, aq)));
-    ctx.smooth(raw, filtered, segment, "first derivative of Q")?;
-    let dq = &*filtered;
+    dq.clear();
+    dq.extend((0..n).map(|i| grad(n, i, h, aq)));
+    ctx.smooth([dq.as_mut_slice()], segment, "first derivative of Q")?;
+    let dq = &*dq;
     let adq = |j: usize| dq[j];
-    raw.clear();
-    raw.extend((0..n).map(|i| grad(n, i, h, adq)));
-    let mut qdd = Vec::new();
-    ctx.smooth(raw, &mut qdd, segment, "second derivative of Q")?;
+    qdd.clear();
+    qdd.extend((0..n).map(|i| grad(n, i, h, adq)));
+    ctx.smooth([qdd.as_mut_slice()], segment, "second derivative of Q")?;
     k.alpha.reserve(n);
-    for (frame, (qi, x)) in q.iter().zip(&qdd).enumerate() {
+    for (frame, (qi, x)) in q.iter().zip(qdd.iter()).enumerate() {
         let r = Matrix3::from_columns(&[qi.u, qi.v(), qi.w]) * model.buv_inv;
         let rdd = Matrix3::from_columns(&[block(x, 0), block(x, 1) - block(x, 2), block(x, 3)])
             * model.buv_inv;
@@ -301,7 +300,6 @@ pub(crate) fn kinematics(
     }
     k.a.extend(qdd.iter().map(|x| model.com_of(x)));
     k.qdd.extend(qdd.iter().map(from12));
-    *raw = qdd;
     k.gc = Some(model);
     Ok(())
 }

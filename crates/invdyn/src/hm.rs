@@ -24,7 +24,7 @@ use kid3d_rigid::Compat;
 use kid3d_rigid::vector::skew;
 
 use crate::InvDynError;
-use crate::kinematics::{Ctx, Scratch, SegmentKinematics, axial, grad, grad2};
+use crate::kinematics::{Ctx, SegmentKinematics, axial, grad, grad2};
 
 /// Pseudo-inertia matrix about `rP` in SCS:
 ///
@@ -87,19 +87,19 @@ pub(crate) fn kinematics(
     com: Option<&Vector3<f64>>,
     ctx: &Ctx,
     segment: usize,
-    scratch: &mut Scratch,
 ) -> Result<(), InvDynError> {
     let n = k.r.len();
     let h = ctx.inv_dt;
     let (r, rp) = (&k.r, &k.rp);
     let (ar, ap) = (|j: usize| r[j], |j: usize| rp[j]);
-    let [wr, hr] = &mut scratch.m34;
-    wr.clear();
+    let (wr, hr) = (&mut k.w, &mut k.h);
     wr.extend((0..n).map(|i| times_tinv(&grad(n, i, h, ar), &grad(n, i, h, ap), &r[i], &rp[i])));
-    hr.clear();
     hr.extend((0..n).map(|i| times_tinv(&grad2(n, i, h, ar), &grad2(n, i, h, ap), &r[i], &rp[i])));
-    ctx.smooth(wr, &mut k.w, segment, "homogeneous velocity matrix")?;
-    ctx.smooth(hr, &mut k.h, segment, "homogeneous acceleration matrix")?;
+    ctx.smooth(
+        [wr, hr],
+        segment,
+        "homogeneous velocity and acceleration matrices",
+    )?;
     k.omega.extend(k.w.iter().map(axial));
     k.alpha.extend(k.h.iter().map(axial));
     if let Some(com) = com {
@@ -161,7 +161,7 @@ pub struct OriginWrench {
 impl OriginWrench {
     /// The wrench of force `f` and moment `m` at `p`, moved to the origin:
     /// `M_O = m + p × f`.
-    #[inline]
+    #[inline(always)]
     pub fn at(f: &Vector3<f64>, m: &Vector3<f64>, p: &Vector3<f64>) -> Self {
         Self {
             force: *f,
@@ -170,7 +170,7 @@ impl OriginWrench {
     }
 
     /// Force and moment about `p`: `(F, M_O + F × p)`.
-    #[inline]
+    #[inline(always)]
     pub fn about(&self, p: &Vector3<f64>) -> (Vector3<f64>, Vector3<f64>) {
         (self.force, self.moment + self.force.cross(p))
     }
@@ -190,7 +190,7 @@ impl OriginWrench {
 /// `P = (H − H_g) J` has the force `A₃ k + m a` and the moment
 /// `Σ_j r_j × q_j + c × (A₃ rP) + rP × (A₃ k) + k × a`, `r_j`, `q_j` the columns of `R` and
 /// of `A₃ R J₃ˢ` (the axial vector of `X − Xᵀ` for `X = x yᵀ` is `y × x`).
-#[inline]
+#[inline(always)]
 pub fn phi_step(
     phi_d: &OriginWrench,
     js: &Matrix4<f64>,

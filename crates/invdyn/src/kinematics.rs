@@ -86,9 +86,10 @@ impl SegmentKinematics {
 /// compare equal).
 #[derive(Clone, Debug, Default)]
 pub(crate) struct Scratch {
-    pub v3: [Vec<Vector3<f64>>; 5],
-    pub m34: [Vec<Matrix3x4<f64>>; 2],
+    pub v3: [Vec<Vector3<f64>>; 1],
     pub v12: [Vec<gc::Vector12>; 2],
+    pub filter: Vec<f64>,
+    pub quat: Vec<Quat>,
 }
 
 impl PartialEq for Scratch {
@@ -137,26 +138,28 @@ pub(crate) struct Ctx {
     pub inv_dt: f64,
     pub filter: Option<Butterworth>,
     pub compat: Compat,
+    /// The filter's work buffer, reused across calls through [`Scratch`].
+    pub work: std::cell::RefCell<Vec<f64>>,
 }
 
 impl Ctx {
-    pub fn new(options: &Options) -> Result<Self, InvDynError> {
+    pub fn new(options: &Options, work: Vec<f64>) -> Result<Self, InvDynError> {
         Ok(Self {
             inv_dt: 1.0 / options.dt(),
             filter: options.filter()?,
             compat: options.compat,
+            work: std::cell::RefCell::new(work),
         })
     }
 
-    /// Moves `raw` into `out`, low-pass filtered (unfiltered without a cut-off); `raw` is
-    /// left with unspecified contents.
+    /// Low-pass filters the series in place, together (unchanged without a cut-off); `what`
+    /// names them in an error.
     ///
     /// # Errors
-    /// [`InvDynError::NonFiniteResult`] when `raw` holds NaN or infinity.
-    pub fn smooth<const R: usize, const C: usize>(
+    /// [`InvDynError::NonFiniteResult`] when a series holds NaN or infinity.
+    pub fn smooth<const R: usize, const C: usize, const N: usize>(
         &self,
-        raw: &mut Vec<SMatrix<f64, R, C>>,
-        out: &mut Vec<SMatrix<f64, R, C>>,
+        series: [&mut [SMatrix<f64, R, C>]; N],
         segment: usize,
         what: &'static str,
     ) -> Result<(), InvDynError> {
@@ -167,17 +170,20 @@ impl Ctx {
         };
         match &self.filter {
             None => {
-                if let Some(frame) = raw.iter().position(|m| m.iter().any(|v| !v.is_finite())) {
+                let first_bad = series
+                    .iter()
+                    .filter_map(|s| s.iter().position(|m| m.iter().any(|v| !v.is_finite())))
+                    .min();
+                if let Some(frame) = first_bad {
                     return Err(non_finite(frame));
                 }
-                std::mem::swap(raw, out);
             }
-            Some(bw) => {
-                *out = bw.filtfilt(raw).map_err(|e| match e {
+            Some(bw) => bw
+                .filtfilt_in_place_with(series, &mut self.work.borrow_mut())
+                .map_err(|e| match e {
                     RigidError::NonFinite { frame, .. } => non_finite(frame),
                     _ => non_finite(0),
-                })?;
-            }
+                })?,
         }
         Ok(())
     }
@@ -372,7 +378,7 @@ pub fn segment_kinematics_into(
     options: &Options,
     out: &mut Kinematics,
 ) -> Result<(), InvDynError> {
-    let ctx = Ctx::new(options)?;
+    let ctx = Ctx::new(options, std::mem::take(&mut out.scratch.filter))?;
     check_shape(trial, options)?;
     out.method = method;
     out.options = *options;
@@ -416,7 +422,7 @@ pub fn segment_kinematics_into(
         let scratch = &mut out.scratch;
         match method {
             Method::VE => ve::kinematics(k, com.as_ref(), &ctx, i, scratch)?,
-            Method::HM => hm::kinematics(k, com.as_ref(), &ctx, i, scratch)?,
+            Method::HM => hm::kinematics(k, com.as_ref(), &ctx, i)?,
             Method::WQ => wq::kinematics(k, com.as_ref(), &ctx, i, scratch)?,
             Method::GC => {
                 let p = seg
@@ -428,6 +434,7 @@ pub fn segment_kinematics_into(
             }
         }
     }
+    out.scratch.filter = ctx.work.into_inner();
     Ok(())
 }
 

@@ -38,6 +38,7 @@ pub mod kinematics;
 pub mod options;
 pub mod pipeline;
 pub mod synthetic;
+mod trig;
 pub mod ve;
 pub mod wq;
 

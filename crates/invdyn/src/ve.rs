@@ -28,10 +28,10 @@ use nalgebra::{Matrix3, Vector3};
 
 use kid3d_natcoord::InertialParameters;
 use kid3d_rigid::Compat;
-use kid3d_rigid::euler::Sequence;
 
 use crate::InvDynError;
 use crate::kinematics::{Ctx, Scratch, SegmentKinematics, grad, grad2};
+use crate::trig::atan2;
 
 /// Unwraps an angle series in place as MATLAB's `unwrap`: wherever consecutive values
 /// differ by more than π, a multiple of 2π is added to that value and all later ones so
@@ -124,7 +124,7 @@ impl Trig {
     }
 
     /// From `R = Rx(ψ) Ry(θ) Rz(φ)` directly (`R13 = sθ`, `R23 = −sψ cθ`, `R33 = cψ cθ`,
-    /// `cθ ≥ 0`): the sines and cosines of [`Sequence::FixedZYX`]'s angles of `R` (hence of
+    /// `cθ ≥ 0`): the sines and cosines of [`kid3d_rigid::euler::Sequence::FixedZYX`]'s angles of `R` (hence of
     /// the unwrapped angles), to rounding, without trigonometric calls.
     #[inline]
     fn of_rotation(r: &Matrix3<f64>) -> Self {
@@ -167,6 +167,20 @@ impl Trig {
     }
 }
 
+/// [`kid3d_rigid::euler::Sequence::FixedZYX`]'s angles of `r`, `[atan2(−R₁₂, R₁₁), atan2(R₁₃, √(R₂₃² + R₃₃²)),
+/// atan2(−R₂₃, R₃₃)]` (the second equal to `asin R₁₃` for a rotation, and better
+/// conditioned near ±90°), with the crate's fast `atan2`.
+#[inline]
+fn fixed_zyx_angles(r: &Matrix3<f64>) -> Vector3<f64> {
+    let e = |i: usize, j: usize| r[(i - 1, j - 1)];
+    let ct = (e(2, 3) * e(2, 3) + e(3, 3) * e(3, 3)).sqrt();
+    Vector3::new(
+        atan2(-e(1, 2), e(1, 1)),
+        atan2(e(1, 3), ct),
+        atan2(-e(2, 3), e(3, 3)),
+    )
+}
+
 /// Unwraps each component of a series of angle triples (see [`unwrap`]).
 fn unwrap3(x: &mut [Vector3<f64>]) {
     let Some(&first) = x.first() else { return };
@@ -193,28 +207,28 @@ pub(crate) fn kinematics(
 ) -> Result<(), InvDynError> {
     let n = k.r.len();
     let h = ctx.inv_dt;
-    let [e, raw_w, raw_a, ..] = &mut scratch.v3;
+    let e = &mut scratch.v3[0];
     e.clear();
-    e.extend(k.r.iter().map(|r| Sequence::FixedZYX.angles(r)));
+    e.extend(k.r.iter().map(fixed_zyx_angles));
     let correct = ctx.compat == Compat::Correct;
     if correct {
         unwrap3(e);
     }
     let e = &*e;
     let at = |j: usize| e[j];
-    raw_w.clear();
-    raw_a.clear();
+    k.omega.reserve(n);
+    k.alpha.reserve(n);
     k.euler.reserve(n);
     for (i, (ei, r)) in e.iter().zip(&k.r).enumerate() {
         let de = grad(n, i, h, at);
         let dde = grad2(n, i, h, at);
         if correct {
             let trig = Trig::of_rotation(r);
-            raw_w.push(trig.omega(&de));
-            raw_a.push(trig.alpha(&de, &dde));
+            k.omega.push(trig.omega(&de));
+            k.alpha.push(trig.alpha(&de, &dde));
         } else {
-            raw_w.push(Vector3::new(de[2], de[1], de[0]));
-            raw_a.push(Vector3::new(dde[2], dde[1], dde[0]));
+            k.omega.push(Vector3::new(de[2], de[1], de[0]));
+            k.alpha.push(Vector3::new(dde[2], dde[1], dde[0]));
         }
         k.euler.push(Matrix3::from_rows(&[
             ei.transpose(),
@@ -222,21 +236,27 @@ pub(crate) fn kinematics(
             dde.transpose(),
         ]));
     }
-    ctx.smooth(raw_w, &mut k.omega, segment, "angular velocity")?;
-    ctx.smooth(raw_a, &mut k.alpha, segment, "angular acceleration")?;
+    ctx.smooth(
+        [&mut k.omega, &mut k.alpha],
+        segment,
+        "angular velocity and acceleration",
+    )?;
     if let Some(com) = com {
         let rp = &k.rp;
         let at = |j: usize| rp[j];
-        raw_w.clear();
-        raw_a.clear();
+        k.v.reserve(n);
+        k.a.reserve(n);
         for i in 0..n {
             let rc = k.r[i] * com;
             let (w, al) = (k.omega[i], k.alpha[i]);
-            raw_w.push(grad(n, i, h, at) + w.cross(&rc));
-            raw_a.push(grad2(n, i, h, at) + al.cross(&rc) + w.cross(&w.cross(&rc)));
+            k.v.push(grad(n, i, h, at) + w.cross(&rc));
+            k.a.push(grad2(n, i, h, at) + al.cross(&rc) + w.cross(&w.cross(&rc)));
         }
-        ctx.smooth(raw_w, &mut k.v, segment, "centre of mass velocity")?;
-        ctx.smooth(raw_a, &mut k.a, segment, "centre of mass acceleration")?;
+        ctx.smooth(
+            [&mut k.v, &mut k.a],
+            segment,
+            "centre of mass velocity and acceleration",
+        )?;
     }
     Ok(())
 }
@@ -263,7 +283,7 @@ pub(crate) fn kinematics(
 /// approx::assert_relative_eq!(m, Vector3::new(0.0, 0.0, 1.962), epsilon = 1e-12);
 /// ```
 #[allow(clippy::too_many_arguments)]
-#[inline]
+#[inline(always)]
 pub fn newton_euler(
     p: &InertialParameters,
     r: &Matrix3<f64>,

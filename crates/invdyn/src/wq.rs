@@ -23,7 +23,7 @@
 use nalgebra::{Matrix3, Vector3, Vector4};
 
 use kid3d_natcoord::InertialParameters;
-use kid3d_rigid::quaternion::{Quat, q2r, qinv, qprod, r2q_series};
+use kid3d_rigid::quaternion::{Quat, q2r, qinv, qprod, r2q_series_into};
 
 use crate::InvDynError;
 use crate::kinematics::{Ctx, Scratch, SegmentKinematics, grad, grad2};
@@ -44,13 +44,17 @@ pub(crate) fn kinematics(
 ) -> Result<(), InvDynError> {
     let n = k.r.len();
     let h = ctx.inv_dt;
-    k.q = r2q_series(&k.r, ctx.compat);
+    r2q_series_into(&k.r, ctx.compat, &mut k.q);
     let q = &k.q;
     let aq = |j: usize| q[j];
-    let aqi = |j: usize| qinv(&q[j]);
-    let [rw, ra, rv, rc, ..] = &mut scratch.v3;
+    // q⁻¹ once a frame (the differences below read each several times)
+    let inverses = &mut scratch.quat;
+    inverses.clear();
+    inverses.extend(q.iter().map(qinv));
+    let inverses = &*inverses;
+    let aqi = |j: usize| inverses[j];
+    let (rw, ra, rv, rc) = (&mut k.omega, &mut k.alpha, &mut k.v, &mut k.a);
     for x in [&mut *rw, &mut *ra, &mut *rv, &mut *rc] {
-        x.clear();
         x.reserve(n);
     }
     let rp = &k.rp;
@@ -71,11 +75,14 @@ pub(crate) fn kinematics(
             rc.push(grad2(n, i, h, ap) + vec3(&a));
         }
     }
-    ctx.smooth(rw, &mut k.omega, segment, "angular velocity")?;
-    ctx.smooth(ra, &mut k.alpha, segment, "angular acceleration")?;
     if qc.is_some() {
-        ctx.smooth(rv, &mut k.v, segment, "centre of mass velocity")?;
-        ctx.smooth(rc, &mut k.a, segment, "centre of mass acceleration")?;
+        ctx.smooth(
+            [rw, ra, rv, rc],
+            segment,
+            "angular and centre of mass velocity and acceleration",
+        )?;
+    } else {
+        ctx.smooth([rw, ra], segment, "angular velocity and acceleration")?;
     }
     Ok(())
 }
@@ -84,7 +91,7 @@ pub(crate) fn kinematics(
 /// segment of inertial parameters `p` and rotation `r` (`q2R(q)`), from its kinematics,
 /// the distal wrench `(f_d, m_d)` at `rp_d` and gravity `g`.
 #[allow(clippy::too_many_arguments)]
-#[inline]
+#[inline(always)]
 pub fn wrench_step(
     p: &InertialParameters,
     r: &Matrix3<f64>,
@@ -109,7 +116,7 @@ pub fn wrench_step(
 }
 
 /// The rotation matrix the WQ dynamics uses for quaternion `q` (`q2R_array3`).
-#[inline]
+#[inline(always)]
 pub fn rotation(q: &Quat) -> Matrix3<f64> {
     q2r(q)
 }

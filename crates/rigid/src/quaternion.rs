@@ -172,7 +172,25 @@ pub fn r2q(r: &Matrix3<f64>) -> Quat {
 /// `p_i = |√(1 + 2 M_max(frame 1) − tr R_i)|` (MATLAB linear indexing `M(imax)`; the modulus
 /// of a complex root when negative), so the result does not represent `R_i` after frame 1.
 pub fn r2q_series(rs: &[Matrix3<f64>], compat: Compat) -> Vec<Quat> {
-    let mut out: Vec<Quat> = Vec::with_capacity(rs.len());
+    let mut out = Vec::new();
+    r2q_series_into(rs, compat, &mut out);
+    out
+}
+
+/// [`r2q_series`] into `out` (cleared first), reusing its allocation.
+///
+/// ```
+/// use nalgebra::Matrix3;
+/// use kid3d_rigid::Compat;
+/// use kid3d_rigid::quaternion::{r2q_series, r2q_series_into};
+/// let rs = vec![Matrix3::identity(); 3];
+/// let mut out = Vec::new();
+/// r2q_series_into(&rs, Compat::Correct, &mut out);
+/// assert_eq!(out, r2q_series(&rs, Compat::Correct));
+/// ```
+pub fn r2q_series_into(rs: &[Matrix3<f64>], compat: Compat, out: &mut Vec<Quat>) {
+    out.clear();
+    out.reserve(rs.len());
     let first = rs.first().map(|r| shepperd_terms(r).0);
     for r in rs {
         let mut q = match (compat, first) {
@@ -192,5 +210,4 @@ pub fn r2q_series(rs: &[Matrix3<f64>], compat: Compat) -> Vec<Quat> {
         }
         out.push(q);
     }
-    out
 }

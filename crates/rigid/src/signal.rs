@@ -102,44 +102,14 @@ impl Butterworth {
         z
     }
 
-    /// One pass (transposed direct form II) over `x` in place, causal in the order given by
-    /// `order` (forward or reversed indices), starting from the state `zi · x_first`.
-    #[inline]
-    fn pass<const R: usize, const C: usize>(
-        &self,
-        x: &mut [SMatrix<f64, R, C>],
-        zi: &[f64; 4],
-        reversed: bool,
-    ) {
-        let n = x.len();
-        if n == 0 {
-            return;
-        }
-        let x0 = if reversed { x[n - 1] } else { x[0] };
-        let mut z = [x0 * zi[0], x0 * zi[1], x0 * zi[2], x0 * zi[3]];
-        let (b, a) = (&self.b, &self.a);
-        let mut step = |xi: &mut SMatrix<f64, R, C>| {
-            let xin = *xi;
-            let y = xin * b[0] + z[0];
-            z[0] = xin * b[1] + z[1] - y * a[1];
-            z[1] = xin * b[2] + z[2] - y * a[2];
-            z[2] = xin * b[3] + z[3] - y * a[3];
-            z[3] = xin * b[4] - y * a[4];
-            *xi = y;
-        };
-        if reversed {
-            x.iter_mut().rev().for_each(&mut step);
-        } else {
-            x.iter_mut().for_each(&mut step);
-        }
-    }
-
     /// Zero-phase filtering (MATLAB/Octave `filtfilt`) of a series, each component
     /// independently: the series is extended at both ends by point reflection of
     /// [`FILTFILT_PAD`] samples (`2 x₁ − x_{1+k}` and `2 x_n − x_{n−k}`), filtered forward
     /// from steady-state initial conditions, reversed, filtered again likewise, reversed,
     /// and the padding removed. The magnitude response is `|H|²`: an 8th-order response
     /// with −6 dB at `fc`.
+    ///
+    /// Allocates the result; [`Butterworth::filtfilt_in_place`] does not.
     ///
     /// # Errors
     /// [`RigidError::TooShort`] when the series has no more than [`FILTFILT_PAD`] frames;
@@ -148,35 +118,235 @@ impl Butterworth {
         &self,
         x: &[SMatrix<f64, R, C>],
     ) -> Result<Vec<SMatrix<f64, R, C>>, RigidError> {
-        let n = x.len();
-        if n <= FILTFILT_PAD {
+        let mut y = x.to_vec();
+        self.filtfilt_in_place([y.as_mut_slice()])?;
+        Ok(y)
+    }
+
+    /// [`Butterworth::filtfilt`] of `N` series of equal length at once, in place (see
+    /// [`Butterworth::filtfilt_in_place_with`]; this one allocates its work buffer).
+    ///
+    /// # Errors
+    /// As [`Butterworth::filtfilt_in_place_with`].
+    ///
+    /// ```
+    /// use nalgebra::Vector3;
+    /// use kid3d_rigid::signal::Butterworth;
+    /// let bw = Butterworth::lowpass(100.0, 6.0).unwrap();
+    /// let x: Vec<Vector3<f64>> = (0..50).map(|i| Vector3::repeat((i as f64 * 0.3).sin())).collect();
+    /// let (mut a, mut b) = (x.clone(), x.clone());
+    /// bw.filtfilt_in_place([a.as_mut_slice(), b.as_mut_slice()]).unwrap();
+    /// assert_eq!(a, bw.filtfilt(&x).unwrap());
+    /// assert_eq!(a, b);
+    /// ```
+    pub fn filtfilt_in_place<const R: usize, const C: usize, const N: usize>(
+        &self,
+        series: [&mut [SMatrix<f64, R, C>]; N],
+    ) -> Result<(), RigidError> {
+        self.filtfilt_in_place_with(series, &mut Vec::new())
+    }
+
+    /// [`Butterworth::filtfilt`] of `N` series of equal length at once, in place, with a
+    /// caller-owned work buffer (no allocation once it has grown).
+    ///
+    /// The `N·R·C` components are gathered frame by frame into rows of `work` (padded to a
+    /// multiple of 4 lanes, with the [`FILTFILT_PAD`] reflected samples at both ends), both
+    /// passes run over the rows four lanes at a time — independent recursions side by side,
+    /// which the compiler maps to vector instructions — and the rows are scattered back.
+    /// Each component gets exactly the arithmetic of the one-series algorithm (transposed
+    /// direct form II, `y = b₀x + z₁, z_i = b_i x + z_{i+1} − a_i y`), hence bitwise the
+    /// same result as [`Butterworth::filtfilt`].
+    ///
+    /// On error the series are unchanged.
+    ///
+    /// # Errors
+    /// [`RigidError::InvalidParameter`] when the series differ in length;
+    /// [`RigidError::TooShort`] when they have no more than [`FILTFILT_PAD`] frames;
+    /// [`RigidError::NonFinite`] at the first frame (of any series) holding NaN or infinity.
+    pub fn filtfilt_in_place_with<const R: usize, const C: usize, const N: usize>(
+        &self,
+        series: [&mut [SMatrix<f64, R, C>]; N],
+        work: &mut Vec<f64>,
+    ) -> Result<(), RigidError> {
+        const P: usize = FILTFILT_PAD;
+        if N == 0 {
+            return Ok(());
+        }
+        let n = series[0].len();
+        if series.iter().any(|s| s.len() != n) {
+            return Err(RigidError::InvalidParameter {
+                name: "series",
+                value: n as f64,
+                reason: "series filtered together must have the same length",
+            });
+        }
+        if n <= P {
             return Err(RigidError::TooShort {
                 got: n,
-                needed: FILTFILT_PAD + 1,
+                needed: P + 1,
                 why: "zero-phase filtering pads 12 frames at each end",
             });
         }
-        if let Some(frame) = x.iter().position(|m| m.iter().any(|v| !v.is_finite())) {
+        let l = R * C;
+        let width = (N * l).div_ceil(LANES) * LANES;
+        let rows = n + 2 * P;
+        // every lane used is written below; spare lanes are never read back
+        if work.len() < rows * width {
+            work.resize(rows * width, 0.0);
+        }
+        let work = &mut work[..rows * width];
+        // check, then gather: frame i of series s goes to row P + i, lanes s·l..(s+1)·l
+        let first_bad = series
+            .iter()
+            .filter_map(|x| {
+                let flat: &[f64] = bytemuck::cast_slice(x);
+                if flat.iter().fold(false, |bad, v| bad | !v.is_finite()) {
+                    flat.iter().position(|v| !v.is_finite()).map(|p| p / l)
+                } else {
+                    None
+                }
+            })
+            .min();
+        if let Some(frame) = first_bad {
             return Err(RigidError::NonFinite {
                 what: "filter input",
                 frame,
             });
         }
-        let p = FILTFILT_PAD;
-        let mut buf = Vec::with_capacity(n + 2 * p);
-        let (first, last) = (x[0], x[n - 1]);
-        buf.extend((1..=p).rev().map(|k| first * 2.0 - x[k]));
-        buf.extend_from_slice(x);
-        buf.extend((1..=p).map(|k| last * 2.0 - x[n - 1 - k]));
+        for (s, x) in series.iter().enumerate() {
+            let flat: &[f64] = bytemuck::cast_slice(x);
+            let rows = work[P * width..].chunks_exact_mut(width);
+            for (row, m) in rows.zip(flat.chunks_exact(R * C)) {
+                row[s * l..(s + 1) * l].copy_from_slice(m);
+            }
+        }
+        // odd reflection: row j < P is 2 x₀ − x_{P−j}; row P + n + j is 2 x_{n−1} − x_{n−2−j}
+        for j in 0..P {
+            for c in 0..width {
+                let first = work[P * width + c];
+                let last = work[(P + n - 1) * width + c];
+                work[j * width + c] = first * 2.0 - work[(2 * P - j) * width + c];
+                work[(P + n + j) * width + c] = last * 2.0 - work[(P + n - 2 - j) * width + c];
+            }
+        }
         let zi = self.unit_state();
-        self.pass(&mut buf, &zi, false);
-        // the backward pass runs over the reversed indices: no copies to reverse
-        self.pass(&mut buf, &zi, true);
-        buf.truncate(n + p);
-        buf.drain(..p);
-        Ok(buf)
+        for block in (0..width).step_by(LANES) {
+            for backward in [false, true] {
+                self.pass_block(work, width, block, &zi, backward);
+            }
+        }
+        for (s, x) in series.into_iter().enumerate() {
+            let flat: &mut [f64] = bytemuck::cast_slice_mut(x);
+            let rows = work[P * width..].chunks_exact(width);
+            for (row, m) in rows.zip(flat.chunks_exact_mut(R * C)) {
+                m.copy_from_slice(&row[s * l..(s + 1) * l]);
+            }
+        }
+        Ok(())
+    }
+
+    /// One pass over lanes `block..block + LANES` of the rows of `work` (row-major, `width`
+    /// lanes a row): forward over every row, or backward from the last row down to the
+    /// first kept one (row [`FILTFILT_PAD`]; the outputs of the leading padding are not
+    /// used), from the steady state `zi · x_first`. On x86-64 processors with AVX the same
+    /// code is compiled for AVX (wider registers, three-operand instructions; no fused
+    /// multiply-add, so the rounding is that of the portable code).
+    #[inline]
+    fn pass_block(
+        &self,
+        work: &mut [f64],
+        width: usize,
+        block: usize,
+        zi: &[f64; 4],
+        backward: bool,
+    ) {
+        #[cfg(target_arch = "x86_64")]
+        if std::arch::is_x86_feature_detected!("avx") {
+            // SAFETY: the processor supports AVX (checked just above), the only
+            // requirement of a function compiled with `target_feature(enable = "avx")`.
+            #[allow(unsafe_code)]
+            unsafe {
+                pass_block_avx(&self.b, &self.a, work, width, block, zi, backward);
+            }
+            return;
+        }
+        pass_block_portable(&self.b, &self.a, work, width, block, zi, backward);
     }
 }
+
+/// [`Butterworth::pass_block`] compiled for AVX.
+///
+/// # Safety
+/// The processor must support AVX.
+#[cfg(target_arch = "x86_64")]
+#[allow(unsafe_code)]
+#[target_feature(enable = "avx")]
+unsafe fn pass_block_avx(
+    b: &[f64; 5],
+    a: &[f64; 5],
+    work: &mut [f64],
+    width: usize,
+    block: usize,
+    zi: &[f64; 4],
+    backward: bool,
+) {
+    pass_block_portable(b, a, work, width, block, zi, backward);
+}
+
+/// [`Butterworth::pass_block`] in portable code (inlined into the AVX variant).
+#[inline(always)]
+fn pass_block_portable(
+    b: &[f64; 5],
+    a: &[f64; 5],
+    work: &mut [f64],
+    width: usize,
+    block: usize,
+    zi: &[f64; 4],
+    backward: bool,
+) {
+    let rows = work.len() / width;
+    let first = if backward { rows - 1 } else { 0 };
+    let x0: [f64; LANES] = std::array::from_fn(|c| work[first * width + block + c]);
+    let mut z = [zi[0], zi[1], zi[2], zi[3]].map(|k| x0.map(|x| x * k));
+    if backward {
+        for row in work[FILTFILT_PAD * width..].chunks_exact_mut(width).rev() {
+            step_lanes(lanes_of(row, block), &mut z, b, a);
+        }
+    } else {
+        for row in work.chunks_exact_mut(width) {
+            step_lanes(lanes_of(row, block), &mut z, b, a);
+        }
+    }
+}
+
+/// Lanes `block..block + LANES` of a row.
+#[inline(always)]
+fn lanes_of(row: &mut [f64], block: usize) -> &mut [f64; LANES] {
+    (&mut row[block..block + LANES])
+        .try_into()
+        .expect("a block of LANES lanes")
+}
+
+/// One sample of the transposed direct form II on `LANES` independent lanes:
+/// `y = b₀x + z₁; z_i = b_i x + z_{i+1} − a_i y; z₄ = b₄ x − a₄ y`, `x ← y`.
+#[inline(always)]
+fn step_lanes(x: &mut [f64; LANES], z: &mut [[f64; LANES]; 4], b: &[f64; 5], a: &[f64; 5]) {
+    let xin = *x;
+    let mut y = [0.0; LANES];
+    for c in 0..LANES {
+        y[c] = xin[c] * b[0] + z[0][c];
+    }
+    for c in 0..LANES {
+        z[0][c] = xin[c] * b[1] + z[1][c] - y[c] * a[1];
+        z[1][c] = xin[c] * b[2] + z[2][c] - y[c] * a[2];
+        z[2][c] = xin[c] * b[3] + z[3][c] - y[c] * a[3];
+        z[3][c] = xin[c] * b[4] - y[c] * a[4];
+    }
+    *x = y;
+}
+
+/// Lanes filtered side by side in [`Butterworth::filtfilt_in_place_with`].
+const LANES: usize = 4;
 
 /// Zero-phase low-pass of a series as the toolbox does (`Vfilt_array3`, `Mfilt_array3`):
 /// [`Butterworth::lowpass`]`(f, fc)` then [`Butterworth::filtfilt`].
@@ -256,4 +426,29 @@ pub fn derivative_into<const R: usize, const C: usize>(
     out.extend(x.windows(3).map(|w| (w[2] - w[0]) / h2));
     out.push((x[n - 1] - x[n - 2]) / dt);
     Ok(())
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn the_avx_and_portable_passes_agree_bit_for_bit() {
+        let bw = Butterworth::lowpass(100.0, 6.0).unwrap();
+        let zi = bw.unit_state();
+        let width = 8;
+        let data: Vec<f64> = (0..width * 60)
+            .map(|i| ((i * 7919) % 1000) as f64 * 1e-3 - 0.5)
+            .collect();
+        for backward in [false, true] {
+            for block in [0, 4] {
+                let mut portable = data.clone();
+                pass_block_portable(&bw.b, &bw.a, &mut portable, width, block, &zi, backward);
+                assert_ne!(portable, data);
+                let mut dispatched = data.clone();
+                bw.pass_block(&mut dispatched, width, block, &zi, backward);
+                assert_eq!(portable, dispatched, "block {block}, backward {backward}");
+            }
+        }
+    }
 }

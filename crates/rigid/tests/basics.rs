@@ -225,6 +225,89 @@ fn filtfilt_behaviour() {
     assert!(lowpass(&line[..13], 100.0, 6.0).is_ok());
 }
 
+/// `filtfilt` written out plainly: a padded copy, a forward pass, a backward pass over the
+/// reversed copy, the padding cut off.
+fn plain_filtfilt(bw: &Butterworth, x: &[Vector3<f64>]) -> Vec<Vector3<f64>> {
+    let (n, p) = (x.len(), 12);
+    let mut buf: Vec<Vector3<f64>> = (1..=p).rev().map(|k| x[0] * 2.0 - x[k]).collect();
+    buf.extend_from_slice(x);
+    buf.extend((1..=p).map(|k| x[n - 1] * 2.0 - x[n - 1 - k]));
+    let k = bw.b.iter().sum::<f64>() / bw.a.iter().sum::<f64>();
+    let mut zi = [0.0; 4];
+    let mut acc = 0.0;
+    for i in (1..5).rev() {
+        acc += bw.b[i] - k * bw.a[i];
+        zi[i - 1] = acc;
+    }
+    let pass = |buf: &mut Vec<Vector3<f64>>| {
+        let x0 = buf[0];
+        let mut z = zi.map(|c| x0 * c);
+        for xi in buf.iter_mut() {
+            let xin = *xi;
+            let y = xin * bw.b[0] + z[0];
+            z[0] = xin * bw.b[1] + z[1] - y * bw.a[1];
+            z[1] = xin * bw.b[2] + z[2] - y * bw.a[2];
+            z[2] = xin * bw.b[3] + z[3] - y * bw.a[3];
+            z[3] = xin * bw.b[4] - y * bw.a[4];
+            *xi = y;
+        }
+    };
+    pass(&mut buf);
+    buf.reverse();
+    pass(&mut buf);
+    buf.reverse();
+    buf[p..p + n].to_vec()
+}
+
+#[test]
+fn filtfilt_in_place_is_the_plain_algorithm_bit_for_bit() {
+    let bw = Butterworth::lowpass(100.0, 6.0).unwrap();
+    let series = |phase: f64, n: usize| -> Vec<Vector3<f64>> {
+        (0..n)
+            .map(|i| {
+                let t = i as f64 * 0.01 + phase;
+                Vector3::new((7.0 * t).sin(), (3.0 * t).cos() * 2.0, t * t - 0.3)
+            })
+            .collect()
+    };
+    for n in [13, 14, 25, 131, 1000] {
+        let (x0, x1, x2) = (series(0.0, n), series(0.4, n), series(1.3, n));
+        let plain = [
+            plain_filtfilt(&bw, &x0),
+            plain_filtfilt(&bw, &x1),
+            plain_filtfilt(&bw, &x2),
+        ];
+        assert_eq!(bw.filtfilt(&x0).unwrap(), plain[0], "n = {n}");
+        let (mut y0, mut y1, mut y2) = (x0.clone(), x1.clone(), x2.clone());
+        bw.filtfilt_in_place([y0.as_mut_slice(), y1.as_mut_slice(), y2.as_mut_slice()])
+            .unwrap();
+        assert_eq!([y0, y1, y2], plain, "n = {n}: three series in lock-step");
+    }
+    // errors: unequal lengths (inputs untouched), too short, NaN in the second series
+    let (mut a, mut b) = (series(0.0, 40), series(0.0, 41));
+    let before = a.clone();
+    assert!(matches!(
+        bw.filtfilt_in_place([a.as_mut_slice(), b.as_mut_slice()]),
+        Err(RigidError::InvalidParameter { name: "series", .. })
+    ));
+    assert_eq!(a, before);
+    let mut short = series(0.0, 12);
+    assert!(matches!(
+        bw.filtfilt_in_place([short.as_mut_slice()]),
+        Err(RigidError::TooShort { got: 12, .. })
+    ));
+    let (mut a, mut b) = (series(0.0, 40), series(0.0, 40));
+    b[21].y = f64::INFINITY;
+    a[30].x = f64::NAN;
+    assert_eq!(
+        bw.filtfilt_in_place([a.as_mut_slice(), b.as_mut_slice()]),
+        Err(RigidError::NonFinite {
+            what: "filter input",
+            frame: 21
+        })
+    );
+}
+
 #[test]
 fn derivative_is_exact_on_quadratics_inside() {
     let dt = 0.01;

@@ -1,0 +1,106 @@
+//! A fast two-argument arctangent for the per-frame Euler angles of the VE kinematics.
+//!
+//! `atan2` from the C library costs ~90 instructions a call; the VE kinematics needs three
+//! a segment a frame. This one reduces `t = min(|x|,|y|)/max(|x|,|y|) ∈ [0, 1]` to
+//! `r = (t − c)/(1 + t c)` about the nearest `c = k/8`, so that `atan t = atan c + atan r`
+//! with `|r| ≤ 1/16`, and sums the Taylor series of `atan r` to `r¹³/13` (the first term
+//! left out is below `(1/16)¹⁵/15 ≈ 6e-20`); the octant is restored with `π/2 − a`,
+//! `π − a` and the sign of `y`, the constants split in two parts to keep their rounding
+//! out of the result. Absolute error a few units of 1e-16 (tested against the C library).
+
+/// `atan(k/8)`, `k = 0..=8`, correctly rounded.
+const ATAN_EIGHTHS: [f64; 9] = [
+    0.0,
+    0.124_354_994_546_761_44,
+    0.244_978_663_126_864_14,
+    0.358_770_670_270_572_25,
+    0.463_647_609_000_806_1,
+    0.558_599_315_343_562_4,
+    0.643_501_108_793_284_4,
+    0.718_829_999_621_624_5,
+    std::f64::consts::FRAC_PI_4,
+];
+/// `π/2 − FRAC_PI_2`, the rounding left in `FRAC_PI_2`.
+const FRAC_PI_2_LO: f64 = 6.123_233_995_736_766e-17;
+/// `π − PI`, the rounding left in `PI`.
+const PI_LO: f64 = 1.224_646_799_147_353_2e-16;
+
+/// `atan2(y, x)` (radians, in `[−π, π]`), as [`f64::atan2`] to a few units of 1e-16;
+/// zeros, infinities and NaN are passed to [`f64::atan2`].
+#[inline]
+pub(crate) fn atan2(y: f64, x: f64) -> f64 {
+    let (ax, ay) = (x.abs(), y.abs());
+    let swap = ay > ax;
+    let (num, den) = if swap { (ax, ay) } else { (ay, ax) };
+    if !(den > 0.0 && den < f64::INFINITY) || num == 0.0 {
+        return y.atan2(x);
+    }
+    let t = num / den;
+    let k = (t * 8.0 + 0.5) as usize;
+    let c = k as f64 * 0.125;
+    let r = (t - c) / (1.0 + t * c);
+    let r2 = r * r;
+    let series = r + r
+        * r2
+        * (-1.0 / 3.0
+            + r2 * (1.0 / 5.0
+                + r2 * (-1.0 / 7.0 + r2 * (1.0 / 9.0 + r2 * (-1.0 / 11.0 + r2 * (1.0 / 13.0))))));
+    let mut a = ATAN_EIGHTHS[k.min(8)] + series;
+    if swap {
+        a = (std::f64::consts::FRAC_PI_2 - a) + FRAC_PI_2_LO;
+    }
+    if x < 0.0 {
+        a = (std::f64::consts::PI - a) + PI_LO;
+    }
+    if y < 0.0 { -a } else { a }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::atan2;
+
+    #[test]
+    fn agrees_with_the_c_library() {
+        // a deterministic sweep of directions and magnitudes, octant edges included
+        let mut worst = 0.0_f64;
+        let mut state = 0x2545_f491_4f6c_dd1d_u64;
+        let mut next = || {
+            state ^= state << 13;
+            state ^= state >> 7;
+            state ^= state << 17;
+            (state >> 11) as f64 / (1u64 << 53) as f64
+        };
+        for i in 0..200_000 {
+            let angle = (next() * 2.0 - 1.0) * std::f64::consts::PI;
+            let scale = 10f64.powf(next() * 12.0 - 6.0);
+            let (y, x) = (angle.sin() * scale, angle.cos() * scale);
+            let (y, x) = match i % 7 {
+                0 => (y, y),
+                1 => (y, -y),
+                2 => (x / 8.0 * 3.0, x),
+                _ => (y, x),
+            };
+            let e = (atan2(y, x) - y.atan2(x)).abs();
+            worst = worst.max(e);
+        }
+        assert!(worst <= 4.5e-16, "worst absolute error {worst:e}");
+        for (y, x) in [
+            (0.0, 1.0),
+            (-0.0, 1.0),
+            (0.0, -1.0),
+            (-0.0, -1.0),
+            (1.0, 0.0),
+            (-1.0, 0.0),
+            (0.0, 0.0),
+            (f64::NAN, 1.0),
+            (f64::INFINITY, 1.0),
+            (1.0, f64::NEG_INFINITY),
+        ] {
+            let (a, b) = (atan2(y, x), y.atan2(x));
+            assert!(
+                a.to_bits() == b.to_bits() || (a.is_nan() && b.is_nan()),
+                "{y}, {x}"
+            );
+        }
+    }
+}
