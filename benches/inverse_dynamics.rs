@@ -6,8 +6,8 @@
 //! * `inverse_dynamics_unfiltered`: the same without filtering;
 //! * `recursive_dynamics`: the recursive dynamics alone, from precomputed kinematics;
 //! * `zero_phase_filter`: the toolbox's filter on 100,000 frames of `Vector3`: one series
-//!   allocating its result (`filtfilt`) against eight series at once in place
-//!   (`filtfilt_in_place_with`, what the kinematics use), in component-frames per second.
+//!   allocating its result (`filtfilt`) against four series at once in place
+//!   (`filtfilt_in_place_with`, what the WQ kinematics do), in component-frames per second.
 //!
 //! Results are written into reused outputs (`*_into`), as a stream of trials would be
 //! processed. Needs `../shared/data/gait`; prints a message and measures nothing without it.
@@ -89,7 +89,7 @@ fn bench(c: &mut Criterion) {
 fn filter(c: &mut Criterion) {
     let n = 100_000;
     let bw = Butterworth::lowpass(100.0, 6.0).expect("filter design");
-    let series: Vec<Vec<nalgebra::Vector3<f64>>> = (0..8)
+    let series: Vec<Vec<nalgebra::Vector3<f64>>> = (0..4)
         .map(|s| {
             (0..n)
                 .map(|i| {
@@ -105,19 +105,16 @@ fn filter(c: &mut Criterion) {
     group.bench_function("filtfilt_1_series", |b| {
         b.iter(|| black_box(bw.filtfilt(black_box(&series[0])).expect("filter")));
     });
-    group.throughput(Throughput::Elements(8 * 3 * n as u64));
+    group.throughput(Throughput::Elements(4 * 3 * n as u64));
     let mut work = series.clone();
     let mut buffer = Vec::new();
-    group.bench_function("in_place_8_series", |b| {
+    group.bench_function("in_place_4_series", |b| {
         b.iter(|| {
-            let [s0, s1, s2, s3, s4, s5, s6, s7] = &mut work[..] else {
-                unreachable!("eight series")
+            let [s0, s1, s2, s3] = &mut work[..] else {
+                unreachable!("four series")
             };
-            bw.filtfilt_in_place_with(
-                [s0, s1, s2, s3, s4, s5, s6, s7].map(|s| s.as_mut_slice()),
-                &mut buffer,
-            )
-            .expect("filter");
+            bw.filtfilt_in_place_with([s0, s1, s2, s3].map(|s| s.as_mut_slice()), &mut buffer)
+                .expect("filter");
             black_box(&work);
         });
     });

@@ -283,6 +283,19 @@ fn filtfilt_in_place_is_the_plain_algorithm_bit_for_bit() {
             .unwrap();
         assert_eq!([y0, y1, y2], plain, "n = {n}: three series in lock-step");
     }
+    // 25 series of 3 components: 75 lanes, filtered in two groups of lanes
+    let xs: Vec<Vec<Vector3<f64>>> = (0..25).map(|k| series(0.1 * k as f64, 60)).collect();
+    let mut ys = xs.clone();
+    let views: [&mut [Vector3<f64>]; 25] = ys
+        .iter_mut()
+        .map(|y| y.as_mut_slice())
+        .collect::<Vec<_>>()
+        .try_into()
+        .expect("25 series");
+    bw.filtfilt_in_place(views).unwrap();
+    for (k, (x, y)) in xs.iter().zip(&ys).enumerate() {
+        assert_eq!(*y, plain_filtfilt(&bw, x), "series {k} of 25");
+    }
     // errors: unequal lengths (inputs untouched), too short, NaN in the second series
     let (mut a, mut b) = (series(0.0, 40), series(0.0, 41));
     let before = a.clone();
