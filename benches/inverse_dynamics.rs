@@ -9,6 +9,11 @@
 //!   allocating its result (`filtfilt`) against four series at once in place
 //!   (`filtfilt_in_place_with`, what the WQ kinematics do), in component-frames per second.
 //!
+//! The first three run on one thread (a one-thread rayon pool): the targets are per core. Two
+//! more groups run the 100,000-frame trial on every core (`*_all_threads`): from
+//! `PARALLEL_MIN_FRAMES` frames the segments' kinematics, blocks of frames of the recursion
+//! and the joints' projections run in parallel.
+//!
 //! Results are written into reused outputs (`*_into`), as a stream of trials would be
 //! processed. Needs `../shared/data/gait`; prints a message and measures nothing without it.
 
@@ -28,7 +33,22 @@ use kid3d::invdyn::{
 };
 use kid3d::rigid::signal::Butterworth;
 
-fn pipeline(c: &mut Criterion, name: &str, options: &Options, trials: &[(&str, &Trial)]) {
+/// A rayon pool of `threads` threads (`None`: one a core).
+fn pool(threads: Option<usize>) -> rayon::ThreadPool {
+    let mut builder = rayon::ThreadPoolBuilder::new();
+    if let Some(t) = threads {
+        builder = builder.num_threads(t);
+    }
+    builder.build().expect("a thread pool")
+}
+
+fn pipeline(
+    c: &mut Criterion,
+    name: &str,
+    options: &Options,
+    trials: &[(&str, &Trial)],
+    pool: &rayon::ThreadPool,
+) {
     let mut group = c.benchmark_group(name);
     for (label, trial) in trials {
         let n = trial.n_frames();
@@ -39,10 +59,38 @@ fn pipeline(c: &mut Criterion, name: &str, options: &Options, trials: &[(&str, &
         for method in Method::ALL {
             let mut out = InverseDynamics::default();
             group.bench_with_input(BenchmarkId::new(method.name(), label), trial, |b, t| {
-                b.iter(|| {
-                    inverse_dynamics_into(black_box(t), method, options, &mut out)
-                        .expect("inverse dynamics");
-                    black_box(&out);
+                pool.install(|| {
+                    b.iter(|| {
+                        inverse_dynamics_into(black_box(t), method, options, &mut out)
+                            .expect("inverse dynamics");
+                        black_box(&out);
+                    })
+                });
+            });
+        }
+    }
+    group.finish();
+}
+
+fn recursion(c: &mut Criterion, name: &str, trials: &[(&str, &Trial)], pool: &rayon::ThreadPool) {
+    let mut group = c.benchmark_group(name);
+    for (label, trial) in trials {
+        let n = trial.n_frames();
+        group.throughput(Throughput::Elements(n as u64));
+        if n > 10_000 {
+            group.sample_size(10);
+        }
+        for method in Method::ALL {
+            let mut kin = Kinematics::default();
+            segment_kinematics_into(trial, method, &Options::default(), &mut kin)
+                .expect("kinematics");
+            let mut joints = Vec::new();
+            group.bench_with_input(BenchmarkId::new(method.name(), label), trial, |b, t| {
+                pool.install(|| {
+                    b.iter(|| {
+                        dynamics_into(black_box(t), &kin, &mut joints).expect("dynamics");
+                        black_box(&joints);
+                    })
                 });
             });
         }
@@ -56,34 +104,23 @@ fn bench(c: &mut Criterion) {
     };
     let big = gait.repeat_frames(100_000);
     let trials = [("gait_131", &gait), ("tiled_100k", &big)];
-    pipeline(c, "inverse_dynamics_filtered", &Options::default(), &trials);
+    let (one, all) = (pool(Some(1)), pool(None));
+    let filtered = Options::default();
+    let unfiltered = Options::default().with_fc(None);
+    // one core: the targets
+    pipeline(c, "inverse_dynamics_filtered", &filtered, &trials, &one);
+    pipeline(c, "inverse_dynamics_unfiltered", &unfiltered, &trials, &one);
+    recursion(c, "recursive_dynamics", &trials, &one);
+    // every core (long trials run segments, blocks of frames and joints in parallel)
+    let long = [("tiled_100k", &big)];
     pipeline(
         c,
-        "inverse_dynamics_unfiltered",
-        &Options::default().with_fc(None),
-        &trials,
+        "inverse_dynamics_filtered_all_threads",
+        &filtered,
+        &long,
+        &all,
     );
-    let mut group = c.benchmark_group("recursive_dynamics");
-    for (label, trial) in trials {
-        let n = trial.n_frames();
-        group.throughput(Throughput::Elements(n as u64));
-        if n > 10_000 {
-            group.sample_size(10);
-        }
-        for method in Method::ALL {
-            let mut kin = Kinematics::default();
-            segment_kinematics_into(trial, method, &Options::default(), &mut kin)
-                .expect("kinematics");
-            let mut joints = Vec::new();
-            group.bench_with_input(BenchmarkId::new(method.name(), label), trial, |b, t| {
-                b.iter(|| {
-                    dynamics_into(black_box(t), &kin, &mut joints).expect("dynamics");
-                    black_box(&joints);
-                });
-            });
-        }
-    }
-    group.finish();
+    recursion(c, "recursive_dynamics_all_threads", &long, &all);
 }
 
 fn filter(c: &mut Criterion) {

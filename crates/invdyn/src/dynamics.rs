@@ -7,7 +7,9 @@ use nalgebra::{Cholesky, SVector, Vector3};
 
 use kid3d_natcoord::{InertialParameters, Trial};
 
-use crate::kinematics::{Kinematics, check_shape};
+use rayon::prelude::*;
+
+use crate::kinematics::{Kinematics, PARALLEL_MIN_FRAMES, check_shape};
 use crate::{InvDynError, Method, gc, hm, ve, wq};
 
 /// The wrench at one joint over frames: the action of the proximal segment on the distal
@@ -216,16 +218,49 @@ pub fn dynamics_into(
         m0,
         cop,
         g,
-        n,
     };
+    // the multipliers of the direct GC solver are appended frame by frame: sequential
+    let direct = kin.method == Method::GC && opts.gc_solver == crate::GcSolver::Direct;
+    if n < PARALLEL_MIN_FRAMES || direct {
+        return recurse_dispatch(&frames, 0, out_f, out_m, Some(lagrange));
+    }
+    // blocks of frames in parallel, the first error in frame order reported
+    const BLOCK: usize = 1024;
+    let [f1, f2, f3] = out_f;
+    let [m1, m2, m3] = out_m;
+    let blocks: Vec<_> = f1
+        .chunks_mut(BLOCK)
+        .zip(f2.chunks_mut(BLOCK))
+        .zip(f3.chunks_mut(BLOCK))
+        .zip(m1.chunks_mut(BLOCK))
+        .zip(m2.chunks_mut(BLOCK))
+        .zip(m3.chunks_mut(BLOCK))
+        .enumerate()
+        .map(|(b, (((((f1, f2), f3), m1), m2), m3))| (b * BLOCK, [f1, f2, f3], [m1, m2, m3]))
+        .collect();
+    let results: Vec<Result<(), InvDynError>> = blocks
+        .into_par_iter()
+        .map(|(start, f, m)| recurse_dispatch(&frames, start, f, m, None))
+        .collect();
+    results.into_iter().collect()
+}
+
+/// [`recurse`], compiled for AVX when the processor has it.
+fn recurse_dispatch(
+    fr: &Frames,
+    start: usize,
+    out_f: [&mut [Vector3<f64>]; 3],
+    out_m: [&mut [Vector3<f64>]; 3],
+    lagrange: Option<[&mut Vec<SVector<f64, 6>>; 3]>,
+) -> Result<(), InvDynError> {
     #[cfg(target_arch = "x86_64")]
     if std::arch::is_x86_feature_detected!("avx") {
         // SAFETY: the processor supports AVX (checked just above), the only requirement
         // of a function compiled with `target_feature(enable = "avx")`.
         #[allow(unsafe_code)]
-        return unsafe { recurse_avx(&frames, out_f, out_m, lagrange) };
+        return unsafe { recurse_avx(fr, start, out_f, out_m, lagrange) };
     }
-    recurse(&frames, out_f, out_m, lagrange)
+    recurse(fr, start, out_f, out_m, lagrange)
 }
 
 /// What the frame loop of [`dynamics_into`] reads.
@@ -237,7 +272,6 @@ struct Frames<'a> {
     m0: &'a [Vector3<f64>],
     cop: &'a [Vector3<f64>],
     g: Vector3<f64>,
-    n: usize,
 }
 
 /// [`recurse`] compiled for AVX (no fused multiply-add: the same rounding).
@@ -249,21 +283,24 @@ struct Frames<'a> {
 #[target_feature(enable = "avx")]
 unsafe fn recurse_avx(
     fr: &Frames,
+    start: usize,
     out_f: [&mut [Vector3<f64>]; 3],
     out_m: [&mut [Vector3<f64>]; 3],
-    lagrange: [&mut Vec<SVector<f64, 6>>; 3],
+    lagrange: Option<[&mut Vec<SVector<f64, 6>>; 3]>,
 ) -> Result<(), InvDynError> {
-    recurse(fr, out_f, out_m, lagrange)
+    recurse(fr, start, out_f, out_m, lagrange)
 }
 
-/// The frame loop of [`dynamics_into`]: frame by frame, up the chain (the distal wrench
-/// stays in registers), into the joint outputs sized `n`.
+/// The frame loop of [`dynamics_into`] over frames `start..start + out_f[0].len()`: frame
+/// by frame, up the chain (the distal wrench stays in registers), into the joint outputs
+/// (indexed from `start`); the GC multipliers are appended to `lagrange` when given.
 #[inline(always)]
 fn recurse(
     fr: &Frames,
+    start: usize,
     out_f: [&mut [Vector3<f64>]; 3],
     out_m: [&mut [Vector3<f64>]; 3],
-    mut lagrange: [&mut Vec<SVector<f64, 6>>; 3],
+    mut lagrange: Option<[&mut Vec<SVector<f64, 6>>; 3]>,
 ) -> Result<(), InvDynError> {
     let Frames {
         trial,
@@ -273,14 +310,15 @@ fn recurse(
         m0,
         cop,
         g,
-        n,
     } = *fr;
+    let frames = start..start + out_f[0].len();
+    let n = frames.len();
     let (seg, opts) = (&kin.segments, &kin.options);
     match kin.method {
         Method::VE | Method::WQ => {
             let ve = kin.method == Method::VE;
             let s = [&seg[1], &seg[2], &seg[3]];
-            for k in 0..n {
+            for (o, k) in frames.clone().enumerate() {
                 let (mut fd, mut md, mut pd) = (f0[k], m0[k], cop[k]);
                 for i in 0..3 {
                     let s = s[i];
@@ -311,8 +349,8 @@ fn recurse(
                             &g,
                         )
                     };
-                    out_f[i][k] = f;
-                    out_m[i][k] = m;
+                    out_f[i][o] = f;
+                    out_m[i][o] = m;
                     (fd, md, pd) = (f, m, s.rp[k]);
                 }
             }
@@ -320,26 +358,26 @@ fn recurse(
         Method::HM => {
             let js = [1, 2, 3].map(|i| hm::pseudo_inertia(p[i - 1], opts.compat));
             let s = [&seg[1], &seg[2], &seg[3]];
-            for k in 0..n {
+            for (o, k) in frames.clone().enumerate() {
                 let mut phi = hm::OriginWrench::at(&f0[k], &m0[k], &cop[k]);
                 for i in 0..3 {
                     let s = s[i];
                     phi = hm::phi_step(&phi, &js[i], &s.r[k], &s.rp[k], &s.h[k], &g);
                     let (f, m) = phi.about(&s.rp[k]);
-                    out_f[i][k] = f;
-                    out_m[i][k] = m;
+                    out_f[i][o] = f;
+                    out_m[i][o] = m;
                 }
             }
         }
         Method::GC => {
             let solver = opts.gc_solver;
             let models = [1, 2, 3].map(|i| seg[i].gc.expect("checked GC model"));
-            if solver == crate::GcSolver::Direct {
+            if let Some(lagrange) = lagrange.as_mut() {
                 for l in lagrange.iter_mut() {
                     l.reserve(n);
                 }
             }
-            for k in 0..n {
+            for (o, k) in frames.clone().enumerate() {
                 let (mut fd, mut md, mut pd) = (f0[k], m0[k], cop[k]);
                 for i in 0..3 {
                     let q = &trial.segments[i + 1].q[k];
@@ -358,9 +396,9 @@ fn recurse(
                         frame: k,
                         what,
                     })?;
-                    out_f[i][k] = f;
-                    out_m[i][k] = m;
-                    if let Some(l) = l {
+                    out_f[i][o] = f;
+                    out_m[i][o] = m;
+                    if let (Some(l), Some(lagrange)) = (l, lagrange.as_mut()) {
                         lagrange[i].push(l);
                     }
                     (fd, md, pd) = (f, m, q.rp);

@@ -37,7 +37,7 @@ use kid3d_natcoord::{InertialParameters, NaturalCoordinates};
 use kid3d_rigid::Compat;
 use kid3d_rigid::vector::skew;
 
-use crate::kinematics::{Ctx, Scratch, SegmentKinematics, axial, grad};
+use crate::kinematics::{Ctx, SegmentKinematics, SegmentScratch, axial, grad};
 use crate::{GcSolver, InvDynError};
 
 /// 12-vector of natural coordinates (or their derivatives).
@@ -269,21 +269,27 @@ pub(crate) fn kinematics(
     p: &InertialParameters,
     ctx: &Ctx,
     segment: usize,
-    scratch: &mut Scratch,
+    scratch: &mut SegmentScratch,
 ) -> Result<(), InvDynError> {
     let n = q.len();
     let h = ctx.inv_dt;
     let model = SegmentModel::new(q, p, ctx.compat, segment)?;
     let [dq, qdd] = &mut scratch.v12;
+    let work = &mut scratch.filter;
     let aq = |j: usize| to12(&q[j]);
     dq.clear();
     dq.extend((0..n).map(|i| grad(n, i, h, aq)));
-    ctx.smooth([dq.as_mut_slice()], segment, "first derivative of Q")?;
+    ctx.smooth([dq.as_mut_slice()], work, segment, "first derivative of Q")?;
     let dq = &*dq;
     let adq = |j: usize| dq[j];
     qdd.clear();
     qdd.extend((0..n).map(|i| grad(n, i, h, adq)));
-    ctx.smooth([qdd.as_mut_slice()], segment, "second derivative of Q")?;
+    ctx.smooth(
+        [qdd.as_mut_slice()],
+        work,
+        segment,
+        "second derivative of Q",
+    )?;
     k.alpha.reserve(n);
     for (frame, (qi, x)) in q.iter().zip(qdd.iter()).enumerate() {
         let r = Matrix3::from_columns(&[qi.u, qi.v(), qi.w]) * model.buv_inv;

@@ -24,7 +24,7 @@ use kid3d_rigid::Compat;
 use kid3d_rigid::vector::skew;
 
 use crate::InvDynError;
-use crate::kinematics::{Ctx, SegmentKinematics, axial, grad, grad2};
+use crate::kinematics::{Ctx, SegmentKinematics, SegmentScratch, axial, grad, grad2};
 
 /// Pseudo-inertia matrix about `rP` in SCS:
 ///
@@ -87,6 +87,7 @@ pub(crate) fn kinematics(
     com: Option<&Vector3<f64>>,
     ctx: &Ctx,
     segment: usize,
+    scratch: &mut SegmentScratch,
 ) -> Result<(), InvDynError> {
     let n = k.r.len();
     let h = ctx.inv_dt;
@@ -97,6 +98,7 @@ pub(crate) fn kinematics(
     hr.extend((0..n).map(|i| times_tinv(&grad2(n, i, h, ar), &grad2(n, i, h, ap), &r[i], &rp[i])));
     ctx.smooth(
         [wr, hr],
+        &mut scratch.filter,
         segment,
         "homogeneous velocity and acceleration matrices",
     )?;

@@ -17,6 +17,8 @@ use std::ops::{Mul, Sub};
 
 use nalgebra::{Matrix3, Matrix3x4, SMatrix, Vector3};
 
+use rayon::prelude::*;
+
 use kid3d_natcoord::basis::{FrameKind, check, q2tuv};
 use kid3d_natcoord::{NatCoordError, NaturalCoordinates, Trial};
 use kid3d_rigid::quaternion::Quat;
@@ -82,15 +84,26 @@ impl SegmentKinematics {
     }
 }
 
-/// Reusable work buffers; their contents are not part of any result (two scratches always
-/// compare equal).
+/// Reusable work buffers of one segment's kinematics.
 #[derive(Clone, Debug, Default)]
-pub(crate) struct Scratch {
+pub(crate) struct SegmentScratch {
     pub v3: [Vec<Vector3<f64>>; 1],
     pub v12: [Vec<gc::Vector12>; 2],
     pub filter: Vec<f64>,
     pub quat: Vec<Quat>,
 }
+
+/// Reusable work buffers, one set a segment (segments run in parallel on long trials);
+/// their contents are not part of any result (two scratches always compare equal).
+#[derive(Clone, Debug, Default)]
+pub(crate) struct Scratch {
+    pub segments: [SegmentScratch; 5],
+}
+
+/// From this many frames on, the segments' kinematics run in parallel (rayon), and so do
+/// the recursive dynamics (in blocks of frames) and the JCS projections (per joint); below
+/// it the work is too short to pay for the threads.
+pub const PARALLEL_MIN_FRAMES: usize = 2048;
 
 impl PartialEq for Scratch {
     fn eq(&self, _: &Self) -> bool {
@@ -138,28 +151,26 @@ pub(crate) struct Ctx {
     pub inv_dt: f64,
     pub filter: Option<Butterworth>,
     pub compat: Compat,
-    /// The filter's work buffer, reused across calls through [`Scratch`].
-    pub work: std::cell::RefCell<Vec<f64>>,
 }
 
 impl Ctx {
-    pub fn new(options: &Options, work: Vec<f64>) -> Result<Self, InvDynError> {
+    pub fn new(options: &Options) -> Result<Self, InvDynError> {
         Ok(Self {
             inv_dt: 1.0 / options.dt(),
             filter: options.filter()?,
             compat: options.compat,
-            work: std::cell::RefCell::new(work),
         })
     }
 
-    /// Low-pass filters the series in place, together (unchanged without a cut-off); `what`
-    /// names them in an error.
+    /// Low-pass filters the series in place, together (unchanged without a cut-off), with
+    /// the work buffer `work`; `what` names them in an error.
     ///
     /// # Errors
     /// [`InvDynError::NonFiniteResult`] when a series holds NaN or infinity.
     pub fn smooth<const R: usize, const C: usize, const N: usize>(
         &self,
         series: [&mut [SMatrix<f64, R, C>]; N],
+        work: &mut Vec<f64>,
         segment: usize,
         what: &'static str,
     ) -> Result<(), InvDynError> {
@@ -179,7 +190,7 @@ impl Ctx {
                 }
             }
             Some(bw) => bw
-                .filtfilt_in_place_with(series, &mut self.work.borrow_mut())
+                .filtfilt_in_place_with(series, work)
                 .map_err(|e| match e {
                     RigidError::NonFinite { frame, .. } => non_finite(frame),
                     _ => non_finite(0),
@@ -378,8 +389,8 @@ pub fn segment_kinematics_into(
     options: &Options,
     out: &mut Kinematics,
 ) -> Result<(), InvDynError> {
-    let ctx = Ctx::new(options, std::mem::take(&mut out.scratch.filter))?;
-    check_shape(trial, options)?;
+    let ctx = Ctx::new(options)?;
+    let n = check_shape(trial, options)?;
     out.method = method;
     out.options = *options;
     out.segments.resize_with(5, SegmentKinematics::default);
@@ -398,44 +409,67 @@ pub fn segment_kinematics_into(
         }
         plate.rp.push(q.rp);
     }
-    let last_kinematic = if method == Method::GC { 3 } else { 4 };
-    for i in 1..=4 {
-        let seg = &trial.segments[i];
-        let k = &mut out.segments[i];
-        tuv_frames(&seg.q, i, &mut k.r, &mut k.rp)?;
-        let com = match &seg.inertial {
-            Some(p) => {
-                if !p.com.iter().all(|x| x.is_finite()) {
-                    return Err(InvDynError::InvalidInertia {
-                        segment: i,
-                        field: "centre of mass",
-                        reason: "non-finite",
-                    });
-                }
-                Some(p.com)
+    let jobs = out
+        .segments
+        .iter_mut()
+        .zip(out.scratch.segments.iter_mut())
+        .enumerate()
+        .skip(1);
+    // every segment computed, the first error in segment order reported: the same error as
+    // a sequential run stopping at it
+    let results: Vec<Result<(), InvDynError>> = if n >= PARALLEL_MIN_FRAMES {
+        jobs.collect::<Vec<_>>()
+            .into_par_iter()
+            .map(|(i, (k, sc))| segment_job(trial, method, &ctx, i, k, sc))
+            .collect()
+    } else {
+        jobs.map(|(i, (k, sc))| segment_job(trial, method, &ctx, i, k, sc))
+            .collect()
+    };
+    results.into_iter().collect()
+}
+
+/// The kinematics of body segment `i` into `k` (see [`segment_kinematics`]).
+fn segment_job(
+    trial: &Trial,
+    method: Method,
+    ctx: &Ctx,
+    i: usize,
+    k: &mut SegmentKinematics,
+    scratch: &mut SegmentScratch,
+) -> Result<(), InvDynError> {
+    let seg = &trial.segments[i];
+    tuv_frames(&seg.q, i, &mut k.r, &mut k.rp)?;
+    let com = match &seg.inertial {
+        Some(p) => {
+            if !p.com.iter().all(|x| x.is_finite()) {
+                return Err(InvDynError::InvalidInertia {
+                    segment: i,
+                    field: "centre of mass",
+                    reason: "non-finite",
+                });
             }
-            None => None,
-        };
-        if i > last_kinematic {
-            continue;
+            Some(p.com)
         }
-        let scratch = &mut out.scratch;
-        match method {
-            Method::VE => ve::kinematics(k, com.as_ref(), &ctx, i, scratch)?,
-            Method::HM => hm::kinematics(k, com.as_ref(), &ctx, i)?,
-            Method::WQ => wq::kinematics(k, com.as_ref(), &ctx, i, scratch)?,
-            Method::GC => {
-                let p = seg
-                    .inertial
-                    .as_ref()
-                    .ok_or(InvDynError::MissingInertia { segment: i })?;
-                crate::dynamics::check_inertial(p, i)?;
-                gc::kinematics(k, &seg.q, p, &ctx, i, scratch)?
-            }
+        None => None,
+    };
+    let last_kinematic = if method == Method::GC { 3 } else { 4 };
+    if i > last_kinematic {
+        return Ok(());
+    }
+    match method {
+        Method::VE => ve::kinematics(k, com.as_ref(), ctx, i, scratch),
+        Method::HM => hm::kinematics(k, com.as_ref(), ctx, i, scratch),
+        Method::WQ => wq::kinematics(k, com.as_ref(), ctx, i, scratch),
+        Method::GC => {
+            let p = seg
+                .inertial
+                .as_ref()
+                .ok_or(InvDynError::MissingInertia { segment: i })?;
+            crate::dynamics::check_inertial(p, i)?;
+            gc::kinematics(k, &seg.q, p, ctx, i, scratch)
         }
     }
-    out.scratch.filter = ctx.work.into_inner();
-    Ok(())
 }
 
 /// Vector of the antisymmetric part of `m`'s upper-left 3×3 block:

@@ -1,12 +1,15 @@
 //! The entry point: kinematics, recursive dynamics and JCS components in one call.
 
 use nalgebra::Vector3;
+use rayon::prelude::*;
 
 use kid3d_natcoord::Trial;
 
 use crate::dynamics::{JointWrench, dynamics_into};
 use crate::jcs::{Expression, express, project_pair_into};
-use crate::kinematics::{Kinematics, Scratch, SegmentKinematics, segment_kinematics_into};
+use crate::kinematics::{
+    Kinematics, PARALLEL_MIN_FRAMES, Scratch, SegmentKinematics, segment_kinematics_into,
+};
 use crate::{InvDynError, Method, Options};
 
 /// A joint's force and moment series (as components of some basis).
@@ -84,6 +87,11 @@ impl InverseDynamics {
 /// With the default options the results are correct (`REFERENCE.md`'s `*fix` variants);
 /// with `options.compat = Compat::Toolbox2016` they are the toolbox's, defects included.
 ///
+/// Trials of [`crate::kinematics::PARALLEL_MIN_FRAMES`] frames or more run in parallel on
+/// rayon's current pool (the segments' kinematics, blocks of frames of the recursion, the
+/// joints' projections); the results are bitwise those of one thread (run inside
+/// `rayon::ThreadPool::install` to choose the threads).
+///
 /// # Errors
 /// As [`crate::segment_kinematics`], [`crate::dynamics()`] and [`crate::jcs::express`]:
 /// every error names the segment, frame or option at fault.
@@ -139,7 +147,7 @@ fn run(
 ) -> Result<(), InvDynError> {
     segment_kinematics_into(trial, method, options, kin)?;
     dynamics_into(trial, kin, joints)?;
-    for (j, w) in joints.iter_mut().enumerate().skip(1) {
+    let project = |(j, w): (usize, &mut JointWrench)| {
         let JointWrench {
             force,
             moment,
@@ -153,7 +161,18 @@ fn run(
             &trial.segments[j + 1].q,
             &kin.segments[j].r,
             [force_jcs, moment_jcs],
-        )?;
-    }
-    Ok(())
+        )
+    };
+    // joints in parallel on long trials, the first error in joint order reported
+    let results: Vec<Result<(), InvDynError>> = if kin.n_frames() >= PARALLEL_MIN_FRAMES {
+        joints
+            .par_iter_mut()
+            .enumerate()
+            .skip(1)
+            .map(project)
+            .collect()
+    } else {
+        joints.iter_mut().enumerate().skip(1).map(project).collect()
+    };
+    results.into_iter().collect()
 }

@@ -30,7 +30,7 @@ use kid3d_natcoord::InertialParameters;
 use kid3d_rigid::Compat;
 
 use crate::InvDynError;
-use crate::kinematics::{Ctx, Scratch, SegmentKinematics, grad, grad2};
+use crate::kinematics::{Ctx, SegmentKinematics, SegmentScratch, grad, grad2};
 use crate::trig::atan2;
 
 /// Unwraps an angle series in place as MATLAB's `unwrap`: wherever consecutive values
@@ -203,7 +203,7 @@ pub(crate) fn kinematics(
     com: Option<&Vector3<f64>>,
     ctx: &Ctx,
     segment: usize,
-    scratch: &mut Scratch,
+    scratch: &mut SegmentScratch,
 ) -> Result<(), InvDynError> {
     let n = k.r.len();
     let h = ctx.inv_dt;
@@ -238,6 +238,7 @@ pub(crate) fn kinematics(
     }
     ctx.smooth(
         [&mut k.omega, &mut k.alpha],
+        &mut scratch.filter,
         segment,
         "angular velocity and acceleration",
     )?;
@@ -254,6 +255,7 @@ pub(crate) fn kinematics(
         }
         ctx.smooth(
             [&mut k.v, &mut k.a],
+            &mut scratch.filter,
             segment,
             "centre of mass velocity and acceleration",
         )?;

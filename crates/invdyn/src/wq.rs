@@ -26,7 +26,7 @@ use kid3d_natcoord::InertialParameters;
 use kid3d_rigid::quaternion::{Quat, q2r, qinv, qprod, r2q_series_into};
 
 use crate::InvDynError;
-use crate::kinematics::{Ctx, Scratch, SegmentKinematics, grad, grad2};
+use crate::kinematics::{Ctx, SegmentKinematics, SegmentScratch, grad, grad2};
 
 #[inline]
 fn vec3(q: &Quat) -> Vector3<f64> {
@@ -40,7 +40,7 @@ pub(crate) fn kinematics(
     com: Option<&Vector3<f64>>,
     ctx: &Ctx,
     segment: usize,
-    scratch: &mut Scratch,
+    scratch: &mut SegmentScratch,
 ) -> Result<(), InvDynError> {
     let n = k.r.len();
     let h = ctx.inv_dt;
@@ -78,11 +78,17 @@ pub(crate) fn kinematics(
     if qc.is_some() {
         ctx.smooth(
             [rw, ra, rv, rc],
+            &mut scratch.filter,
             segment,
             "angular and centre of mass velocity and acceleration",
         )?;
     } else {
-        ctx.smooth([rw, ra], segment, "angular velocity and acceleration")?;
+        ctx.smooth(
+            [rw, ra],
+            &mut scratch.filter,
+            segment,
+            "angular velocity and acceleration",
+        )?;
     }
     Ok(())
 }
