@@ -318,18 +318,29 @@ fn recurse(
         Method::VE | Method::WQ => {
             let ve = kin.method == Method::VE;
             let s = [&seg[1], &seg[2], &seg[3]];
-            for (o, k) in frames.clone().enumerate() {
-                let (mut fd, mut md, mut pd) = (f0[k], m0[k], cop[k]);
-                for i in 0..3 {
-                    let s = s[i];
+            // segment by segment over the frames, the distal wrench read back from the
+            // previous segment's output: about ten memory streams at a time instead of
+            // thirty, which the hardware prefetchers follow
+            let (mut out_f, mut out_m) = (out_f, out_m);
+            for i in 0..3 {
+                let (done_f, todo_f) = out_f.split_at_mut(i);
+                let (done_m, todo_m) = out_m.split_at_mut(i);
+                let (of, om) = (&mut *todo_f[0], &mut *todo_m[0]);
+                let si = s[i];
+                for (o, k) in frames.clone().enumerate() {
+                    let (fd, md, pd) = if i == 0 {
+                        (f0[k], m0[k], cop[k])
+                    } else {
+                        (done_f[i - 1][o], done_m[i - 1][o], s[i - 1].rp[k])
+                    };
                     let (f, m) = if ve {
                         ve::newton_euler(
                             p[i],
-                            &s.r[k],
-                            &s.rp[k],
-                            &s.omega[k],
-                            &s.alpha[k],
-                            &s.a[k],
+                            &si.r[k],
+                            &si.rp[k],
+                            &si.omega[k],
+                            &si.alpha[k],
+                            &si.a[k],
                             &fd,
                             &md,
                             &pd,
@@ -338,34 +349,41 @@ fn recurse(
                     } else {
                         wq::wrench_step(
                             p[i],
-                            &wq::rotation(&s.q[k]),
-                            &s.rp[k],
-                            &s.omega[k],
-                            &s.alpha[k],
-                            &s.a[k],
+                            &wq::rotation(&si.q[k]),
+                            &si.rp[k],
+                            &si.omega[k],
+                            &si.alpha[k],
+                            &si.a[k],
                             &fd,
                             &md,
                             &pd,
                             &g,
                         )
                     };
-                    out_f[i][o] = f;
-                    out_m[i][o] = m;
-                    (fd, md, pd) = (f, m, s.rp[k]);
+                    of[o] = f;
+                    om[o] = m;
                 }
             }
         }
         Method::HM => {
             let js = [1, 2, 3].map(|i| hm::pseudo_inertia(p[i - 1], opts.compat));
             let s = [&seg[1], &seg[2], &seg[3]];
-            for (o, k) in frames.clone().enumerate() {
-                let mut phi = hm::OriginWrench::at(&f0[k], &m0[k], &cop[k]);
-                for i in 0..3 {
-                    let s = s[i];
-                    phi = hm::phi_step(&phi, &js[i], &s.r[k], &s.rp[k], &s.h[k], &g);
-                    let (f, m) = phi.about(&s.rp[k]);
-                    out_f[i][o] = f;
-                    out_m[i][o] = m;
+            // segment by segment over the frames (see VE/WQ); the distal wrench matrix is
+            // formed again from the previous segment's force and moment at its rP
+            let (mut out_f, mut out_m) = (out_f, out_m);
+            for i in 0..3 {
+                let (done_f, todo_f) = out_f.split_at_mut(i);
+                let (done_m, todo_m) = out_m.split_at_mut(i);
+                let (of, om) = (&mut *todo_f[0], &mut *todo_m[0]);
+                let si = s[i];
+                for (o, k) in frames.clone().enumerate() {
+                    let phi = if i == 0 {
+                        hm::OriginWrench::at(&f0[k], &m0[k], &cop[k])
+                    } else {
+                        hm::OriginWrench::at(&done_f[i - 1][o], &done_m[i - 1][o], &s[i - 1].rp[k])
+                    };
+                    let phi = hm::phi_step(&phi, &js[i], &si.r[k], &si.rp[k], &si.h[k], &g);
+                    (of[o], om[o]) = phi.about(&si.rp[k]);
                 }
             }
         }
@@ -377,31 +395,36 @@ fn recurse(
                     l.reserve(n);
                 }
             }
-            for (o, k) in frames.clone().enumerate() {
-                let (mut fd, mut md, mut pd) = (f0[k], m0[k], cop[k]);
-                for i in 0..3 {
-                    let q = &trial.segments[i + 1].q[k];
-                    let (f, m, l) = gc::wrench_step(
-                        &models[i],
-                        q,
-                        &seg[i + 1].qdd[k],
-                        &fd,
-                        &md,
-                        &pd,
-                        &g,
-                        solver,
-                    )
-                    .map_err(|what| InvDynError::Singular {
-                        segment: i + 1,
-                        frame: k,
-                        what,
-                    })?;
-                    out_f[i][o] = f;
-                    out_m[i][o] = m;
+            // segment by segment over the frames (see VE/WQ): a singular system is reported
+            // at the lowest segment that has one, at its first such frame
+            let (mut out_f, mut out_m) = (out_f, out_m);
+            for i in 0..3 {
+                let (done_f, todo_f) = out_f.split_at_mut(i);
+                let (done_m, todo_m) = out_m.split_at_mut(i);
+                let (of, om) = (&mut *todo_f[0], &mut *todo_m[0]);
+                let (q, qdd) = (&trial.segments[i + 1].q, &seg[i + 1].qdd);
+                for (o, k) in frames.clone().enumerate() {
+                    let (fd, md, pd) = if i == 0 {
+                        (f0[k], m0[k], cop[k])
+                    } else {
+                        (
+                            done_f[i - 1][o],
+                            done_m[i - 1][o],
+                            trial.segments[i].q[k].rp,
+                        )
+                    };
+                    let (f, m, l) =
+                        gc::wrench_step(&models[i], &q[k], &qdd[k], &fd, &md, &pd, &g, solver)
+                            .map_err(|what| InvDynError::Singular {
+                                segment: i + 1,
+                                frame: k,
+                                what,
+                            })?;
+                    of[o] = f;
+                    om[o] = m;
                     if let (Some(l), Some(lagrange)) = (l, lagrange.as_mut()) {
                         lagrange[i].push(l);
                     }
-                    (fd, md, pd) = (f, m, q.rp);
                 }
             }
         }

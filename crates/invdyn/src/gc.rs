@@ -329,7 +329,7 @@ pub type StepResult = (Vector3<f64>, Vector3<f64>, Option<SVector<f64, 6>>);
 /// # Errors
 /// The name of the singular system (`B*` or the 12×12 matrix) as `Err` (direct solver).
 #[allow(clippy::too_many_arguments)]
-#[inline]
+#[inline(always)]
 pub fn wrench_step(
     model: &SegmentModel,
     q: &NaturalCoordinates,
