@@ -156,7 +156,7 @@ fn check_kinematics(kin: &Kinematics, n: usize) -> Result<(), InvDynError> {
 /// trial; [`InvDynError::NonFiniteWrench`] for NaN in the ground wrench;
 /// [`InvDynError::MissingInertia`], [`InvDynError::InvalidMass`],
 /// [`InvDynError::InvalidInertia`] for segments 1..=3; [`InvDynError::Singular`] (GC, direct
-/// solver).
+/// solver: the lowest segment with a singular system, at its first such frame).
 pub fn dynamics(trial: &Trial, kin: &Kinematics) -> Result<Vec<JointWrench>, InvDynError> {
     let mut out = Vec::new();
     dynamics_into(trial, kin, &mut out)?;
