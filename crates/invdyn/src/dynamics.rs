@@ -298,8 +298,8 @@ unsafe fn recurse_avx(
 fn recurse(
     fr: &Frames,
     start: usize,
-    out_f: [&mut [Vector3<f64>]; 3],
-    out_m: [&mut [Vector3<f64>]; 3],
+    mut out_f: [&mut [Vector3<f64>]; 3],
+    mut out_m: [&mut [Vector3<f64>]; 3],
     mut lagrange: Option<[&mut Vec<SVector<f64, 6>>; 3]>,
 ) -> Result<(), InvDynError> {
     let Frames {
@@ -314,25 +314,19 @@ fn recurse(
     let frames = start..start + out_f[0].len();
     let n = frames.len();
     let (seg, opts) = (&kin.segments, &kin.options);
+    let ground = (&f0[frames.clone()], &m0[frames.clone()], cop);
+    let s = [&seg[1], &seg[2], &seg[3]];
     match kin.method {
         Method::VE | Method::WQ => {
             let ve = kin.method == Method::VE;
-            let s = [&seg[1], &seg[2], &seg[3]];
             // segment by segment over the frames, the distal wrench read back from the
             // previous segment's output: about ten memory streams at a time instead of
             // thirty, which the hardware prefetchers follow
-            let (mut out_f, mut out_m) = (out_f, out_m);
             for i in 0..3 {
-                let (done_f, todo_f) = out_f.split_at_mut(i);
-                let (done_m, todo_m) = out_m.split_at_mut(i);
-                let (of, om) = (&mut *todo_f[0], &mut *todo_m[0]);
+                let (fd, md, pd, of, om) = stage(i, &mut out_f, &mut out_m, ground, seg);
                 let si = s[i];
                 for (o, k) in frames.clone().enumerate() {
-                    let (fd, md, pd) = if i == 0 {
-                        (f0[k], m0[k], cop[k])
-                    } else {
-                        (done_f[i - 1][o], done_m[i - 1][o], s[i - 1].rp[k])
-                    };
+                    let (fd, md, pd) = (fd[o], md[o], pd[k]);
                     let (f, m) = if ve {
                         ve::newton_euler(
                             p[i],
@@ -367,21 +361,13 @@ fn recurse(
         }
         Method::HM => {
             let js = [1, 2, 3].map(|i| hm::pseudo_inertia(p[i - 1], opts.compat));
-            let s = [&seg[1], &seg[2], &seg[3]];
             // segment by segment over the frames (see VE/WQ); the distal wrench matrix is
             // formed again from the previous segment's force and moment at its rP
-            let (mut out_f, mut out_m) = (out_f, out_m);
             for i in 0..3 {
-                let (done_f, todo_f) = out_f.split_at_mut(i);
-                let (done_m, todo_m) = out_m.split_at_mut(i);
-                let (of, om) = (&mut *todo_f[0], &mut *todo_m[0]);
+                let (fd, md, pd, of, om) = stage(i, &mut out_f, &mut out_m, ground, seg);
                 let si = s[i];
                 for (o, k) in frames.clone().enumerate() {
-                    let phi = if i == 0 {
-                        hm::OriginWrench::at(&f0[k], &m0[k], &cop[k])
-                    } else {
-                        hm::OriginWrench::at(&done_f[i - 1][o], &done_m[i - 1][o], &s[i - 1].rp[k])
-                    };
+                    let phi = hm::OriginWrench::at(&fd[o], &md[o], &pd[k]);
                     let phi = hm::phi_step(&phi, &js[i], &si.r[k], &si.rp[k], &si.h[k], &g);
                     (of[o], om[o]) = phi.about(&si.rp[k]);
                 }
@@ -397,22 +383,11 @@ fn recurse(
             }
             // segment by segment over the frames (see VE/WQ): a singular system is reported
             // at the lowest segment that has one, at its first such frame
-            let (mut out_f, mut out_m) = (out_f, out_m);
             for i in 0..3 {
-                let (done_f, todo_f) = out_f.split_at_mut(i);
-                let (done_m, todo_m) = out_m.split_at_mut(i);
-                let (of, om) = (&mut *todo_f[0], &mut *todo_m[0]);
+                let (fd, md, pd, of, om) = stage(i, &mut out_f, &mut out_m, ground, seg);
                 let (q, qdd) = (&trial.segments[i + 1].q, &seg[i + 1].qdd);
                 for (o, k) in frames.clone().enumerate() {
-                    let (fd, md, pd) = if i == 0 {
-                        (f0[k], m0[k], cop[k])
-                    } else {
-                        (
-                            done_f[i - 1][o],
-                            done_m[i - 1][o],
-                            trial.segments[i].q[k].rp,
-                        )
-                    };
+                    let (fd, md, pd) = (fd[o], md[o], pd[k]);
                     let (f, m, l) =
                         gc::wrench_step(&models[i], &q[k], &qdd[k], &fd, &md, &pd, &g, solver)
                             .map_err(|what| InvDynError::Singular {
@@ -431,3 +406,37 @@ fn recurse(
     }
     Ok(())
 }
+
+/// Segment `i`'s stage of [`recurse`] (body segment `i + 1`): the distal wrench — force and
+/// moment indexed like the outputs (the ground wrench for `i = 0`, else segment `i − 1`'s
+/// outputs), its point indexed by frame (the centre of pressure, else the distal segment's
+/// `rP`) — and the segment's own force and moment outputs.
+#[inline(always)]
+fn stage<'a>(
+    i: usize,
+    out_f: &'a mut [&mut [Vector3<f64>]; 3],
+    out_m: &'a mut [&mut [Vector3<f64>]; 3],
+    ground: (Series<'a>, Series<'a>, Series<'a>),
+    seg: &'a [crate::SegmentKinematics],
+) -> Stage<'a> {
+    let (done_f, todo_f) = out_f.split_at_mut(i);
+    let (done_m, todo_m) = out_m.split_at_mut(i);
+    let (fd, md, pd): (Series, Series, Series) = if i == 0 {
+        ground
+    } else {
+        (&*done_f[i - 1], &*done_m[i - 1], &seg[i].rp)
+    };
+    (fd, md, pd, &mut *todo_f[0], &mut *todo_m[0])
+}
+
+/// A vector series.
+type Series<'a> = &'a [Vector3<f64>];
+
+/// What [`stage`] gives: distal force, moment, point; the segment's force and moment.
+type Stage<'a> = (
+    Series<'a>,
+    Series<'a>,
+    Series<'a>,
+    &'a mut [Vector3<f64>],
+    &'a mut [Vector3<f64>],
+);
