@@ -273,20 +273,19 @@ fn demo_runs_and_writes_csv_and_png() {
     std::fs::remove_dir_all(&out).unwrap();
 }
 
-#[test]
-fn run_without_optimisation_reproduces_the_toolbox() {
-    let Some(shared) = shared() else { return };
-    let gait = Path::new(concat!(env!("CARGO_MANIFEST_DIR"), "/../shared/data/gait"));
-    let out = temp_dir("run-none");
-    let seg = gait.join("Segment.mat");
-    let joint = gait.join("Joint.mat");
+/// `kid3d run` on the toolbox's gait trial with `model`, GC, toolbox compatibility, into a
+/// fresh folder: (folder, standard output).
+fn run_gait(shared: &Path, model: &str) -> (PathBuf, String) {
+    let gait = shared.join("data/gait");
+    let out = temp_dir(&format!("run-{model}"));
+    let (seg, joint) = (gait.join("Segment.mat"), gait.join("Joint.mat"));
     let args = [
         "run",
         "-q",
         seg.to_str().unwrap(),
         joint.to_str().unwrap(),
         "--model",
-        "none",
+        model,
         "--method",
         "GC",
         "--compat",
@@ -295,6 +294,13 @@ fn run_without_optimisation_reproduces_the_toolbox() {
         out.to_str().unwrap(),
     ];
     let stdout = ok(&args);
+    (out, stdout)
+}
+
+#[test]
+fn run_without_optimisation_reproduces_the_toolbox() {
+    let Some(shared) = shared() else { return };
+    let (out, stdout) = run_gait(&shared, "none");
     assert!(stdout.contains("131 frames"), "{stdout}");
     let reference = shared.join("reference");
     let mut refs = read_arrays(reference.join("gait_JK.mat")).unwrap();
@@ -315,25 +321,7 @@ fn run_without_optimisation_reproduces_the_toolbox() {
 #[test]
 fn run_sss_reproduces_the_toolbox() {
     let Some(shared) = shared() else { return };
-    let gait = Path::new(concat!(env!("CARGO_MANIFEST_DIR"), "/../shared/data/gait"));
-    let out = temp_dir("run-sss");
-    let seg = gait.join("Segment.mat");
-    let joint = gait.join("Joint.mat");
-    let args = [
-        "run",
-        "-q",
-        seg.to_str().unwrap(),
-        joint.to_str().unwrap(),
-        "--model",
-        "SSS",
-        "--method",
-        "GC",
-        "--compat",
-        "toolbox",
-        "--out",
-        out.to_str().unwrap(),
-    ];
-    ok(&args);
+    let (out, _) = run_gait(&shared, "SSS");
     let refs = read_arrays(shared.join("reference/gait_MBO_SSS.mat")).unwrap();
     check_against(
         &out.join("kinematics_SSS.csv"),

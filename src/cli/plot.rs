@@ -675,20 +675,14 @@ impl Figure {
         let height = LABEL_SIZE * font::ROWS as f64 + 2.0 * pad;
         let x0 = ((self.width as f64 - total) / 2.0).round();
         let y0 = top.round();
-        canvas.fill_rect(
+        let (l, t, r, b) = (
             x0 as i64,
             y0 as i64,
             (x0 + total) as i64,
             (y0 + height) as i64,
-            Rgb(250, 250, 250),
         );
-        canvas.stroke_rect(
-            x0 as i64,
-            y0 as i64,
-            (x0 + total) as i64,
-            (y0 + height) as i64,
-            Rgb(150, 150, 150),
-        );
+        canvas.fill_rect(l, t, r, b, Rgb(250, 250, 250));
+        canvas.stroke_rect(l, t, r, b, Rgb(150, 150, 150));
         let mid = y0 + pad + LABEL_SIZE * font::CAP as f64 / 2.0;
         let mut x = x0 + pad;
         for ((label, style), w) in entries.iter().zip(&widths) {

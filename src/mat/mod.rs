@@ -255,6 +255,14 @@ impl MatArray {
         Self::from_series(m)
     }
 
+    /// A `3 x m x n` array from a segment's `m` markers over `n` frames (the toolbox's
+    /// `rM`; frame-major positions, so the data is already in MATLAB's column order).
+    pub fn from_markers(m: &crate::Markers) -> Self {
+        let n = m.positions.len().checked_div(m.n_markers).unwrap_or(0);
+        let data = m.positions.iter().flat_map(|p| p.iter().copied()).collect();
+        Self::new(vec![3, m.n_markers, n], data)
+    }
+
     /// A `12 x 1 x n` array from natural coordinates (`[u; rP; rD; w]` per frame).
     pub fn from_coordinates(q: &[NaturalCoordinates]) -> Self {
         Self::new(

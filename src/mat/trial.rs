@@ -283,7 +283,6 @@ pub fn save_trial(
 ) -> Result<(), MatError> {
     let (segment_path, joint_path) = (segment_path.as_ref(), joint_path.as_ref());
     check_frames(trial, segment_path, joint_path)?;
-    let n = trial.n_frames();
     let empty = || MatValue::Array(MatArray::new(vec![0, 0], Vec::new()));
     let elements = trial
         .segments
@@ -300,13 +299,7 @@ pub fn save_trial(
             let rm = if s.markers.n_markers == 0 {
                 empty()
             } else {
-                let data = s
-                    .markers
-                    .positions
-                    .iter()
-                    .flat_map(|p| p.iter().copied())
-                    .collect();
-                MatValue::Array(MatArray::new(vec![3, s.markers.n_markers, n], data))
+                MatValue::Array(MatArray::from_markers(&s.markers))
             };
             vec![
                 MatValue::Array(MatArray::from_coordinates(&s.q)),

@@ -417,16 +417,7 @@ impl SyntheticTrial {
             if i == 0 {
                 continue;
             }
-            let data = s
-                .markers
-                .positions
-                .iter()
-                .flat_map(|p| p.iter().copied())
-                .collect();
-            out.push((
-                name("rM"),
-                MatArray::new(vec![3, s.markers.n_markers, n], data),
-            ));
+            out.push((name("rM"), MatArray::from_markers(&s.markers)));
             out.push((name("Omega"), MatArray::from_vectors3(&s.omega)));
             out.push((name("Alpha"), MatArray::from_vectors3(&s.alpha)));
             out.push((name("V"), MatArray::from_vectors3(&s.v_com)));

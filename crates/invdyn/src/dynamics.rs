@@ -327,33 +327,20 @@ fn recurse(
                 let si = s[i];
                 for (o, k) in frames.clone().enumerate() {
                     let (fd, md, pd) = (fd[o], md[o], pd[k]);
-                    let (f, m) = if ve {
-                        ve::newton_euler(
-                            p[i],
-                            &si.r[k],
-                            &si.rp[k],
-                            &si.omega[k],
-                            &si.alpha[k],
-                            &si.a[k],
-                            &fd,
-                            &md,
-                            &pd,
-                            &g,
-                        )
-                    } else {
-                        wq::wrench_step(
-                            p[i],
-                            &wq::rotation(&si.q[k]),
-                            &si.rp[k],
-                            &si.omega[k],
-                            &si.alpha[k],
-                            &si.a[k],
-                            &fd,
-                            &md,
-                            &pd,
-                            &g,
-                        )
-                    };
+                    // VE uses the rotation of the Tuv frame, WQ the one of its quaternion
+                    let r = if ve { si.r[k] } else { wq::rotation(&si.q[k]) };
+                    let (f, m) = ve::newton_euler(
+                        p[i],
+                        &r,
+                        &si.rp[k],
+                        &si.omega[k],
+                        &si.alpha[k],
+                        &si.a[k],
+                        &fd,
+                        &md,
+                        &pd,
+                        &g,
+                    );
                     of[o] = f;
                     om[o] = m;
                 }

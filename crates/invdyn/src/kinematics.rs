@@ -87,7 +87,8 @@ impl SegmentKinematics {
 /// Reusable work buffers of one segment's kinematics.
 #[derive(Clone, Debug, Default)]
 pub(crate) struct SegmentScratch {
-    pub v3: [Vec<Vector3<f64>>; 1],
+    /// VE: the unwrapped Euler angles.
+    pub angles: Vec<Vector3<f64>>,
     pub v12: [Vec<gc::Vector12>; 2],
     pub filter: Vec<f64>,
     pub quat: Vec<Quat>,

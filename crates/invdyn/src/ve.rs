@@ -207,7 +207,7 @@ pub(crate) fn kinematics(
 ) -> Result<(), InvDynError> {
     let n = k.r.len();
     let h = ctx.inv_dt;
-    let e = &mut scratch.v3[0];
+    let e = &mut scratch.angles;
     e.clear();
     e.extend(k.r.iter().map(fixed_zyx_angles));
     let correct = ctx.compat == Compat::Correct;

@@ -19,10 +19,12 @@
 //! [F_i]   [m E   0] [a_i − g]   [     0     ]   [E                   0] [F_{i−1}]
 //! [M_i] = [m c̃   I] [  α_i  ] + [ω × (I ω)] + [(r_{P,i−1} − r_{P,i})~ E] [M_{i−1}]
 //! ```
+//!
+//! This is the Newton–Euler step of VE written in wrench form; the recursion evaluates it by
+//! [`crate::ve::newton_euler`] with `R` = [`rotation`]`(q)`.
 
 use nalgebra::{Matrix3, Vector3, Vector4};
 
-use kid3d_natcoord::InertialParameters;
 use kid3d_rigid::quaternion::{Quat, q2r, qinv, qprod, r2q_series_into};
 
 use crate::InvDynError;
@@ -91,34 +93,6 @@ pub(crate) fn kinematics(
         )?;
     }
     Ok(())
-}
-
-/// One step of `Dynamics_WQ` (module docs): the joint force and moment at `rp` (ICS) of a
-/// segment of inertial parameters `p` and rotation `r` (`q2R(q)`), from its kinematics,
-/// the distal wrench `(f_d, m_d)` at `rp_d` and gravity `g`.
-#[allow(clippy::too_many_arguments)]
-#[inline(always)]
-pub fn wrench_step(
-    p: &InertialParameters,
-    r: &Matrix3<f64>,
-    rp: &Vector3<f64>,
-    omega: &Vector3<f64>,
-    alpha: &Vector3<f64>,
-    a: &Vector3<f64>,
-    f_d: &Vector3<f64>,
-    m_d: &Vector3<f64>,
-    rp_d: &Vector3<f64>,
-    g: &Vector3<f64>,
-) -> (Vector3<f64>, Vector3<f64>) {
-    // I x = R (Iˢ (Rᵀ x)) without forming I = R Iˢ Rᵀ
-    let rt = r.transpose();
-    let ia = r * (p.inertia * (rt * alpha));
-    let iw = r * (p.inertia * (rt * omega));
-    let c = r * p.com;
-    let ag = (a - g) * p.mass;
-    let f = ag + f_d;
-    let m = c.cross(&ag) + ia + omega.cross(&iw) + (rp_d - rp).cross(f_d) + m_d;
-    (f, m)
 }
 
 /// The rotation matrix the WQ dynamics uses for quaternion `q` (`q2R_array3`).
