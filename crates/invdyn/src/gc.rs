@@ -38,6 +38,8 @@ use kid3d_rigid::Compat;
 use kid3d_rigid::vector::skew;
 
 use crate::kinematics::{Ctx, SegmentKinematics, SegmentScratch, axial, grad};
+use crate::lanes::{self, Lanes, M3, V3, WIDTH, lane_kernel};
+use crate::trig::acos;
 use crate::{GcSolver, InvDynError};
 
 /// 12-vector of natural coordinates (or their derivatives).
@@ -111,9 +113,9 @@ impl SegmentModel {
             let len = v.norm();
             let vn = v / len;
             l += len;
-            a += vn.dot(&qi.w).clamp(-1.0, 1.0).acos();
-            b += qi.w.dot(&qi.u).clamp(-1.0, 1.0).acos();
-            c += qi.u.dot(&vn).clamp(-1.0, 1.0).acos();
+            a += acos(vn.dot(&qi.w).clamp(-1.0, 1.0));
+            b += acos(qi.w.dot(&qi.u).clamp(-1.0, 1.0));
+            c += acos(qi.u.dot(&vn).clamp(-1.0, 1.0));
         }
         let (l, a, b, c) = (l / n, a / n, b / n, c / n);
         let buv = SegmentParameters::from_angles(l, a, b, c).buv();
@@ -290,24 +292,119 @@ pub(crate) fn kinematics(
         segment,
         "second derivative of Q",
     )?;
-    k.alpha.reserve(n);
-    for (frame, (qi, x)) in q.iter().zip(qdd.iter()).enumerate() {
-        let r = Matrix3::from_columns(&[qi.u, qi.v(), qi.w]) * model.buv_inv;
-        let rdd = Matrix3::from_columns(&[block(x, 0), block(x, 1) - block(x, 2), block(x, 3)])
-            * model.buv_inv;
-        let ri = r.try_inverse().ok_or(InvDynError::Singular {
+    k.alpha.resize(n, Vector3::zeros());
+    let singular = alpha_kernel(q, qdd, &model.buv_inv, &mut k.alpha);
+    if singular != usize::MAX {
+        return Err(InvDynError::Singular {
             segment,
-            frame,
+            frame: singular,
             what: "[u, rP - rD, w] Buv⁻¹",
-        })?;
-        let g = rdd * ri;
-        let s = (g - g.transpose()) * 0.5;
-        k.alpha.push(axial(&s));
+        });
     }
     k.a.extend(qdd.iter().map(|x| model.com_of(x)));
     k.qdd.extend(qdd.iter().map(from12));
     k.gc = Some(model);
     Ok(())
+}
+
+/// `α` of one frame: the axial vector of the antisymmetric part of `R̈ R⁻¹`, with
+/// `R = [u, v, w] Buv⁻¹` and `R̈ = [ü, v̈, ẅ] Buv⁻¹` (`None` when `R` is singular): the
+/// definition [`alpha_kernel`] computes four frames at a time, its reference in the tests.
+#[cfg_attr(not(test), allow(dead_code))]
+#[inline(always)]
+fn alpha_frame(
+    qi: &NaturalCoordinates,
+    x: &Vector12,
+    buv_inv: &Matrix3<f64>,
+) -> Option<Vector3<f64>> {
+    let r = Matrix3::from_columns(&[qi.u, qi.v(), qi.w]) * buv_inv;
+    let rdd =
+        Matrix3::from_columns(&[block(x, 0), block(x, 1) - block(x, 2), block(x, 3)]) * buv_inv;
+    let ri = r.try_inverse()?;
+    let g = rdd * ri;
+    let s = (g - g.transpose()) * 0.5;
+    Some(axial(&s))
+}
+
+/// `A B` in lanes, `B` the same for every lane: column `j` is `A b_j`, row by row
+/// `((a_i0 b_0j + a_i1 b_1j) + a_i2 b_2j)` (nalgebra's order).
+#[inline(always)]
+fn times_constant<L: Lanes>(a: &M3<L>, b: &Matrix3<f64>) -> M3<L> {
+    let (b0, b1, b2) = (
+        V3::splat(&b.column(0).into_owned()),
+        V3::splat(&b.column(1).into_owned()),
+        V3::splat(&b.column(2).into_owned()),
+    );
+    M3 {
+        cols: [a.mul_vec(&b0), a.mul_vec(&b1), a.mul_vec(&b2)],
+    }
+}
+
+lane_kernel! {
+    /// [`alpha_frame`] of every frame into `alpha`, four frames at a time (nalgebra's
+    /// operations in its order: cofactor inverse, products); the first frame whose `R` is
+    /// singular (determinant zero), or `usize::MAX`.
+    fn alpha_kernel<L>(
+        q: &[NaturalCoordinates],
+        qdd: &[Vector12],
+        buv_inv: &Matrix3<f64>,
+        alpha: &mut [Vector3<f64>],
+    ) -> usize {
+        for first in (0..q.len()).step_by(WIDTH) {
+            let b = lanes::block(q, first);
+            let x = lanes::block(qdd, first);
+            let u = V3::<L>::of_block(b, |q| &q.u);
+            let rp = V3::<L>::of_block(b, |q| &q.rp);
+            let rd = V3::<L>::of_block(b, |q| &q.rd);
+            let w = V3::<L>::of_block(b, |q| &q.w);
+            let xu = V3::new(L::from_fn(|l| x[l][0]), L::from_fn(|l| x[l][1]), L::from_fn(|l| x[l][2]));
+            let xp = V3::new(L::from_fn(|l| x[l][3]), L::from_fn(|l| x[l][4]), L::from_fn(|l| x[l][5]));
+            let xd = V3::new(L::from_fn(|l| x[l][6]), L::from_fn(|l| x[l][7]), L::from_fn(|l| x[l][8]));
+            let xw = V3::new(L::from_fn(|l| x[l][9]), L::from_fn(|l| x[l][10]), L::from_fn(|l| x[l][11]));
+            let r = times_constant(&M3 { cols: [u, rp - rd, w] }, buv_inv);
+            let rdd = times_constant(&M3 { cols: [xu, xp - xd, xw] }, buv_inv);
+            let m = |i: usize, j: usize| r.at(i - 1, j - 1);
+            let (m11, m12, m13) = (m(1, 1), m(1, 2), m(1, 3));
+            let (m21, m22, m23) = (m(2, 1), m(2, 2), m(2, 3));
+            let (m31, m32, m33) = (m(3, 1), m(3, 2), m(3, 3));
+            let minor_12_23 = m22 * m33 - m32 * m23;
+            let minor_11_23 = m21 * m33 - m31 * m23;
+            let minor_11_22 = m21 * m32 - m31 * m22;
+            let det = m11 * minor_12_23 - m12 * minor_11_23 + m13 * minor_11_22;
+            // nalgebra's test: a determinant of exactly zero
+            if let Some(l) = det.to_array().iter().position(|&d| d == 0.0) {
+                return first + l;
+            }
+            // ri by rows: (row, col)
+            let ri = [
+                [minor_12_23 / det, (m13 * m32 - m33 * m12) / det, (m12 * m23 - m22 * m13) / det],
+                [-minor_11_23 / det, (m11 * m33 - m31 * m13) / det, (m13 * m21 - m23 * m11) / det],
+                [minor_11_22 / det, (m12 * m31 - m32 * m11) / det, (m11 * m22 - m21 * m12) / det],
+            ];
+            let ri = M3 {
+                cols: [
+                    V3::new(ri[0][0], ri[1][0], ri[2][0]),
+                    V3::new(ri[0][1], ri[1][1], ri[2][1]),
+                    V3::new(ri[0][2], ri[1][2], ri[2][2]),
+                ],
+            };
+            // g = rdd ri, column j = rdd (column j of ri)
+            let g = M3 {
+                cols: [rdd.mul_vec(&ri.cols[0]), rdd.mul_vec(&ri.cols[1]), rdd.mul_vec(&ri.cols[2])],
+            };
+            // s = (g − gᵀ)/2, then `axial(s)`
+            let (s01, s10) = ((g.at(0, 1) - g.at(1, 0)) * 0.5, (g.at(1, 0) - g.at(0, 1)) * 0.5);
+            let (s02, s20) = ((g.at(0, 2) - g.at(2, 0)) * 0.5, (g.at(2, 0) - g.at(0, 2)) * 0.5);
+            let (s12, s21) = ((g.at(1, 2) - g.at(2, 1)) * 0.5, (g.at(2, 1) - g.at(1, 2)) * 0.5);
+            V3::new(
+                (-s12 + s21) / 2.0,
+                (s02 - s20) / 2.0,
+                (-s01 + s10) / 2.0,
+            )
+            .store(alpha, first);
+        }
+        usize::MAX
+    }
 }
 
 /// Per-frame result of [`wrench_step`]: force, moment and (direct solver only) the
@@ -371,6 +468,46 @@ pub fn wrench_step(
                 Vector3::new(x[3], x[4], x[5]),
                 Some(SVector::<f64, 6>::from_iterator(x.iter().skip(6).copied())),
             ))
+        }
+    }
+}
+
+#[cfg(test)]
+mod lane_tests {
+    use super::*;
+
+    #[test]
+    fn lane_alpha_is_the_frame_formula_bit_for_bit() {
+        for n in [1, 3, 4, 5, 9, 14] {
+            let q: Vec<NaturalCoordinates> = (0..n)
+                .map(|i| {
+                    let t = i as f64 * 0.23;
+                    let u = Vector3::new(t.cos(), t.sin(), 0.04).normalize();
+                    let rp = Vector3::new(0.1 * t, 0.9, -0.05);
+                    let rd = rp - Vector3::new(0.02 * t.sin(), 0.41, 0.03);
+                    let w = Vector3::new(-0.1 * t.sin(), 0.07, 1.0).normalize();
+                    NaturalCoordinates { u, rp, rd, w }
+                })
+                .collect();
+            let qdd: Vec<Vector12> = (0..n)
+                .map(|i| Vector12::from_fn(|k, _| ((i * 12 + k) as f64 * 0.37).sin()))
+                .collect();
+            let buv_inv = Matrix3::new(1.0, 0.1, -0.02, 0.0, 2.4, 0.03, 0.0, 0.0, 1.01);
+            let mut alpha = vec![Vector3::zeros(); n];
+            assert_eq!(alpha_kernel(&q, &qdd, &buv_inv, &mut alpha), usize::MAX);
+            for i in 0..n {
+                let expected = alpha_frame(&q[i], &qdd[i], &buv_inv);
+                assert_eq!(Some(alpha[i]), expected, "n {n}, frame {i}");
+            }
+            if n > 3 {
+                let mut bad = q.clone();
+                // a zero R: a determinant of exactly zero
+                bad[n - 2].u = Vector3::zeros();
+                bad[n - 2].w = Vector3::zeros();
+                bad[n - 2].rd = bad[n - 2].rp;
+                assert_eq!(alpha_frame(&bad[n - 2], &qdd[n - 2], &buv_inv), None);
+                assert_eq!(alpha_kernel(&bad, &qdd, &buv_inv, &mut alpha), n - 2);
+            }
         }
     }
 }

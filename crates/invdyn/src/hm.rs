@@ -25,6 +25,7 @@ use kid3d_rigid::vector::skew;
 
 use crate::InvDynError;
 use crate::kinematics::{Ctx, SegmentKinematics, SegmentScratch, axial, grad, grad2};
+use crate::lanes::{Lanes, V3, WIDTH, lane_kernel};
 
 /// Pseudo-inertia matrix about `rP` in SCS:
 ///
@@ -80,6 +81,96 @@ fn times_tinv(
     out
 }
 
+/// `W` and `H` of frame `i` (scalar; the ends of the series).
+#[inline(always)]
+fn velocity_frame(
+    n: usize,
+    i: usize,
+    h: f64,
+    r: &[Matrix3<f64>],
+    rp: &[Vector3<f64>],
+) -> (Matrix3x4<f64>, Matrix3x4<f64>) {
+    let (ar, ap) = (|j: usize| r[j], |j: usize| rp[j]);
+    (
+        times_tinv(&grad(n, i, h, ar), &grad(n, i, h, ap), &r[i], &rp[i]),
+        times_tinv(&grad2(n, i, h, ar), &grad2(n, i, h, ap), &r[i], &rp[i]),
+    )
+}
+
+/// [`times_tinv`] in lanes: `X_R` by columns, `X_r`, `R` by columns, `rP`; the result by
+/// columns (its operations in nalgebra's order, so bitwise [`times_tinv`] in each lane).
+#[inline(always)]
+fn times_tinv_lanes<L: Lanes>(
+    xr: &[V3<L>; 3],
+    xt: &V3<L>,
+    r: &[V3<L>; 3],
+    rp: &V3<L>,
+) -> [V3<L>; 4] {
+    // (X_R Rᵀ)_ij = Σ_k X_ik R_jk, i.e. column j = Σ_k (column k of X_R) R_jk
+    // (no closures here: each would be compiled without AVX)
+    let a = [
+        (xr[0].scale(r[0].x) + xr[1].scale(r[1].x)) + xr[2].scale(r[2].x),
+        (xr[0].scale(r[0].y) + xr[1].scale(r[1].y)) + xr[2].scale(r[2].y),
+        (xr[0].scale(r[0].z) + xr[1].scale(r[1].z)) + xr[2].scale(r[2].z),
+    ];
+    let arp = (a[0].scale(rp.x) + a[1].scale(rp.y)) + a[2].scale(rp.z);
+    [a[0], a[1], a[2], *xt - arp]
+}
+
+lane_kernel! {
+    /// `W = Ṫ T⁻¹` and `H = T̈ T⁻¹` (their top rows) of every frame from `R` and `rP`
+    /// ([`velocity_frame`]): four frames at a time inside, from the component series of
+    /// `R` (by columns) and `rP`, frame by frame at the ends.
+    fn velocity_kernel<L>(
+        r: &[Matrix3<f64>],
+        rp: &[Vector3<f64>],
+        rc: [&[f64]; 9],
+        pc: [&[f64]; 3],
+        h: f64,
+        w: &mut [Matrix3x4<f64>],
+        hh: &mut [Matrix3x4<f64>],
+    ) {
+        let n = r.len();
+        let inner_end = if n >= 4 { 2 + (n - 4) / WIDTH * WIDTH } else { 2 };
+        for i in (0..2.min(n)).chain(inner_end.max(2).min(n)..n) {
+            (w[i], hh[i]) = velocity_frame(n, i, h, r, rp);
+        }
+        let h2 = 0.5 * h;
+        for i in (2..inner_end).step_by(WIDTH) {
+            let (c0, c1, c2) = (
+                [rc[0], rc[1], rc[2]],
+                [rc[3], rc[4], rc[5]],
+                [rc[6], rc[7], rc[8]],
+            );
+            let rot = [
+                V3::<L>::load_columns(&c0, i),
+                V3::load_columns(&c1, i),
+                V3::load_columns(&c2, i),
+            ];
+            let origin = V3::<L>::load_columns(&pc, i);
+            let (d0, dd0) = V3::<L>::differences(&c0, i, h2);
+            let (d1, dd1) = V3::<L>::differences(&c1, i, h2);
+            let (d2, dd2) = V3::<L>::differences(&c2, i, h2);
+            let (dp, ddp) = V3::<L>::differences(&pc, i, h2);
+            let wl = times_tinv_lanes(&[d0, d1, d2], &dp, &rot, &origin);
+            let hl = times_tinv_lanes(&[dd0, dd1, dd2], &ddp, &rot, &origin);
+            for (out, m) in [(&mut *w, wl), (&mut *hh, hl)] {
+                let mut cols = [[[0.0; WIDTH]; 3]; 4];
+                for (c, v) in cols.iter_mut().zip(m) {
+                    *c = [v.x.to_array(), v.y.to_array(), v.z.to_array()];
+                }
+                for (l, o) in out[i..i + WIDTH].iter_mut().enumerate() {
+                    *o = Matrix3x4::new(
+                        cols[0][0][l], cols[1][0][l], cols[2][0][l], cols[3][0][l], //
+                        cols[0][1][l], cols[1][1][l], cols[2][1][l], cols[3][1][l], //
+                        cols[0][2][l], cols[1][2][l], cols[2][2][l], cols[3][2][l],
+                    );
+                }
+            }
+        }
+    }
+}
+
 /// `Segment_Kinematics_HM` for one segment (module docs): fills `w`, `h`, `omega`, `alpha`
 /// and, with a centre of mass, `v`, `a`.
 pub(crate) fn kinematics(
@@ -90,12 +181,21 @@ pub(crate) fn kinematics(
     scratch: &mut SegmentScratch,
 ) -> Result<(), InvDynError> {
     let n = k.r.len();
-    let h = ctx.inv_dt;
-    let (r, rp) = (&k.r, &k.rp);
-    let (ar, ap) = (|j: usize| r[j], |j: usize| rp[j]);
+    k.w.resize(n, Matrix3x4::zeros());
+    k.h.resize(n, Matrix3x4::zeros());
+    let c = &scratch.columns;
+    let [r0, r1, r2, r3, r4, r5, r6, r7, r8] = &c.rot;
+    let [p0, p1, p2] = &c.rp;
+    velocity_kernel(
+        &k.r,
+        &k.rp,
+        [r0, r1, r2, r3, r4, r5, r6, r7, r8],
+        [p0, p1, p2],
+        ctx.inv_dt,
+        &mut k.w,
+        &mut k.h,
+    );
     let (wr, hr) = (&mut k.w, &mut k.h);
-    wr.extend((0..n).map(|i| times_tinv(&grad(n, i, h, ar), &grad(n, i, h, ap), &r[i], &rp[i])));
-    hr.extend((0..n).map(|i| times_tinv(&grad2(n, i, h, ar), &grad2(n, i, h, ap), &r[i], &rp[i])));
     ctx.smooth(
         [wr, hr],
         &mut scratch.filter,
@@ -217,5 +317,47 @@ pub fn phi_step(
     OriginWrench {
         force: phi_d.force + a3k + a * m,
         moment: phi_d.moment + dm,
+    }
+}
+
+#[cfg(test)]
+mod lane_tests {
+    use super::*;
+    use nalgebra::Rotation3;
+
+    #[test]
+    fn lane_kernel_is_the_frame_formula_bit_for_bit() {
+        for n in [2, 3, 4, 5, 8, 9, 13, 30] {
+            let r: Vec<Matrix3<f64>> = (0..n)
+                .map(|i| {
+                    let t = i as f64 * 0.17;
+                    Rotation3::from_euler_angles(0.3 * t, -0.2 + t, 0.7 * t.sin()).into_inner()
+                })
+                .collect();
+            let rp: Vec<Vector3<f64>> = (0..n)
+                .map(|i| Vector3::new((0.1 * i as f64).sin(), 0.02 * i as f64, 0.4))
+                .collect();
+            let rc: [Vec<f64>; 9] =
+                std::array::from_fn(|k| r.iter().map(|m| m[(k % 3, k / 3)]).collect());
+            let pc: [Vec<f64>; 3] = std::array::from_fn(|k| rp.iter().map(|p| p[k]).collect());
+            let (mut w, mut hh) = (vec![Matrix3x4::zeros(); n], vec![Matrix3x4::zeros(); n]);
+            let [r0, r1, r2, r3, r4, r5, r6, r7, r8] = &rc;
+            velocity_kernel(
+                &r,
+                &rp,
+                [r0, r1, r2, r3, r4, r5, r6, r7, r8],
+                [&pc[0], &pc[1], &pc[2]],
+                100.0,
+                &mut w,
+                &mut hh,
+            );
+            for i in 0..n {
+                assert_eq!(
+                    (w[i], hh[i]),
+                    velocity_frame(n, i, 100.0, &r, &rp),
+                    "n {n}, frame {i}"
+                );
+            }
+        }
     }
 }

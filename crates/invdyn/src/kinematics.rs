@@ -19,6 +19,7 @@ use nalgebra::{Matrix3, Matrix3x4, SMatrix, Vector3};
 
 use rayon::prelude::*;
 
+use crate::lanes::{Lanes, M3, V3, WIDTH, block, lane_kernel};
 use kid3d_natcoord::basis::{FrameKind, check, q2tuv};
 use kid3d_natcoord::{NatCoordError, NaturalCoordinates, Trial};
 use kid3d_rigid::quaternion::Quat;
@@ -67,31 +68,53 @@ pub struct SegmentKinematics {
 }
 
 impl SegmentKinematics {
-    /// Empties every series, keeping the allocations.
-    fn clear(&mut self) {
-        self.r.clear();
-        self.rp.clear();
-        self.omega.clear();
-        self.alpha.clear();
-        self.v.clear();
-        self.a.clear();
-        self.euler.clear();
+    /// Empties the series `method` does not overwrite in place (`None`: a segment without
+    /// kinematics), keeping the allocations. `r` and `rp` are always kept: they are resized
+    /// and overwritten, and so are VE's and WQ's `omega`, `alpha`, `v`, `a`, VE's `euler`
+    /// and HM's `w`, `h` (no zero-filling pass when the frame count does not change).
+    fn clear(&mut self, method: Option<Method>) {
+        if !matches!(method, Some(Method::VE | Method::WQ)) {
+            self.omega.clear();
+            self.alpha.clear();
+            self.v.clear();
+            self.a.clear();
+        }
+        if method != Some(Method::VE) {
+            self.euler.clear();
+        }
         self.q.clear();
-        self.w.clear();
-        self.h.clear();
+        if method != Some(Method::HM) {
+            self.w.clear();
+            self.h.clear();
+        }
         self.qdd.clear();
         self.gc = None;
     }
 }
 
+/// Series of components (four frames load as one register) written with `R` for the VE, WQ
+/// and HM kernels.
+#[derive(Clone, Debug, Default)]
+pub(crate) struct Columns {
+    /// VE: the Euler angles `φ, θ, ψ` (unwrapped with [`Compat::Correct`]); WQ: unused.
+    pub angles: [Vec<f64>; 3],
+    /// `rP`.
+    pub rp: [Vec<f64>; 3],
+    /// `R rCˢ`, the centre of mass from `rP` in ICS (zero without inertial parameters).
+    pub rc: [Vec<f64>; 3],
+    /// HM: `R` by columns (`R₁₁, R₂₁, R₃₁, R₁₂, …`); VE, WQ: unused.
+    pub rot: [Vec<f64>; 9],
+}
+
 /// Reusable work buffers of one segment's kinematics.
 #[derive(Clone, Debug, Default)]
 pub(crate) struct SegmentScratch {
-    /// VE: the unwrapped Euler angles.
-    pub angles: Vec<Vector3<f64>>,
+    /// VE, WQ: series of components.
+    pub columns: Columns,
     pub v12: [Vec<gc::Vector12>; 2],
     pub filter: Vec<f64>,
-    pub quat: Vec<Quat>,
+    /// WQ: the components of `q` then of `q⁻¹`, a series each.
+    pub quat: [Vec<f64>; 8],
 }
 
 /// Reusable work buffers, one set a segment (segments run in parallel on long trials);
@@ -276,23 +299,64 @@ pub(crate) fn map_natcoord(e: NatCoordError, segment: usize, frame: usize) -> In
     }
 }
 
-/// `Tuv` rotation and origin of a body segment over frames into `r`, `rp`, each frame
-/// checked: NaN in `Q` or a degenerate basis is an error naming the segment and frame.
+/// `Tuv` rotation and origin of a body segment over frames into `r`, `rp` (resized to the
+/// frames of `q`), each frame checked: NaN in `Q` or a degenerate basis is an error naming
+/// the segment and frame. With `angles`, also the fixed-ZYX Euler angles of each `R` into
+/// its three series (VE, see [`ve`]). Four frames at a time ([`tuv_lanes`]).
 pub(crate) fn tuv_frames(
     q: &[NaturalCoordinates],
     segment: usize,
     r: &mut Vec<Matrix3<f64>>,
     rp: &mut Vec<Vector3<f64>>,
+    columns: Option<(&mut Columns, &Vector3<f64>, Method)>,
 ) -> Result<(), InvDynError> {
-    r.reserve(q.len());
-    rp.reserve(q.len());
-    for (frame, qi) in q.iter().enumerate() {
+    let n = q.len();
+    r.resize(n, Matrix3::zeros());
+    rp.resize(n, Vector3::zeros());
+    let bad = match columns {
+        Some((lanes, com, method)) => {
+            let Columns {
+                angles,
+                rp: rps,
+                rc,
+                rot,
+            } = lanes;
+            let (with_angles, with_rotation) = (method == Method::VE, method == Method::HM);
+            for a in angles.iter_mut() {
+                a.resize(if with_angles { n } else { 0 }, 0.0);
+            }
+            for a in rot.iter_mut() {
+                a.resize(if with_rotation { n } else { 0 }, 0.0);
+            }
+            for a in rps.iter_mut().chain(rc.iter_mut()) {
+                a.resize(n, 0.0);
+            }
+            let [a0, a1, a2] = angles;
+            let [p0, p1, p2] = rps;
+            let [c0, c1, c2] = rc;
+            let [r0, r1, r2, r3, r4, r5, r6, r7, r8] = rot;
+            tuv_columns_kernel(
+                q,
+                r,
+                rp,
+                [a0, a1, a2],
+                [p0, p1, p2],
+                [c0, c1, c2],
+                [r0, r1, r2, r3, r4, r5, r6, r7, r8],
+                com,
+                with_angles,
+                with_rotation,
+            )
+        }
+        None => tuv_kernel(q, r, rp),
+    };
+    if bad == usize::MAX {
+        return Ok(());
+    }
+    // the block holding a non-finite T: find its first bad frame and say why
+    for (frame, qi) in q.iter().enumerate().skip(bad) {
         let t = q2tuv(qi);
-        // T depends on every value of Q, and q2tuv divides by sin γ, |v| and the third
-        // pivot: NaN or a degenerate basis shows as a non-finite T (x · 0 is NaN exactly
-        // for non-finite x); the detailed check runs only then.
-        let finite = t.iter().fold(0.0, |acc, x| acc + x * 0.0) == 0.0;
-        if !finite {
+        if t.iter().fold(0.0, |acc, x| acc + x * 0.0) != 0.0 {
             check(qi, FrameKind::Uv, segment, frame)
                 .map_err(|e| map_natcoord(e, segment, frame))?;
             return Err(InvDynError::DegenerateBasis {
@@ -301,10 +365,105 @@ pub(crate) fn tuv_frames(
                 reason: "u, rP - rD and w give no orthonormal frame",
             });
         }
-        r.push(t.fixed_view::<3, 3>(0, 0).into_owned());
-        rp.push(Vector3::new(t[(0, 3)], t[(1, 3)], t[(2, 3)]));
     }
-    Ok(())
+    unreachable!("a block of frames flagged non-finite holds a non-finite frame")
+}
+
+/// `Tuv` of frames `first..first + 4` of `q` ([`kid3d_natcoord::basis::q2tuv`], the same
+/// operations in the same order, so bitwise its result in each lane): the rotation
+/// `[u, (v − u L cos γ)/(L sin γ), (w − u cos β − Y b₂₃)/b₃₃]` with `v = rP − rD`, and the
+/// origin `rP`.
+#[inline(always)]
+fn tuv_lanes<L: Lanes>(q: &[NaturalCoordinates], first: usize) -> (M3<L>, V3<L>) {
+    let b = block(q, first);
+    let u = V3::<L>::of_block(b, |q| &q.u);
+    let rp = V3::<L>::of_block(b, |q| &q.rp);
+    let rd = V3::<L>::of_block(b, |q| &q.rd);
+    let w = V3::<L>::of_block(b, |q| &q.w);
+    let v = rp - rd;
+    let l = v.norm_squared().sqrt();
+    let ca = v.dot(&w) / l;
+    let cb = u.dot(&w);
+    let cg = u.dot(&v) / l;
+    let one = L::splat(1.0);
+    let one_minus = one - cg * cg;
+    let sg = L::select(one_minus.lt(L::splat(0.0)), L::splat(0.0), one_minus).sqrt();
+    let b23 = (ca - cb * cg) / sg;
+    let b33 = ((one - cb * cb) - b23 * b23).sqrt();
+    let y = (v - u.scale(l * cg)).div(l * sg);
+    let z = ((w - u.scale(cb)) - y.scale(b23)).div(b33);
+    (M3 { cols: [u, y, z] }, rp)
+}
+
+lane_kernel! {
+    /// [`tuv_lanes`] over all frames into `r`, `rp` (of `q`'s length); the first frame of
+    /// the first block holding a non-finite value, or `usize::MAX`.
+    fn tuv_kernel<L>(
+        q: &[NaturalCoordinates],
+        r: &mut [Matrix3<f64>],
+        rp: &mut [Vector3<f64>],
+    ) -> usize {
+        for first in (0..q.len()).step_by(WIDTH) {
+            let (rot, origin) = tuv_lanes::<L>(q, first);
+            let nan = rot.cols[0].nan_if_not_finite()
+                + rot.cols[1].nan_if_not_finite()
+                + rot.cols[2].nan_if_not_finite()
+                + origin.nan_if_not_finite();
+            if nan != 0.0 {
+                return first;
+            }
+            rot.store(r, first);
+            origin.store(rp, first);
+        }
+        usize::MAX
+    }
+}
+
+lane_kernel! {
+    /// [`tuv_kernel`], and `rP`, `R rCˢ`, (`with_angles`, VE) the fixed-ZYX Euler angles of
+    /// each rotation ([`ve::fixed_zyx_angles_lanes`]) and (`with_rotation`, HM) `R` into
+    /// series of components.
+    fn tuv_columns_kernel<L>(
+        q: &[NaturalCoordinates],
+        r: &mut [Matrix3<f64>],
+        rp: &mut [Vector3<f64>],
+        angles: [&mut [f64]; 3],
+        rps: [&mut [f64]; 3],
+        rcs: [&mut [f64]; 3],
+        rot: [&mut [f64]; 9],
+        com: &Vector3<f64>,
+        with_angles: bool,
+        with_rotation: bool,
+    ) -> usize {
+        let (mut angles, mut rps, mut rcs, rot_columns) = (angles, rps, rcs, rot);
+        let c = V3::splat(com);
+        for first in (0..q.len()).step_by(WIDTH) {
+            let (rot, origin) = tuv_lanes::<L>(q, first);
+            let nan = rot.cols[0].nan_if_not_finite()
+                + rot.cols[1].nan_if_not_finite()
+                + rot.cols[2].nan_if_not_finite()
+                + origin.nan_if_not_finite();
+            if nan != 0.0 {
+                return first;
+            }
+            rot.store(r, first);
+            origin.store(rp, first);
+            let rc = rot.mul_vec(&c);
+            origin.store_columns(&mut rps, first);
+            rc.store_columns(&mut rcs, first);
+            if with_angles {
+                ve::fixed_zyx_angles_lanes(&rot).store_columns(&mut angles, first);
+            }
+            if with_rotation {
+                for (c, col) in rot.cols.iter().enumerate() {
+                    col.x.store(rot_columns[3 * c], first);
+                    col.y.store(rot_columns[3 * c + 1], first);
+                    col.z.store(rot_columns[3 * c + 2], first);
+                }
+            }
+        }
+        usize::MAX
+    }
 }
 
 /// Checks the trial's shape (segments, frame counts) for `options`.
@@ -396,10 +555,13 @@ pub fn segment_kinematics_into(
     out.options = *options;
     out.segments.resize_with(5, SegmentKinematics::default);
     out.segments.truncate(5);
-    for s in &mut out.segments {
-        s.clear();
+    let last_kinematic = if method == Method::GC { 3 } else { 4 };
+    for (i, s) in out.segments.iter_mut().enumerate() {
+        s.clear((1..=last_kinematic).contains(&i).then_some(method));
     }
     let plate = &mut out.segments[0];
+    plate.rp.clear();
+    plate.r.clear();
     for (frame, q) in trial.segments[0].q.iter().enumerate() {
         if !q.rp.iter().all(|x| x.is_finite()) {
             return Err(InvDynError::NonFinite {
@@ -430,6 +592,9 @@ pub fn segment_kinematics_into(
     results.into_iter().collect()
 }
 
+/// No centre of mass.
+const ZERO: Vector3<f64> = Vector3::new(0.0, 0.0, 0.0);
+
 /// The kinematics of body segment `i` into `k` (see [`segment_kinematics`]).
 fn segment_job(
     trial: &Trial,
@@ -440,7 +605,6 @@ fn segment_job(
     scratch: &mut SegmentScratch,
 ) -> Result<(), InvDynError> {
     let seg = &trial.segments[i];
-    tuv_frames(&seg.q, i, &mut k.r, &mut k.rp)?;
     let com = match &seg.inertial {
         Some(p) => {
             if !p.com.iter().all(|x| x.is_finite()) {
@@ -454,6 +618,11 @@ fn segment_job(
         }
         None => None,
     };
+    let columns = matches!(method, Method::VE | Method::WQ | Method::HM).then(|| {
+        let com = com.as_ref().unwrap_or(&ZERO);
+        (&mut scratch.columns, com, method)
+    });
+    tuv_frames(&seg.q, i, &mut k.r, &mut k.rp, columns)?;
     let last_kinematic = if method == Method::GC { 3 } else { 4 };
     if i > last_kinematic {
         return Ok(());
@@ -483,4 +652,79 @@ pub(crate) fn axial<const R: usize, const C: usize>(m: &SMatrix<f64, R, C>) -> V
         (m[(0, 2)] - m[(2, 0)]) / 2.0,
         (-m[(0, 1)] + m[(1, 0)]) / 2.0,
     )
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// Natural coordinates of a slightly non-orthogonal segment turning over frames.
+    fn coordinates(n: usize) -> Vec<NaturalCoordinates> {
+        (0..n)
+            .map(|i| {
+                let t = i as f64 * 0.21;
+                let u = Vector3::new(t.cos(), t.sin(), 0.05).normalize();
+                let rp = Vector3::new(0.1 * t, 0.9 + 0.01 * t.sin(), -0.05);
+                let rd = rp - Vector3::new(0.02 * t.sin(), 0.41, 0.03 * t.cos());
+                let w = Vector3::new(-0.1 * t.sin(), 0.08, 1.0).normalize();
+                NaturalCoordinates { u, rp, rd, w }
+            })
+            .collect()
+    }
+
+    #[test]
+    fn lane_tuv_is_q2tuv_bit_for_bit_and_reports_the_first_bad_frame() {
+        for n in [1, 3, 4, 5, 9, 14] {
+            let q = coordinates(n);
+            let (mut r, mut rp) = (Vec::new(), Vec::new());
+            let mut lanes = Columns::default();
+            let com = Vector3::new(0.01, -0.2, 0.02);
+            tuv_frames(&q, 2, &mut r, &mut rp, Some((&mut lanes, &com, Method::VE))).unwrap();
+            for (i, qi) in q.iter().enumerate() {
+                let t = q2tuv(qi);
+                assert_eq!(
+                    r[i],
+                    t.fixed_view::<3, 3>(0, 0).into_owned(),
+                    "n {n}, frame {i}"
+                );
+                assert_eq!(rp[i], qi.rp);
+                let rc = r[i] * com;
+                for c in 0..3 {
+                    assert_eq!(lanes.rc[c][i], rc[c]);
+                    assert_eq!(lanes.rp[c][i], qi.rp[c]);
+                }
+            }
+            let (mut r2, mut rp2) = (Vec::new(), Vec::new());
+            tuv_frames(&q, 2, &mut r2, &mut rp2, None).unwrap();
+            assert_eq!((r2, rp2), (r, rp));
+        }
+        let mut q = coordinates(11);
+        q[6].u.y = f64::NAN;
+        q[9].rd = q[9].rp;
+        let err = tuv_frames(&q, 3, &mut Vec::new(), &mut Vec::new(), None).unwrap_err();
+        assert!(
+            matches!(
+                err,
+                InvDynError::NonFinite {
+                    segment: 3,
+                    frame: 6,
+                    field: "u"
+                }
+            ),
+            "{err:?}"
+        );
+        q[6].u.y = 0.0;
+        let err = tuv_frames(&q, 3, &mut Vec::new(), &mut Vec::new(), None).unwrap_err();
+        assert!(
+            matches!(
+                err,
+                InvDynError::DegenerateBasis {
+                    segment: 3,
+                    frame: 9,
+                    ..
+                }
+            ),
+            "{err:?}"
+        );
+    }
 }

@@ -35,6 +35,7 @@ pub mod gc;
 pub mod hm;
 pub mod jcs;
 pub mod kinematics;
+mod lanes;
 pub mod options;
 pub mod pipeline;
 pub mod synthetic;

@@ -8,6 +8,8 @@
 //! `π − a` and the sign of `y`, the constants split in two parts to keep their rounding
 //! out of the result. Absolute error a few units of 1e-16 (tested against the C library).
 
+use crate::lanes::{Lanes, WIDTH};
+
 /// `atan(k/8)`, `k = 0..=8`, correctly rounded.
 const ATAN_EIGHTHS: [f64; 9] = [
     0.0,
@@ -27,6 +29,8 @@ const PI_LO: f64 = 1.224_646_799_147_353_2e-16;
 
 /// `atan2(y, x)` (radians, in `[−π, π]`), as [`f64::atan2`] to a few units of 1e-16;
 /// zeros, infinities and NaN are passed to [`f64::atan2`].
+///
+/// The kernels use [`atan2_lanes`], the same arithmetic on four lanes.
 #[inline]
 pub(crate) fn atan2(y: f64, x: f64) -> f64 {
     let (ax, ay) = (x.abs(), y.abs());
@@ -55,9 +59,131 @@ pub(crate) fn atan2(y: f64, x: f64) -> f64 {
     if y < 0.0 { -a } else { a }
 }
 
+/// `acos x` for `x ∈ [−1, 1]` as `atan2(√((1 − x)(1 + x)), x)` with [`atan2`]: within a
+/// few units of 1e-16 of [`f64::acos`] (tested), three times cheaper. NaN for NaN.
+#[inline]
+pub(crate) fn acos(x: f64) -> f64 {
+    atan2(((1.0 - x) * (1.0 + x)).sqrt(), x)
+}
+
+/// [`atan2`] on four lanes: the same operations lane by lane, the branches as selects, so
+/// bitwise its result in every lane; lanes the scalar function passes to [`f64::atan2`]
+/// (zeros, infinities, NaN) are passed to it here too, one by one.
+#[inline(always)]
+pub(crate) fn atan2_lanes<L: Lanes>(y: L, x: L) -> L {
+    let (ax, ay) = (x.abs(), y.abs());
+    let swap = ax.lt(ay);
+    let num = L::select(swap, ax, ay);
+    let den = L::select(swap, ay, ax);
+    let t = num / den;
+    let k: [i32; WIDTH] = (t * 8.0 + 0.5).to_array().map(|v| v as i32);
+    let c = L::from_fn(|l| k[l] as f64) * 0.125;
+    let r = (t - c) / (L::splat(1.0) + t * c);
+    let r2 = r * r;
+    let s = L::splat;
+    let series = r + r
+        * r2
+        * (s(-1.0 / 3.0)
+            + r2 * (s(1.0 / 5.0)
+                + r2 * (s(-1.0 / 7.0)
+                    + r2 * (s(1.0 / 9.0) + r2 * (s(-1.0 / 11.0) + r2 * (1.0 / 13.0))))));
+    let base = L::from_fn(|l| ATAN_EIGHTHS[k[l].clamp(0, 8) as usize]);
+    let mut a = base + series;
+    a = L::select(swap, (s(std::f64::consts::FRAC_PI_2) - a) + FRAC_PI_2_LO, a);
+    a = L::select(x.lt(s(0.0)), (s(std::f64::consts::PI) - a) + PI_LO, a);
+    a = L::select(y.lt(s(0.0)), -a, a);
+    // the lanes the scalar function hands to the C library: den not in (0, ∞) or num = 0
+    let regular = L::select(
+        s(0.0).lt(den),
+        L::select(den.lt(s(f64::INFINITY)), s(1.0), s(0.0)),
+        s(0.0),
+    );
+    let special = L::select(s(0.0).lt(num), regular, s(0.0)).lt(s(0.5));
+    if L::any(special) {
+        let (mut out, ya, xa) = (a.to_array(), y.to_array(), x.to_array());
+        for (l, is) in L::mask_array(special).into_iter().enumerate() {
+            if is {
+                out[l] = ya[l].atan2(xa[l]);
+            }
+        }
+        a = L::from_array(out);
+    }
+    a
+}
+
 #[cfg(test)]
 mod tests {
-    use super::atan2;
+    use super::{WIDTH, atan2, atan2_lanes};
+    use crate::lanes::{Arr4, lane_kernel};
+
+    lane_kernel! {
+        /// `atan2_lanes`, dispatched.
+        fn dispatched<L>(y: [f64; 4], x: [f64; 4]) -> [f64; 4] {
+            atan2_lanes(L::from_array(y), L::from_array(x)).to_array()
+        }
+    }
+
+    #[test]
+    fn acos_agrees_with_the_c_library() {
+        let mut worst = 0.0_f64;
+        for i in 0..=200_000 {
+            let x = -1.0 + 2.0 * (i as f64 / 200_000.0).powf(1.0 + (i % 3) as f64);
+            worst = worst.max((super::acos(x) - x.acos()).abs());
+        }
+        for x in [
+            -1.0,
+            1.0,
+            0.0,
+            -0.0,
+            1.0 - f64::EPSILON,
+            -1.0 + f64::EPSILON,
+        ] {
+            worst = worst.max((super::acos(x) - x.acos()).abs());
+        }
+        assert!(worst <= 6.7e-16, "worst absolute error {worst:e}");
+        assert!(super::acos(f64::NAN).is_nan());
+    }
+
+    #[test]
+    fn four_lanes_are_the_scalar_function_bit_for_bit() {
+        let mut state = 0x9e37_79b9_7f4a_7c15_u64;
+        let mut next = || {
+            state ^= state << 13;
+            state ^= state >> 7;
+            state ^= state << 17;
+            (state >> 11) as f64 / (1u64 << 53) as f64 * 4.0 - 2.0
+        };
+        let specials = [
+            0.0,
+            -0.0,
+            f64::INFINITY,
+            f64::NEG_INFINITY,
+            f64::NAN,
+            1.0,
+            -1.0,
+        ];
+        for i in 0..20_000 {
+            let mut y: [f64; WIDTH] = std::array::from_fn(|_| next());
+            let mut x: [f64; WIDTH] = std::array::from_fn(|_| next());
+            if i % 5 == 0 {
+                y[i % WIDTH] = specials[i % specials.len()];
+                x[(i / 7) % WIDTH] = specials[(i / 3) % specials.len()];
+            }
+            let a = dispatched(y, x);
+            let p = atan2_lanes(Arr4(y), Arr4(x)).0;
+            for l in 0..WIDTH {
+                let s = atan2(y[l], x[l]);
+                for v in [a[l], p[l]] {
+                    assert!(
+                        v.to_bits() == s.to_bits() || (v.is_nan() && s.is_nan()),
+                        "atan2({}, {})",
+                        y[l],
+                        x[l]
+                    );
+                }
+            }
+        }
+    }
 
     #[test]
     fn agrees_with_the_c_library() {

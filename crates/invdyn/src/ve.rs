@@ -31,7 +31,8 @@ use kid3d_rigid::Compat;
 
 use crate::InvDynError;
 use crate::kinematics::{Ctx, SegmentKinematics, SegmentScratch, grad, grad2};
-use crate::trig::atan2;
+use crate::lanes::{Lanes, M3, V3, WIDTH, block, lane_kernel};
+use crate::trig::{atan2, atan2_lanes};
 
 /// Unwraps an angle series in place as MATLAB's `unwrap`: wherever consecutive values
 /// differ by more than π, a multiple of 2π is added to that value and all later ones so
@@ -167,9 +168,60 @@ impl Trig {
     }
 }
 
+/// [`Trig`] of four frames in lanes (the same arithmetic, bitwise).
+struct TrigLanes<L> {
+    st: L,
+    ct: L,
+    ss: L,
+    cs: L,
+}
+
+impl<L: Lanes> TrigLanes<L> {
+    /// [`Trig::of_rotation`] from `R₁₃, R₂₃, R₃₃`.
+    #[inline(always)]
+    fn of_rotation(r13: L, r23: L, r33: L) -> Self {
+        // clamp(x, −1, 1) with clamp's NaN (kept) and order (max then min)
+        let (lo, hi) = (L::splat(-1.0), L::splat(1.0));
+        let st = L::select(r13.lt(lo), lo, r13);
+        let st = L::select(hi.lt(st), hi, st);
+        let ct = (r23 * r23 + r33 * r33).sqrt();
+        let pos = L::splat(0.0).lt(ct);
+        Self {
+            st,
+            ct,
+            ss: L::select(pos, -r23 / ct, L::splat(0.0)),
+            cs: L::select(pos, r33 / ct, L::splat(1.0)),
+        }
+    }
+
+    /// [`Trig::omega`].
+    #[inline(always)]
+    fn omega(&self, de: &[L; 3]) -> V3<L> {
+        let Self { st, ct, ss, cs } = *self;
+        let [dp, dt, ds] = *de;
+        V3::new(ds + dp * st, dt * cs - dp * ss * ct, dt * ss + dp * cs * ct)
+    }
+
+    /// [`Trig::alpha`].
+    #[inline(always)]
+    fn alpha(&self, de: &[L; 3], dde: &[L; 3]) -> V3<L> {
+        let Self { st, ct, ss, cs } = *self;
+        let [dp, dt, ds] = *de;
+        let [ddp, ddt, dds] = *dde;
+        V3::new(
+            dds + ddp * st + dp * dt * ct,
+            ddt * cs - dt * ds * ss - ddp * ss * ct - dp * ds * cs * ct + dp * dt * ss * st,
+            ddt * ss + dt * ds * cs + ddp * cs * ct - dp * ds * ss * ct - dp * dt * cs * st,
+        )
+    }
+}
+
 /// [`kid3d_rigid::euler::Sequence::FixedZYX`]'s angles of `r`, `[atan2(−R₁₂, R₁₁), atan2(R₁₃, √(R₂₃² + R₃₃²)),
 /// atan2(−R₂₃, R₃₃)]` (the second equal to `asin R₁₃` for a rotation, and better
 /// conditioned near ±90°), with the crate's fast `atan2`.
+///
+/// The reference of [`fixed_zyx_angles_lanes`] in the tests.
+#[cfg_attr(not(test), allow(dead_code))]
 #[inline]
 fn fixed_zyx_angles(r: &Matrix3<f64>) -> Vector3<f64> {
     let e = |i: usize, j: usize| r[(i - 1, j - 1)];
@@ -181,19 +233,16 @@ fn fixed_zyx_angles(r: &Matrix3<f64>) -> Vector3<f64> {
     )
 }
 
-/// Unwraps each component of a series of angle triples (see [`unwrap`]).
-fn unwrap3(x: &mut [Vector3<f64>]) {
-    let Some(&first) = x.first() else { return };
-    let mut prev = first;
-    let mut correction = Vector3::zeros();
-    for xi in x.iter_mut().skip(1) {
-        let raw = *xi;
-        for c in 0..3 {
-            correction[c] += unwrap_step(raw[c] - prev[c]);
-        }
-        prev = raw;
-        *xi = raw + correction;
-    }
+/// [`fixed_zyx_angles`] of four rotations in lanes: bitwise its result in each lane.
+#[inline(always)]
+pub(crate) fn fixed_zyx_angles_lanes<L: Lanes>(r: &M3<L>) -> V3<L> {
+    let e = |i: usize, j: usize| r.at(i - 1, j - 1);
+    let ct = (e(2, 3) * e(2, 3) + e(3, 3) * e(3, 3)).sqrt();
+    V3::new(
+        atan2_lanes(-e(1, 2), e(1, 1)),
+        atan2_lanes(e(1, 3), ct),
+        atan2_lanes(-e(2, 3), e(3, 3)),
+    )
 }
 
 /// `Segment_Kinematics_VE` for one segment (module docs). Fills `omega`, `alpha`, `euler`
@@ -206,36 +255,28 @@ pub(crate) fn kinematics(
     scratch: &mut SegmentScratch,
 ) -> Result<(), InvDynError> {
     let n = k.r.len();
-    let h = ctx.inv_dt;
-    let e = &mut scratch.angles;
-    e.clear();
-    e.extend(k.r.iter().map(fixed_zyx_angles));
+    // the angles of each R, computed with it (`kinematics::tuv_frames`)
     let correct = ctx.compat == Compat::Correct;
     if correct {
-        unwrap3(e);
-    }
-    let e = &*e;
-    let at = |j: usize| e[j];
-    k.omega.reserve(n);
-    k.alpha.reserve(n);
-    k.euler.reserve(n);
-    for (i, (ei, r)) in e.iter().zip(&k.r).enumerate() {
-        let de = grad(n, i, h, at);
-        let dde = grad2(n, i, h, at);
-        if correct {
-            let trig = Trig::of_rotation(r);
-            k.omega.push(trig.omega(&de));
-            k.alpha.push(trig.alpha(&de, &dde));
-        } else {
-            k.omega.push(Vector3::new(de[2], de[1], de[0]));
-            k.alpha.push(Vector3::new(dde[2], dde[1], dde[0]));
+        for a in &mut scratch.columns.angles {
+            unwrap(a);
         }
-        k.euler.push(Matrix3::from_rows(&[
-            ei.transpose(),
-            de.transpose(),
-            dde.transpose(),
-        ]));
     }
+    let [phi, theta, psi] = &scratch.columns.angles;
+    assert!(phi.len() == n && theta.len() == n && psi.len() == n);
+    for s in [&mut k.omega, &mut k.alpha] {
+        s.resize(n, Vector3::zeros());
+    }
+    k.euler.resize(n, Matrix3::zeros());
+    rates_kernel(
+        [phi, theta, psi],
+        &k.r,
+        ctx.inv_dt,
+        correct,
+        &mut k.omega,
+        &mut k.alpha,
+        &mut k.euler,
+    );
     ctx.smooth(
         [&mut k.omega, &mut k.alpha],
         &mut scratch.filter,
@@ -243,24 +284,151 @@ pub(crate) fn kinematics(
         "angular velocity and acceleration",
     )?;
     if let Some(com) = com {
-        let rp = &k.rp;
-        let at = |j: usize| rp[j];
-        k.v.reserve(n);
-        k.a.reserve(n);
-        for i in 0..n {
-            let rc = k.r[i] * com;
-            let (w, al) = (k.omega[i], k.alpha[i]);
-            k.v.push(grad(n, i, h, at) + w.cross(&rc));
-            k.a.push(grad2(n, i, h, at) + al.cross(&rc) + w.cross(&w.cross(&rc)));
+        for s in [&mut k.v, &mut k.a] {
+            s.resize(n, Vector3::zeros());
         }
+        let _ = com; // `R rCˢ` is in `scratch.columns.rc`
+        let [p0, p1, p2] = &scratch.columns.rp;
+        let [c0, c1, c2] = &scratch.columns.rc;
+        com_kernel(
+            [p0, p1, p2],
+            [c0, c1, c2],
+            &k.omega,
+            &k.alpha,
+            ctx.inv_dt,
+            &mut k.v,
+            &mut k.a,
+        );
         ctx.smooth(
             [&mut k.v, &mut k.a],
             &mut scratch.filter,
             segment,
             "centre of mass velocity and acceleration",
         )?;
+    } else {
+        k.v.clear();
+        k.a.clear();
     }
     Ok(())
+}
+
+/// `ω`, `α` and `Segment.Euler` of frame `i` from the angles `e` (given by frame), their
+/// `gradient` and `gradient(gradient)`, and `R` (scalar; the ends of the series).
+#[inline(always)]
+#[allow(clippy::too_many_arguments)]
+fn rates_frame(
+    n: usize,
+    i: usize,
+    h: f64,
+    at: impl Fn(usize) -> Vector3<f64>,
+    r: &Matrix3<f64>,
+    correct: bool,
+) -> (Vector3<f64>, Vector3<f64>, Matrix3<f64>) {
+    let ei = at(i);
+    let de = grad(n, i, h, &at);
+    let dde = grad2(n, i, h, &at);
+    let (omega, alpha) = if correct {
+        let trig = Trig::of_rotation(r);
+        (trig.omega(&de), trig.alpha(&de, &dde))
+    } else {
+        (
+            Vector3::new(de[2], de[1], de[0]),
+            Vector3::new(dde[2], dde[1], dde[0]),
+        )
+    };
+    let euler = Matrix3::from_rows(&[ei.transpose(), de.transpose(), dde.transpose()]);
+    (omega, alpha, euler)
+}
+
+lane_kernel! {
+    /// `ω`, `α` and `Segment.Euler` of every frame from the angle series `e` (`φ, θ, ψ`)
+    /// and the rotations `r`: four frames at a time inside, where the central differences
+    /// apply ([`rates_frame`]'s arithmetic in lanes), frame by frame at the ends.
+    fn rates_kernel<L>(
+        e: [&[f64]; 3],
+        r: &[Matrix3<f64>],
+        h: f64,
+        correct: bool,
+        omega: &mut [Vector3<f64>],
+        alpha: &mut [Vector3<f64>],
+        euler: &mut [Matrix3<f64>],
+    ) {
+        let n = r.len();
+        let at = |j: usize| Vector3::new(e[0][j], e[1][j], e[2][j]);
+        let mut scalar = |i: usize| {
+            (omega[i], alpha[i], euler[i]) = rates_frame(n, i, h, at, &r[i], correct);
+        };
+        // blocks of frames i..i + 4 with i ≥ 2 and i + 4 + 2 ≤ n use the interior formulas;
+        // the first two frames and those from `inner_end` on are done one by one
+        let inner_end = if n >= 4 { 2 + (n - 4) / WIDTH * WIDTH } else { 2 };
+        for i in (0..2.min(n)).chain(inner_end.max(2).min(n)..n) {
+            scalar(i);
+        }
+        let h2 = 0.5 * h;
+        for i in (2..inner_end).step_by(WIDTH) {
+            let x0 = V3::<L>::load_columns(&e, i);
+            let (d1, d2) = V3::<L>::differences(&e, i, h2);
+            let (ei, de, dde) = ([x0.x, x0.y, x0.z], [d1.x, d1.y, d1.z], [d2.x, d2.y, d2.z]);
+            let (w, a) = if correct {
+                let b = block(r, i);
+                let r13 = L::from_fn(|l| b[l][(0, 2)]);
+                let r23 = L::from_fn(|l| b[l][(1, 2)]);
+                let r33 = L::from_fn(|l| b[l][(2, 2)]);
+                let trig = TrigLanes::of_rotation(r13, r23, r33);
+                (trig.omega(&de), trig.alpha(&de, &dde))
+            } else {
+                (
+                    V3::new(de[2], de[1], de[0]),
+                    V3::new(dde[2], dde[1], dde[0]),
+                )
+            };
+            w.store(omega, i);
+            a.store(alpha, i);
+            let (ei, de, dde) = (
+                [ei[0].to_array(), ei[1].to_array(), ei[2].to_array()],
+                [de[0].to_array(), de[1].to_array(), de[2].to_array()],
+                [dde[0].to_array(), dde[1].to_array(), dde[2].to_array()],
+            );
+            for (l, m) in euler[i..i + WIDTH].iter_mut().enumerate() {
+                *m = Matrix3::new(
+                    ei[0][l], ei[1][l], ei[2][l], //
+                    de[0][l], de[1][l], de[2][l], //
+                    dde[0][l], dde[1][l], dde[2][l],
+                );
+            }
+        }
+    }
+}
+
+lane_kernel! {
+    /// `v = ṙP + ω × R rCˢ` and `a = r̈P + α × R rCˢ + ω × (ω × R rCˢ)` of every frame
+    /// (module docs), four frames at a time inside, frame by frame at the ends.
+    fn com_kernel<L>(
+        rp: [&[f64]; 3],
+        rc: [&[f64]; 3],
+        omega: &[Vector3<f64>],
+        alpha: &[Vector3<f64>],
+        h: f64,
+        v: &mut [Vector3<f64>],
+        a: &mut [Vector3<f64>],
+    ) {
+        let n = omega.len();
+        let at = |j: usize| Vector3::new(rp[0][j], rp[1][j], rp[2][j]);
+        let inner_end = if n >= 4 { 2 + (n - 4) / WIDTH * WIDTH } else { 2 };
+        for i in (0..2.min(n)).chain(inner_end.max(2).min(n)..n) {
+            let rc = Vector3::new(rc[0][i], rc[1][i], rc[2][i]);
+            let (w, al) = (omega[i], alpha[i]);
+            v[i] = grad(n, i, h, at) + w.cross(&rc);
+            a[i] = grad2(n, i, h, at) + al.cross(&rc) + w.cross(&w.cross(&rc));
+        }
+        for i in (2..inner_end).step_by(WIDTH) {
+            let (d1, d2) = V3::<L>::differences(&rp, i, 0.5 * h);
+            let rc = V3::load_columns(&rc, i);
+            let (w, al) = (V3::load(omega, i), V3::load(alpha, i));
+            (d1 + w.cross(&rc)).store(v, i);
+            ((d2 + al.cross(&rc)) + w.cross(&w.cross(&rc))).store(a, i);
+        }
+    }
 }
 
 /// One step of `Dynamics_VE` (module docs): the joint force and moment at the proximal
@@ -307,4 +475,90 @@ pub fn newton_euler(
     let c = r * p.com;
     let m = ia + omega.cross(&iw) + m_d + c.cross(&f) + (rp_d - rp - c).cross(f_d);
     (f, m)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use nalgebra::Rotation3;
+
+    fn rotations(n: usize) -> Vec<Matrix3<f64>> {
+        (0..n)
+            .map(|i| {
+                let t = i as f64;
+                let axis = Vector3::new((0.7 * t).sin(), (1.3 * t).cos(), 0.4 + 0.1 * t);
+                Rotation3::from_axis_angle(&nalgebra::Unit::new_normalize(axis), 0.37 * t - 3.0)
+                    .into_inner()
+            })
+            .collect()
+    }
+
+    #[test]
+    fn lane_kernels_are_the_frame_formulas_bit_for_bit() {
+        for n in [2, 3, 4, 5, 7, 8, 9, 10, 13, 40] {
+            let r = rotations(n);
+            let e: [Vec<f64>; 3] =
+                std::array::from_fn(|c| r.iter().map(|m| fixed_zyx_angles(m)[c]).collect());
+            let rp: Vec<Vector3<f64>> = (0..n)
+                .map(|i| Vector3::new((0.2 * i as f64).sin(), 0.01 * (i * i) as f64, 0.3))
+                .collect();
+            let com = Vector3::new(0.01, -0.2, 0.03);
+            let h = 100.0;
+            for correct in [true, false] {
+                let (mut w, mut a) = (vec![Vector3::zeros(); n], vec![Vector3::zeros(); n]);
+                let mut eu = vec![Matrix3::zeros(); n];
+                rates_kernel(
+                    [&e[0], &e[1], &e[2]],
+                    &r,
+                    h,
+                    correct,
+                    &mut w,
+                    &mut a,
+                    &mut eu,
+                );
+                let at = |j: usize| Vector3::new(e[0][j], e[1][j], e[2][j]);
+                for i in 0..n {
+                    let (ws, as_, es) = rates_frame(n, i, h, at, &r[i], correct);
+                    assert_eq!((w[i], a[i], eu[i]), (ws, as_, es), "n {n}, frame {i}");
+                }
+                let (mut v, mut acc) = (vec![Vector3::zeros(); n], vec![Vector3::zeros(); n]);
+                let rps: [Vec<f64>; 3] = std::array::from_fn(|c| rp.iter().map(|p| p[c]).collect());
+                let rcs: [Vec<f64>; 3] =
+                    std::array::from_fn(|c| r.iter().map(|m| (m * com)[c]).collect());
+                com_kernel(
+                    [&rps[0], &rps[1], &rps[2]],
+                    [&rcs[0], &rcs[1], &rcs[2]],
+                    &w,
+                    &a,
+                    h,
+                    &mut v,
+                    &mut acc,
+                );
+                let at = |j: usize| rp[j];
+                for i in 0..n {
+                    let rc = r[i] * com;
+                    let vs = grad(n, i, h, at) + w[i].cross(&rc);
+                    let as_ = grad2(n, i, h, at) + a[i].cross(&rc) + w[i].cross(&w[i].cross(&rc));
+                    assert_eq!((v[i], acc[i]), (vs, as_), "n {n}, frame {i}");
+                }
+            }
+        }
+    }
+
+    #[test]
+    fn lane_angles_are_the_scalar_angles_bit_for_bit() {
+        let rs: Vec<Matrix3<f64>> = rotations(23)
+            .into_iter()
+            .chain([Matrix3::identity(), -Matrix3::identity()])
+            .collect();
+        for first in (0..rs.len()).step_by(4) {
+            let e = fixed_zyx_angles_lanes(&M3::<crate::lanes::Arr4>::load(&rs, first));
+            let mut out = vec![Vector3::zeros(); rs.len()];
+            e.store(&mut out, first);
+            for k in first..(first + 4).min(rs.len()) {
+                let s = fixed_zyx_angles(&rs[k]);
+                assert_eq!(out[k].map(f64::to_bits), s.map(f64::to_bits), "frame {k}");
+            }
+        }
+    }
 }

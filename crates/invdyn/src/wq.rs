@@ -25,7 +25,10 @@
 
 use nalgebra::{Matrix3, Vector3, Vector4};
 
-use kid3d_rigid::quaternion::{Quat, q2r, qinv, qprod, r2q_series_into};
+use crate::lanes::{Lanes, V3, WIDTH, block, lane_kernel};
+#[cfg(doc)]
+use kid3d_rigid::quaternion::qinv;
+use kid3d_rigid::quaternion::{Quat, q2r, qprod, r2q_series_into};
 
 use crate::InvDynError;
 use crate::kinematics::{Ctx, SegmentKinematics, SegmentScratch, grad, grad2};
@@ -45,39 +48,37 @@ pub(crate) fn kinematics(
     scratch: &mut SegmentScratch,
 ) -> Result<(), InvDynError> {
     let n = k.r.len();
-    let h = ctx.inv_dt;
     r2q_series_into(&k.r, ctx.compat, &mut k.q);
-    let q = &k.q;
-    let aq = |j: usize| q[j];
-    // q⁻¹ once a frame (the differences below read each several times)
-    let inverses = &mut scratch.quat;
-    inverses.clear();
-    inverses.extend(q.iter().map(qinv));
-    let inverses = &*inverses;
-    let aqi = |j: usize| inverses[j];
+    // q and q⁻¹ as series of components (the differences read each frame several times)
+    for c in &mut scratch.quat {
+        c.resize(n, 0.0);
+    }
+    {
+        let [q0, q1, q2, q3, i0, i1, i2, i3] = &mut scratch.quat;
+        columns_kernel(&k.q, [q0, q1, q2, q3], [i0, i1, i2, i3]);
+    }
+    let [q0, q1, q2, q3, i0, i1, i2, i3] = &scratch.quat;
+    let [p0, p1, p2] = &scratch.columns.rp;
+    for x in [&mut k.omega, &mut k.alpha] {
+        x.resize(n, Vector3::zeros());
+    }
+    let com_frames = if com.is_some() { n } else { 0 };
+    for x in [&mut k.v, &mut k.a] {
+        x.resize(com_frames, Vector3::zeros());
+    }
+    rates_kernel(
+        [q0, q1, q2, q3],
+        [i0, i1, i2, i3],
+        [p0, p1, p2],
+        com,
+        ctx.inv_dt,
+        &mut k.omega,
+        &mut k.alpha,
+        &mut k.v,
+        &mut k.a,
+    );
     let (rw, ra, rv, rc) = (&mut k.omega, &mut k.alpha, &mut k.v, &mut k.a);
-    for x in [&mut *rw, &mut *ra, &mut *rv, &mut *rc] {
-        x.reserve(n);
-    }
-    let rp = &k.rp;
-    let ap = |j: usize| rp[j];
-    let qc = com.map(|c| Vector4::new(0.0, c.x, c.y, c.z));
-    for (i, qq) in q.iter().enumerate() {
-        let qi = aqi(i);
-        let (dq, ddq) = (grad(n, i, h, aq), grad2(n, i, h, aq));
-        let dqi = grad(n, i, h, aqi);
-        rw.push(vec3(&qprod(&dq, &qi)) * 2.0);
-        ra.push(vec3(&(qprod(&ddq, &qi) + qprod(&dq, &dqi))) * 2.0);
-        if let Some(qc) = &qc {
-            let ddqi = grad2(n, i, h, aqi);
-            let (c_qi, c_dqi) = (qprod(qc, &qi), qprod(qc, &dqi));
-            let v = qprod(&dq, &c_qi) + qprod(qq, &c_dqi);
-            let a = qprod(&ddq, &c_qi) + qprod(&dq, &c_dqi) * 2.0 + qprod(qq, &qprod(qc, &ddqi));
-            rv.push(grad(n, i, h, ap) + vec3(&v));
-            rc.push(grad2(n, i, h, ap) + vec3(&a));
-        }
-    }
-    if qc.is_some() {
+    if com.is_some() {
         ctx.smooth(
             [rw, ra, rv, rc],
             &mut scratch.filter,
@@ -95,8 +96,262 @@ pub(crate) fn kinematics(
     Ok(())
 }
 
+/// A quaternion in lanes: scalar part `s`, vector part `v`.
+#[derive(Clone, Copy)]
+struct QuatLanes<L> {
+    s: L,
+    v: V3<L>,
+}
+
+impl<L: Lanes> QuatLanes<L> {
+    /// Frames `i..i + 4` of the component series `c` (all four frames present).
+    #[inline(always)]
+    fn load(c: &[&[f64]; 4], i: usize) -> Self {
+        Self {
+            s: L::load(c[0], i),
+            v: V3::new(L::load(c[1], i), L::load(c[2], i), L::load(c[3], i)),
+        }
+    }
+
+    /// The series `c` at frames `i..i + 4` and its central first and second differences
+    /// there ([`grad`], [`grad2`] inside the series, `h2 = f/2`).
+    #[inline(always)]
+    fn differences(c: &[&[f64]; 4], i: usize, h2: f64) -> (Self, Self, Self) {
+        let (m2, m1, x0) = (Self::load(c, i - 2), Self::load(c, i - 1), Self::load(c, i));
+        let (p1, p2) = (Self::load(c, i + 1), Self::load(c, i + 2));
+        let d1 = p1.sub(&m1).scale(h2);
+        let d2 = p2.sub(&x0).scale(h2).sub(&x0.sub(&m2).scale(h2)).scale(h2);
+        (x0, d1, d2)
+    }
+
+    /// [`qprod`] lane by lane, its operations in its order.
+    #[inline(always)]
+    fn prod(&self, q: &Self) -> Self {
+        Self {
+            s: self.s * q.s - self.v.dot(&q.v),
+            v: (self.v.scale(q.s) + q.v.scale(self.s)) + self.v.cross(&q.v),
+        }
+    }
+
+    /// [`qinv`] lane by lane.
+    #[inline(always)]
+    fn inverse(&self) -> Self {
+        // nalgebra's order for a 4-vector: (s² + y²) + (x² + z²)
+        let n2 =
+            (self.s * self.s + self.v.y * self.v.y) + (self.v.x * self.v.x + self.v.z * self.v.z);
+        Self {
+            s: self.s / n2,
+            v: V3::new(-self.v.x, -self.v.y, -self.v.z).div(n2),
+        }
+    }
+
+    /// Component-wise sum.
+    #[inline(always)]
+    fn add(&self, q: &Self) -> Self {
+        Self {
+            s: self.s + q.s,
+            v: self.v + q.v,
+        }
+    }
+
+    /// Component-wise difference.
+    #[inline(always)]
+    fn sub(&self, q: &Self) -> Self {
+        Self {
+            s: self.s - q.s,
+            v: self.v - q.v,
+        }
+    }
+
+    /// Each component times `k`.
+    #[inline(always)]
+    fn scale(&self, k: f64) -> Self {
+        let k = L::splat(k);
+        Self {
+            s: self.s * k,
+            v: self.v.scale(k),
+        }
+    }
+}
+
+lane_kernel! {
+    /// The components of each `q` and of `q⁻¹` ([`qinv`]) into series.
+    fn columns_kernel<L>(q: &[Quat], out_q: [&mut [f64]; 4], out_inv: [&mut [f64]; 4]) {
+        let (mut out_q, mut out_inv) = (out_q, out_inv);
+        for first in (0..q.len()).step_by(WIDTH) {
+            let b = block(q, first);
+            let ql = QuatLanes {
+                s: L::from_fn(|l| b[l][0]),
+                v: V3::new(
+                    L::from_fn(|l| b[l][1]),
+                    L::from_fn(|l| b[l][2]),
+                    L::from_fn(|l| b[l][3]),
+                ),
+            };
+            let inv = ql.inverse();
+            for (x, out) in [(ql, &mut out_q), (inv, &mut out_inv)] {
+                x.s.store(out[0], first);
+                x.v.x.store(out[1], first);
+                x.v.y.store(out[2], first);
+                x.v.z.store(out[3], first);
+            }
+        }
+    }
+}
+
+/// `ω`, `α` and, with a centre of mass, `(v, a)` of one frame.
+type FrameRates = (
+    Vector3<f64>,
+    Vector3<f64>,
+    Option<(Vector3<f64>, Vector3<f64>)>,
+);
+
+/// `ω`, `α` and, with the centre of mass `com`, `v`, `a` of frame `i` (module docs), from
+/// `q`, `q⁻¹` and `rP` given by frame (scalar; the ends of the series).
+#[inline(always)]
+fn rates_frame(
+    n: usize,
+    i: usize,
+    h: f64,
+    aq: impl Fn(usize) -> Quat,
+    aqi: impl Fn(usize) -> Quat,
+    ap: impl Fn(usize) -> Vector3<f64>,
+    com: Option<&Vector3<f64>>,
+) -> FrameRates {
+    let (qq, qi) = (aq(i), aqi(i));
+    let (dq, ddq) = (grad(n, i, h, &aq), grad2(n, i, h, &aq));
+    let dqi = grad(n, i, h, &aqi);
+    let w = vec3(&qprod(&dq, &qi)) * 2.0;
+    let a = vec3(&(qprod(&ddq, &qi) + qprod(&dq, &dqi))) * 2.0;
+    let lin = com.map(|c| {
+        let qc = Vector4::new(0.0, c.x, c.y, c.z);
+        let ddqi = grad2(n, i, h, &aqi);
+        let (c_qi, c_dqi) = (qprod(&qc, &qi), qprod(&qc, &dqi));
+        let v = qprod(&dq, &c_qi) + qprod(&qq, &c_dqi);
+        let acc = qprod(&ddq, &c_qi) + qprod(&dq, &c_dqi) * 2.0 + qprod(&qq, &qprod(&qc, &ddqi));
+        (
+            grad(n, i, h, &ap) + vec3(&v),
+            grad2(n, i, h, &ap) + vec3(&acc),
+        )
+    });
+    (w, a, lin)
+}
+
+lane_kernel! {
+    /// [`rates_frame`] for every frame: four frames at a time inside, where the central
+    /// differences apply (its arithmetic in lanes), frame by frame at the ends. `v`, `a`
+    /// are written only with `com`.
+    fn rates_kernel<L>(
+        q: [&[f64]; 4],
+        qi: [&[f64]; 4],
+        rp: [&[f64]; 3],
+        com: Option<&Vector3<f64>>,
+        h: f64,
+        omega: &mut [Vector3<f64>],
+        alpha: &mut [Vector3<f64>],
+        v: &mut [Vector3<f64>],
+        a: &mut [Vector3<f64>],
+    ) {
+        let n = omega.len();
+        let aq = |j: usize| Vector4::new(q[0][j], q[1][j], q[2][j], q[3][j]);
+        let aqi = |j: usize| Vector4::new(qi[0][j], qi[1][j], qi[2][j], qi[3][j]);
+        let ap = |j: usize| Vector3::new(rp[0][j], rp[1][j], rp[2][j]);
+        let inner_end = if n >= 4 { 2 + (n - 4) / WIDTH * WIDTH } else { 2 };
+        for i in (0..2.min(n)).chain(inner_end.max(2).min(n)..n) {
+            let (w, al, lin) = rates_frame(n, i, h, aq, aqi, ap, com);
+            (omega[i], alpha[i]) = (w, al);
+            if let Some((vi, ai)) = lin {
+                (v[i], a[i]) = (vi, ai);
+            }
+        }
+        let h2 = 0.5 * h;
+        let qc = com.map(|c| QuatLanes {
+            s: L::splat(0.0),
+            v: V3::splat(c),
+        });
+        for i in (2..inner_end).step_by(WIDTH) {
+            let (qq, dq, ddq) = QuatLanes::<L>::differences(&q, i, h2);
+            let (qinv, dqi, ddqi) = QuatLanes::<L>::differences(&qi, i, h2);
+            let two = L::splat(2.0);
+            dq.prod(&qinv).v.scale(two).store(omega, i);
+            ddq.prod(&qinv).add(&dq.prod(&dqi)).v.scale(two).store(alpha, i);
+            if let Some(qc) = &qc {
+                let (c_qi, c_dqi) = (qc.prod(&qinv), qc.prod(&dqi));
+                let vq = dq.prod(&c_qi).add(&qq.prod(&c_dqi));
+                let aq = ddq
+                    .prod(&c_qi)
+                    .add(&dq.prod(&c_dqi).scale(2.0))
+                    .add(&qq.prod(&qc.prod(&ddqi)));
+                let (d1, d2) = V3::<L>::differences(&rp, i, h2);
+                (d1 + vq.v).store(v, i);
+                (d2 + aq.v).store(a, i);
+            }
+        }
+    }
+}
+
 /// The rotation matrix the WQ dynamics uses for quaternion `q` (`q2R_array3`).
 #[inline(always)]
 pub fn rotation(q: &Quat) -> Matrix3<f64> {
     q2r(q)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use kid3d_rigid::quaternion::qinv;
+
+    #[test]
+    fn lane_kernels_are_the_frame_formulas_bit_for_bit() {
+        for n in [2, 3, 4, 5, 8, 9, 13, 30] {
+            let q: Vec<Quat> = (0..n)
+                .map(|i| {
+                    let t = i as f64 * 0.13;
+                    Vector4::new(t.cos(), 0.3 * t.sin(), -0.2, 0.1 * (2.0 * t).cos()).normalize()
+                })
+                .collect();
+            let mut cols: [Vec<f64>; 8] = std::array::from_fn(|_| vec![0.0; n]);
+            {
+                let [q0, q1, q2, q3, i0, i1, i2, i3] = &mut cols;
+                columns_kernel(&q, [q0, q1, q2, q3], [i0, i1, i2, i3]);
+            }
+            for (i, qq) in q.iter().enumerate() {
+                let inv = qinv(qq);
+                for c in 0..4 {
+                    assert_eq!(cols[c][i], qq[c]);
+                    assert_eq!(cols[4 + c][i], inv[c], "n {n}, frame {i}, component {c}");
+                }
+            }
+            let rp: [Vec<f64>; 3] = std::array::from_fn(|c| {
+                (0..n).map(|i| (0.1 * (i * (c + 1)) as f64).sin()).collect()
+            });
+            let com = Vector3::new(0.02, -0.25, 0.01);
+            for com in [Some(&com), None] {
+                let zeros = vec![Vector3::zeros(); n];
+                let (mut w, mut a, mut v, mut acc) =
+                    (zeros.clone(), zeros.clone(), zeros.clone(), zeros);
+                let [q0, q1, q2, q3, i0, i1, i2, i3] = &cols;
+                rates_kernel(
+                    [q0, q1, q2, q3],
+                    [i0, i1, i2, i3],
+                    [&rp[0], &rp[1], &rp[2]],
+                    com,
+                    100.0,
+                    &mut w,
+                    &mut a,
+                    &mut v,
+                    &mut acc,
+                );
+                let aq = |j: usize| Vector4::new(cols[0][j], cols[1][j], cols[2][j], cols[3][j]);
+                let aqi = |j: usize| Vector4::new(cols[4][j], cols[5][j], cols[6][j], cols[7][j]);
+                let ap = |j: usize| Vector3::new(rp[0][j], rp[1][j], rp[2][j]);
+                for i in 0..n {
+                    let (ws, als, lin) = rates_frame(n, i, 100.0, aq, aqi, ap, com);
+                    assert_eq!((w[i], a[i]), (ws, als), "n {n}, frame {i}");
+                    let expected = lin.unwrap_or((Vector3::zeros(), Vector3::zeros()));
+                    assert_eq!((v[i], acc[i]), expected, "n {n}, frame {i}");
+                }
+            }
+        }
+    }
 }

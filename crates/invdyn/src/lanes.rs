@@ -1,0 +1,622 @@
+//! Four frames at a time: the lane types of the kinematics kernels, which run the same
+//! per-frame arithmetic on four consecutive frames side by side, and [`lane_kernel!`], which
+//! compiles a kernel for AVX (256-bit registers) and for the baseline target and picks one
+//! at run time.
+//!
+//! A kernel is generic over [`Lanes`], four `f64` in one value with lane-wise IEEE
+//! operations (`+ − × ÷ √`, comparisons, selects; never a fused multiply-add). Two types
+//! implement it: [`Arr4`], plain arrays the compiler vectorises as it can, and, on x86-64,
+//! `Ymm`, one AVX register, whose operations are the AVX instructions. Both round exactly
+//! as `f64` arithmetic, so a kernel gives, lane by lane, bitwise the result of the same
+//! expression on `f64`, whichever type runs: the choice changes speed, not results.
+//!
+//! Kernels must not call lane operations from closures or through generic helpers that
+//! are not `#[inline(always)]` (`array::map`, iterator adapters): those are compiled
+//! without AVX, and the instructions inside them become calls.
+//!
+//! [`V3`] and [`M3`] are 3-vectors and 3×3 matrices of lanes, loaded from and stored to
+//! series of nalgebra types four frames at a time; a last, partial block repeats the last
+//! frame in its spare lanes on loading and stores only the frames that exist.
+
+use std::ops::{Add, Div, Mul, Neg, Sub};
+
+use nalgebra::{Matrix3, Vector3};
+
+/// Frames a kernel handles at a time.
+pub(crate) const WIDTH: usize = 4;
+
+/// Four `f64` lanes with lane-wise IEEE arithmetic (see the module docs).
+pub(crate) trait Lanes:
+    Copy
+    + Add<Output = Self>
+    + Sub<Output = Self>
+    + Mul<Output = Self>
+    + Div<Output = Self>
+    + Neg<Output = Self>
+    + Add<f64, Output = Self>
+    + Sub<f64, Output = Self>
+    + Mul<f64, Output = Self>
+    + Div<f64, Output = Self>
+{
+    /// Lane-wise comparison results.
+    type Mask: Copy;
+    /// All lanes `x`.
+    fn splat(x: f64) -> Self;
+    /// The lanes of an array.
+    fn from_array(a: [f64; WIDTH]) -> Self;
+    /// The lanes as an array.
+    fn to_array(self) -> [f64; WIDTH];
+    /// `s[i..i + 4]`.
+    ///
+    /// # Panics
+    /// When `s` has fewer than `i + 4` values.
+    fn load(s: &[f64], i: usize) -> Self;
+    /// `√x` in each lane.
+    fn sqrt(self) -> Self;
+    /// `|x|` in each lane.
+    fn abs(self) -> Self;
+    /// `self < other` in each lane (false when unordered).
+    fn lt(self, other: Self) -> Self::Mask;
+    /// `if mask { a } else { b }` in each lane.
+    fn select(mask: Self::Mask, a: Self, b: Self) -> Self;
+    /// Whether any lane of `mask` is set.
+    fn any(mask: Self::Mask) -> bool;
+    /// The lanes of `mask`.
+    fn mask_array(mask: Self::Mask) -> [bool; WIDTH];
+
+    /// Lanes `first..` of `out`, as many as exist.
+    #[inline(always)]
+    fn store(self, out: &mut [f64], first: usize) {
+        if let Some(block) = out.get_mut(first..first + WIDTH) {
+            block.copy_from_slice(&self.to_array());
+        } else {
+            let a = self.to_array();
+            for (o, x) in out[first..].iter_mut().zip(a) {
+                *o = x;
+            }
+        }
+    }
+
+    /// Lane `l` is `f(l)`.
+    #[inline(always)]
+    fn from_fn(f: impl FnMut(usize) -> f64) -> Self {
+        Self::from_array(std::array::from_fn(f))
+    }
+
+    /// `0` when every lane is finite, NaN otherwise (`Σ x·0`; cheap to accumulate).
+    #[inline(always)]
+    fn nan_if_not_finite(self) -> f64 {
+        let a = (self * 0.0).to_array();
+        (a[0] + a[1]) + (a[2] + a[3])
+    }
+}
+
+/// Four lanes as a plain array: the portable [`Lanes`].
+#[derive(Clone, Copy, Debug, Default, PartialEq)]
+#[repr(C, align(32))]
+pub(crate) struct Arr4(pub [f64; WIDTH]);
+
+macro_rules! arr4_op {
+    ($trait:ident, $method:ident, $op:tt) => {
+        impl $trait for Arr4 {
+            type Output = Arr4;
+            #[inline(always)]
+            fn $method(self, rhs: Arr4) -> Arr4 {
+                Arr4(std::array::from_fn(|l| self.0[l] $op rhs.0[l]))
+            }
+        }
+        impl $trait<f64> for Arr4 {
+            type Output = Arr4;
+            #[inline(always)]
+            fn $method(self, rhs: f64) -> Arr4 {
+                Arr4(std::array::from_fn(|l| self.0[l] $op rhs))
+            }
+        }
+    };
+}
+arr4_op!(Add, add, +);
+arr4_op!(Sub, sub, -);
+arr4_op!(Mul, mul, *);
+arr4_op!(Div, div, /);
+
+impl Neg for Arr4 {
+    type Output = Arr4;
+    #[inline(always)]
+    fn neg(self) -> Arr4 {
+        Arr4(self.0.map(|x| -x))
+    }
+}
+
+impl Lanes for Arr4 {
+    type Mask = [bool; WIDTH];
+    #[inline(always)]
+    fn splat(x: f64) -> Self {
+        Self([x; WIDTH])
+    }
+    #[inline(always)]
+    fn from_array(a: [f64; WIDTH]) -> Self {
+        Self(a)
+    }
+    #[inline(always)]
+    fn to_array(self) -> [f64; WIDTH] {
+        self.0
+    }
+    #[inline(always)]
+    fn load(s: &[f64], i: usize) -> Self {
+        Self(s[i..i + WIDTH].try_into().expect("four lanes"))
+    }
+    #[inline(always)]
+    fn sqrt(self) -> Self {
+        Self(self.0.map(f64::sqrt))
+    }
+    #[inline(always)]
+    fn abs(self) -> Self {
+        Self(self.0.map(f64::abs))
+    }
+    #[inline(always)]
+    fn lt(self, other: Self) -> [bool; WIDTH] {
+        std::array::from_fn(|l| self.0[l] < other.0[l])
+    }
+    #[inline(always)]
+    fn select(mask: [bool; WIDTH], a: Self, b: Self) -> Self {
+        Self(std::array::from_fn(
+            |l| if mask[l] { a.0[l] } else { b.0[l] },
+        ))
+    }
+    #[inline(always)]
+    fn any(mask: [bool; WIDTH]) -> bool {
+        mask.iter().any(|&m| m)
+    }
+    #[inline(always)]
+    fn mask_array(mask: [bool; WIDTH]) -> [bool; WIDTH] {
+        mask
+    }
+}
+
+#[cfg(target_arch = "x86_64")]
+pub(crate) use avx::Ymm;
+
+/// The AVX [`Lanes`].
+///
+/// Invariant: a `Ymm` is only ever made and used inside the AVX copy of a
+/// [`lane_kernel!`] kernel, which runs only after the processor was found to have AVX;
+/// every operation below relies on it (and checks it in debug builds where a value is made).
+#[cfg(target_arch = "x86_64")]
+#[allow(unsafe_code)]
+mod avx {
+    use std::arch::x86_64::*;
+    use std::ops::{Add, Div, Mul, Neg, Sub};
+
+    use super::{Lanes, WIDTH};
+
+    /// Four lanes in one AVX register.
+    #[derive(Clone, Copy, Debug)]
+    pub(crate) struct Ymm(__m256d);
+
+    #[inline(always)]
+    fn debug_check() {
+        debug_assert!(std::arch::is_x86_feature_detected!("avx"));
+    }
+
+    macro_rules! ymm_op {
+        ($trait:ident, $method:ident, $intrinsic:ident) => {
+            impl $trait for Ymm {
+                type Output = Ymm;
+                #[inline(always)]
+                fn $method(self, rhs: Ymm) -> Ymm {
+                    // SAFETY: the processor has AVX (the type's invariant)
+                    Ymm(unsafe { $intrinsic(self.0, rhs.0) })
+                }
+            }
+            impl $trait<f64> for Ymm {
+                type Output = Ymm;
+                #[inline(always)]
+                fn $method(self, rhs: f64) -> Ymm {
+                    self.$method(Ymm::splat(rhs))
+                }
+            }
+        };
+    }
+    ymm_op!(Add, add, _mm256_add_pd);
+    ymm_op!(Sub, sub, _mm256_sub_pd);
+    ymm_op!(Mul, mul, _mm256_mul_pd);
+    ymm_op!(Div, div, _mm256_div_pd);
+
+    impl Neg for Ymm {
+        type Output = Ymm;
+        #[inline(always)]
+        fn neg(self) -> Ymm {
+            // SAFETY: the processor has AVX (the type's invariant)
+            Ymm(unsafe { _mm256_xor_pd(self.0, _mm256_set1_pd(-0.0)) })
+        }
+    }
+
+    impl Lanes for Ymm {
+        type Mask = __m256d;
+        #[inline(always)]
+        fn splat(x: f64) -> Self {
+            debug_check();
+            // SAFETY: the processor has AVX (the type's invariant)
+            Ymm(unsafe { _mm256_set1_pd(x) })
+        }
+        #[inline(always)]
+        fn from_array(a: [f64; WIDTH]) -> Self {
+            debug_check();
+            // SAFETY: AVX (the type's invariant); the array holds the four values read
+            Ymm(unsafe { _mm256_loadu_pd(a.as_ptr()) })
+        }
+        #[inline(always)]
+        fn to_array(self) -> [f64; WIDTH] {
+            let mut a = [0.0; WIDTH];
+            // SAFETY: AVX (the type's invariant); the array has room for the four values
+            unsafe { _mm256_storeu_pd(a.as_mut_ptr(), self.0) };
+            a
+        }
+        #[inline(always)]
+        fn load(s: &[f64], i: usize) -> Self {
+            let block = &s[i..i + WIDTH];
+            debug_check();
+            // SAFETY: AVX (the type's invariant); `block` holds the four values read
+            Ymm(unsafe { _mm256_loadu_pd(block.as_ptr()) })
+        }
+        #[inline(always)]
+        fn sqrt(self) -> Self {
+            // SAFETY: the processor has AVX (the type's invariant)
+            Ymm(unsafe { _mm256_sqrt_pd(self.0) })
+        }
+        #[inline(always)]
+        fn abs(self) -> Self {
+            // SAFETY: the processor has AVX (the type's invariant)
+            Ymm(unsafe { _mm256_andnot_pd(_mm256_set1_pd(-0.0), self.0) })
+        }
+        #[inline(always)]
+        fn lt(self, other: Self) -> __m256d {
+            // SAFETY: the processor has AVX (the type's invariant)
+            unsafe { _mm256_cmp_pd::<_CMP_LT_OQ>(self.0, other.0) }
+        }
+        #[inline(always)]
+        fn select(mask: __m256d, a: Self, b: Self) -> Self {
+            // SAFETY: the processor has AVX (the type's invariant)
+            Ymm(unsafe { _mm256_blendv_pd(b.0, a.0, mask) })
+        }
+        #[inline(always)]
+        fn any(mask: __m256d) -> bool {
+            // SAFETY: the processor has AVX (the type's invariant)
+            unsafe { _mm256_movemask_pd(mask) != 0 }
+        }
+        #[inline(always)]
+        fn mask_array(mask: __m256d) -> [bool; WIDTH] {
+            // SAFETY: the processor has AVX (the type's invariant)
+            let bits = unsafe { _mm256_movemask_pd(mask) };
+            std::array::from_fn(|l| bits & (1 << l) != 0)
+        }
+    }
+}
+
+/// References to frames `first..first + 4` of `s`, the last frame repeated past the end
+/// (one bounds check for a full block).
+///
+/// # Panics
+/// When `first` is not a frame of `s`.
+#[inline(always)]
+pub(crate) fn block<T>(s: &[T], first: usize) -> [&T; WIDTH] {
+    match s.get(first..first + WIDTH) {
+        Some(b) => std::array::from_fn(|l| &b[l]),
+        None => {
+            let n = s.len();
+            assert!(first < n, "frame {first} of {n}");
+            std::array::from_fn(|l| &s[(first + l).min(n - 1)])
+        }
+    }
+}
+
+/// A 3-vector of lanes: four frames of a `Vector3<f64>`.
+#[derive(Clone, Copy, Debug)]
+pub(crate) struct V3<L> {
+    pub x: L,
+    pub y: L,
+    pub z: L,
+}
+
+impl<L: Lanes> V3<L> {
+    #[inline(always)]
+    pub fn new(x: L, y: L, z: L) -> Self {
+        Self { x, y, z }
+    }
+
+    /// Every lane `v`.
+    #[inline(always)]
+    pub fn splat(v: &Vector3<f64>) -> Self {
+        Self::new(L::splat(v.x), L::splat(v.y), L::splat(v.z))
+    }
+
+    /// The vectors `part(b[l])` of a block (see [`block`]) in lanes.
+    #[inline(always)]
+    pub fn of_block<T>(b: [&T; WIDTH], part: impl Fn(&T) -> &Vector3<f64>) -> Self {
+        let v = b.map(part);
+        Self::new(
+            L::from_fn(|l| v[l].x),
+            L::from_fn(|l| v[l].y),
+            L::from_fn(|l| v[l].z),
+        )
+    }
+
+    /// Frames `first..first + 4` of `s` (the last frame repeated past the end).
+    #[inline(always)]
+    pub fn load(s: &[Vector3<f64>], first: usize) -> Self {
+        Self::of_block(block(s, first), |v| v)
+    }
+
+    /// Frames `i..i + 4` of three component series.
+    #[inline(always)]
+    pub fn load_columns(c: &[&[f64]; 3], i: usize) -> Self {
+        Self::new(L::load(c[0], i), L::load(c[1], i), L::load(c[2], i))
+    }
+
+    /// The central first and second differences of three component series at frames
+    /// `i..i + 4` (`gradient` and `gradient(gradient)` inside a series, `h2 = f/2`):
+    /// `(x₊₁ − x₋₁) h2` and `((x₊₂ − x₀) h2 − (x₀ − x₋₂) h2) h2`.
+    #[inline(always)]
+    pub fn differences(c: &[&[f64]; 3], i: usize, h2: f64) -> (Self, Self) {
+        let (m2, m1, x0) = (
+            Self::load_columns(c, i - 2),
+            Self::load_columns(c, i - 1),
+            Self::load_columns(c, i),
+        );
+        let (p1, p2) = (Self::load_columns(c, i + 1), Self::load_columns(c, i + 2));
+        let k = L::splat(h2);
+        let d1 = (p1 - m1).scale(k);
+        let d2 = ((p2 - x0).scale(k) - (x0 - m2).scale(k)).scale(k);
+        (d1, d2)
+    }
+
+    /// Writes the lanes to frames `first..` of three component series.
+    #[inline(always)]
+    pub fn store_columns(&self, c: &mut [&mut [f64]; 3], first: usize) {
+        self.x.store(c[0], first);
+        self.y.store(c[1], first);
+        self.z.store(c[2], first);
+    }
+
+    /// Writes the lanes to frames `first..` of `s`, as many as exist.
+    #[inline(always)]
+    pub fn store(&self, s: &mut [Vector3<f64>], first: usize) {
+        let (x, y, z) = (self.x.to_array(), self.y.to_array(), self.z.to_array());
+        for (l, v) in s[first..].iter_mut().take(WIDTH).enumerate() {
+            *v = Vector3::new(x[l], y[l], z[l]);
+        }
+    }
+
+    /// `((aₓbₓ + a_y b_y) + a_z b_z)` (nalgebra's order for 3-vectors).
+    #[inline(always)]
+    pub fn dot(&self, b: &Self) -> L {
+        self.x * b.x + self.y * b.y + self.z * b.z
+    }
+
+    /// `a·a`.
+    #[inline(always)]
+    pub fn norm_squared(&self) -> L {
+        self.dot(self)
+    }
+
+    /// `a × b` (nalgebra's formula).
+    #[inline(always)]
+    pub fn cross(&self, b: &Self) -> Self {
+        Self::new(
+            self.y * b.z - self.z * b.y,
+            self.z * b.x - self.x * b.z,
+            self.x * b.y - self.y * b.x,
+        )
+    }
+
+    /// Each component times `k`.
+    #[inline(always)]
+    pub fn scale(&self, k: L) -> Self {
+        Self::new(self.x * k, self.y * k, self.z * k)
+    }
+
+    /// Each component divided by `k`.
+    #[inline(always)]
+    pub fn div(&self, k: L) -> Self {
+        Self::new(self.x / k, self.y / k, self.z / k)
+    }
+
+    /// `0` when every value is finite, NaN otherwise.
+    #[inline(always)]
+    pub fn nan_if_not_finite(&self) -> f64 {
+        (self.x * 0.0 + self.y * 0.0 + self.z * 0.0).nan_if_not_finite()
+    }
+}
+
+impl<L: Lanes> Add for V3<L> {
+    type Output = Self;
+    #[inline(always)]
+    fn add(self, b: Self) -> Self {
+        Self::new(self.x + b.x, self.y + b.y, self.z + b.z)
+    }
+}
+
+impl<L: Lanes> Sub for V3<L> {
+    type Output = Self;
+    #[inline(always)]
+    fn sub(self, b: Self) -> Self {
+        Self::new(self.x - b.x, self.y - b.y, self.z - b.z)
+    }
+}
+
+/// A 3×3 matrix of lanes, by columns: four frames of a `Matrix3<f64>`.
+#[derive(Clone, Copy, Debug)]
+pub(crate) struct M3<L> {
+    pub cols: [V3<L>; 3],
+}
+
+impl<L: Lanes> M3<L> {
+    /// Frames `first..first + 4` of `s` (the last frame repeated past the end).
+    #[cfg_attr(not(test), allow(dead_code))]
+    #[inline(always)]
+    pub fn load(s: &[Matrix3<f64>], first: usize) -> Self {
+        let b = block(s, first);
+        let col = |c: usize| {
+            V3::new(
+                L::from_fn(|l| b[l][(0, c)]),
+                L::from_fn(|l| b[l][(1, c)]),
+                L::from_fn(|l| b[l][(2, c)]),
+            )
+        };
+        Self {
+            cols: [col(0), col(1), col(2)],
+        }
+    }
+
+    /// Writes the lanes to frames `first..` of `s`, as many as exist.
+    #[inline(always)]
+    pub fn store(&self, s: &mut [Matrix3<f64>], first: usize) {
+        let mut a = [[[0.0; WIDTH]; 3]; 3];
+        for (a, c) in a.iter_mut().zip(&self.cols) {
+            *a = [c.x.to_array(), c.y.to_array(), c.z.to_array()];
+        }
+        for (l, m) in s[first..].iter_mut().take(WIDTH).enumerate() {
+            *m = Matrix3::new(
+                a[0][0][l], a[1][0][l], a[2][0][l], //
+                a[0][1][l], a[1][1][l], a[2][1][l], //
+                a[0][2][l], a[1][2][l], a[2][2][l],
+            );
+        }
+    }
+
+    /// Element `(r, c)`.
+    #[inline(always)]
+    pub fn at(&self, r: usize, c: usize) -> L {
+        let col = &self.cols[c];
+        match r {
+            0 => col.x,
+            1 => col.y,
+            _ => col.z,
+        }
+    }
+
+    /// `M v`, row by row `((m_r0 v₀ + m_r1 v₁) + m_r2 v₂)` (nalgebra's order).
+    #[inline(always)]
+    pub fn mul_vec(&self, v: &V3<L>) -> V3<L> {
+        let [c0, c1, c2] = &self.cols;
+        V3::new(
+            c0.x * v.x + c1.x * v.y + c2.x * v.z,
+            c0.y * v.x + c1.y * v.y + c2.y * v.z,
+            c0.z * v.x + c1.z * v.y + c2.z * v.z,
+        )
+    }
+
+    /// `Mᵀ v`: the dot products of the columns with `v`.
+    #[cfg_attr(not(test), allow(dead_code))]
+    #[inline(always)]
+    pub fn tr_mul_vec(&self, v: &V3<L>) -> V3<L> {
+        let [c0, c1, c2] = &self.cols;
+        V3::new(c0.dot(v), c1.dot(v), c2.dot(v))
+    }
+}
+
+/// Defines `fn $name(args) -> ret` from a body generic over `L: Lanes`: the body is
+/// compiled with `L = Ymm` for AVX and with `L = Arr4` for the baseline target, and the AVX
+/// copy runs when the processor has AVX (detected at run time, cached by the standard
+/// library). The results are the same either way (module docs). The function's arguments
+/// are plain `name: Type` pairs.
+macro_rules! lane_kernel {
+    ($(#[$meta:meta])* $vis:vis fn $name:ident<$l:ident>($($arg:ident : $ty:ty),* $(,)?) $(-> $ret:ty)? $body:block) => {
+        $(#[$meta])*
+        #[allow(clippy::too_many_arguments)]
+        $vis fn $name($($arg: $ty),*) $(-> $ret)? {
+            #[inline(always)]
+            #[allow(clippy::too_many_arguments)]
+            fn generic<$l: $crate::lanes::Lanes>($($arg: $ty),*) $(-> $ret)? $body
+
+            #[cfg(target_arch = "x86_64")]
+            #[target_feature(enable = "avx")]
+            #[allow(clippy::too_many_arguments)]
+            fn avx($($arg: $ty),*) $(-> $ret)? {
+                generic::<$crate::lanes::Ymm>($($arg),*)
+            }
+
+            #[cfg(target_arch = "x86_64")]
+            if std::arch::is_x86_feature_detected!("avx") {
+                // SAFETY: the processor has AVX (checked just above), the requirement of a
+                // function compiled with `target_feature(enable = "avx")` and of `Ymm`.
+                #[allow(unsafe_code)]
+                return unsafe { avx($($arg),*) };
+            }
+            generic::<$crate::lanes::Arr4>($($arg),*)
+        }
+    };
+}
+pub(crate) use lane_kernel;
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    lane_kernel! {
+        /// An expression of every operation, in lanes.
+        fn expression<L>(a: [f64; 4], b: [f64; 4]) -> [f64; 4] {
+            let (a, b) = (L::from_array(a), L::from_array(b));
+            let r = ((a * b - a / b) + a * 2.0).abs().sqrt() - (-b);
+            L::select(a.lt(b), r, L::select(b.lt(a), b, a)).to_array()
+        }
+    }
+
+    fn scalar(x: f64, y: f64) -> f64 {
+        let r = ((x * y - x / y) + x * 2.0).abs().sqrt() - (-y);
+        if x < y {
+            r
+        } else if y < x {
+            y
+        } else {
+            x
+        }
+    }
+
+    #[test]
+    fn lanes_round_as_scalars() {
+        let a = [1.1, -2.3, 3.7, 1e-3];
+        let b = [0.3, 7.9, -0.2, 5.5];
+        let dispatched = expression(a, b);
+        let portable = {
+            let (a, b) = (Arr4(a), Arr4(b));
+            let r = ((a * b - a / b) + a * 2.0).abs().sqrt() - (-b);
+            Arr4::select(a.lt(b), r, Arr4::select(b.lt(a), b, a)).0
+        };
+        for l in 0..WIDTH {
+            let s = scalar(a[l], b[l]);
+            assert_eq!(dispatched[l].to_bits(), s.to_bits(), "lane {l}");
+            assert_eq!(portable[l].to_bits(), s.to_bits(), "lane {l}");
+        }
+    }
+
+    #[test]
+    fn vectors_and_matrices_match_nalgebra() {
+        let vs: Vec<Vector3<f64>> = (0..6)
+            .map(|i| Vector3::new(0.3 * i as f64 - 1.0, 1.7 / (i + 1) as f64, 0.11 * i as f64))
+            .collect();
+        let ms: Vec<Matrix3<f64>> = (0..6)
+            .map(|i| Matrix3::from_fn(|r, c| ((r * 3 + c + i) as f64 * 0.37).sin()))
+            .collect();
+        for first in [0, 4] {
+            let (v, m) = (V3::<Arr4>::load(&vs, first), M3::<Arr4>::load(&ms, first));
+            let w = V3::<Arr4>::load(&vs, 1);
+            let (mut pv, mut cr) = (vec![Vector3::zeros(); 6], vec![Vector3::zeros(); 6]);
+            m.mul_vec(&v).store(&mut pv, first);
+            v.cross(&w).store(&mut cr, first);
+            for l in 0..WIDTH.min(6 - first) {
+                let k = first + l;
+                assert_eq!(pv[k], ms[k] * vs[k]);
+                assert_eq!(cr[k], vs[k].cross(&vs[1 + l]));
+                assert_eq!(m.tr_mul_vec(&v).x.0[l], (ms[k].transpose() * vs[k]).x);
+                assert_eq!(v.dot(&w).0[l], vs[k].dot(&vs[1 + l]));
+            }
+            let mut out = vec![Matrix3::zeros(); 6];
+            m.store(&mut out, first);
+            assert_eq!(
+                &out[first..(first + 4).min(6)],
+                &ms[first..(first + 4).min(6)]
+            );
+        }
+    }
+}
