@@ -10,6 +10,9 @@ use kid3d_natcoord::{InertialParameters, Trial};
 use rayon::prelude::*;
 
 use crate::kinematics::{Kinematics, PARALLEL_MIN_FRAMES, check_shape};
+#[cfg(target_arch = "x86_64")]
+use crate::lanes::Ymm;
+use crate::lanes::{Arr4, Lanes, M3, V3, WIDTH};
 use crate::{InvDynError, Method, gc, hm, ve, wq};
 
 /// The wrench at one joint over frames: the action of the proximal segment on the distal
@@ -254,13 +257,13 @@ fn recurse_dispatch(
     lagrange: Option<[&mut Vec<SVector<f64, 6>>; 3]>,
 ) -> Result<(), InvDynError> {
     #[cfg(target_arch = "x86_64")]
-    if std::arch::is_x86_feature_detected!("avx") {
+    if crate::lanes::avx_allowed() && std::arch::is_x86_feature_detected!("avx") {
         // SAFETY: the processor supports AVX (checked just above), the only requirement
-        // of a function compiled with `target_feature(enable = "avx")`.
+        // of a function compiled with `target_feature(enable = "avx")` and of `Ymm`.
         #[allow(unsafe_code)]
         return unsafe { recurse_avx(fr, start, out_f, out_m, lagrange) };
     }
-    recurse(fr, start, out_f, out_m, lagrange)
+    recurse::<Arr4>(fr, start, out_f, out_m, lagrange)
 }
 
 /// What the frame loop of [`dynamics_into`] reads.
@@ -288,14 +291,14 @@ unsafe fn recurse_avx(
     out_m: [&mut [Vector3<f64>]; 3],
     lagrange: Option<[&mut Vec<SVector<f64, 6>>; 3]>,
 ) -> Result<(), InvDynError> {
-    recurse(fr, start, out_f, out_m, lagrange)
+    recurse::<Ymm>(fr, start, out_f, out_m, lagrange)
 }
 
 /// The frame loop of [`dynamics_into`] over frames `start..start + out_f[0].len()`: frame
 /// by frame, up the chain (the distal wrench stays in registers), into the joint outputs
 /// (indexed from `start`); the GC multipliers are appended to `lagrange` when given.
 #[inline(always)]
-fn recurse(
+fn recurse<L: Lanes>(
     fr: &Frames,
     start: usize,
     mut out_f: [&mut [Vector3<f64>]; 3],
@@ -322,27 +325,34 @@ fn recurse(
             // segment by segment over the frames, the distal wrench read back from the
             // previous segment's output: about ten memory streams at a time instead of
             // thirty, which the hardware prefetchers follow
+            // four frames at a time (`ve::newton_euler_lanes`, bitwise `ve::newton_euler`)
             for i in 0..3 {
                 let (fd, md, pd, of, om) = stage(i, &mut out_f, &mut out_m, ground, seg);
                 let si = s[i];
-                for (o, k) in frames.clone().enumerate() {
-                    let (fd, md, pd) = (fd[o], md[o], pd[k]);
+                let pl = ve::InertiaLanes::<L>::new(p[i]);
+                let gl = V3::<L>::splat(&g);
+                for o in (0..n).step_by(WIDTH) {
+                    let k = start + o;
                     // VE uses the rotation of the Tuv frame, WQ the one of its quaternion
-                    let r = if ve { si.r[k] } else { wq::rotation(&si.q[k]) };
-                    let (f, m) = ve::newton_euler(
-                        p[i],
+                    let r = if ve {
+                        M3::<L>::load(&si.r, k)
+                    } else {
+                        wq::rotation_lanes(&si.q, k)
+                    };
+                    let (f, m) = ve::newton_euler_lanes(
+                        &pl,
                         &r,
-                        &si.rp[k],
-                        &si.omega[k],
-                        &si.alpha[k],
-                        &si.a[k],
-                        &fd,
-                        &md,
-                        &pd,
-                        &g,
+                        &V3::load(&si.rp, k),
+                        &V3::load(&si.omega, k),
+                        &V3::load(&si.alpha, k),
+                        &V3::load(&si.a, k),
+                        &V3::load(fd, o),
+                        &V3::load(md, o),
+                        &V3::load(pd, k),
+                        &gl,
                     );
-                    of[o] = f;
-                    om[o] = m;
+                    f.store(of, o);
+                    m.store(om, o);
                 }
             }
         }

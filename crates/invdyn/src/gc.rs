@@ -39,7 +39,7 @@ use kid3d_rigid::vector::skew;
 
 use crate::kinematics::{Ctx, SegmentKinematics, SegmentScratch, axial, grad};
 use crate::lanes::{self, Lanes, M3, V3, WIDTH, lane_kernel};
-use crate::trig::acos;
+use crate::trig::acos_lanes;
 use crate::{GcSolver, InvDynError};
 
 /// 12-vector of natural coordinates (or their derivatives).
@@ -107,16 +107,7 @@ impl SegmentModel {
         segment: usize,
     ) -> Result<Self, InvDynError> {
         let n = q.len() as f64;
-        let (mut l, mut a, mut b, mut c) = (0.0, 0.0, 0.0, 0.0);
-        for qi in q {
-            let v = qi.v();
-            let len = v.norm();
-            let vn = v / len;
-            l += len;
-            a += acos(vn.dot(&qi.w).clamp(-1.0, 1.0));
-            b += acos(qi.w.dot(&qi.u).clamp(-1.0, 1.0));
-            c += acos(qi.u.dot(&vn).clamp(-1.0, 1.0));
-        }
+        let [l, a, b, c] = geometry_sums(q);
         let (l, a, b, c) = (l / n, a / n, b / n, c / n);
         let buv = SegmentParameters::from_angles(l, a, b, c).buv();
         let buv_inv = buv
@@ -307,6 +298,51 @@ pub(crate) fn kinematics(
     Ok(())
 }
 
+/// `min(max(x, −1), 1)` in lanes (`f64::clamp`'s comparisons; NaN stays NaN).
+#[inline(always)]
+fn clamp_unit<L: Lanes>(x: L) -> L {
+    let (lo, hi) = (L::splat(-1.0), L::splat(1.0));
+    let x = L::select(x.lt(lo), lo, x);
+    L::select(hi.lt(x), hi, x)
+}
+
+lane_kernel! {
+    /// The sums over the frames of `L = |rP − rD|` and of the angles `α = acos(v̂·w)`,
+    /// `β = acos(w·u)`, `γ = acos(u·v̂)` (`v̂ = (rP − rD)/L`), four frames at a time (one
+    /// partial sum a lane, added up at the end), with [`acos_lanes`].
+    fn geometry_sums<L>(q: &[NaturalCoordinates]) -> [f64; 4] {
+        let n = q.len();
+        let zero = L::splat(0.0);
+        let mut sums = [zero; 4];
+        for first in (0..n).step_by(WIDTH) {
+            let b = lanes::block(q, first);
+            let u = V3::<L>::of_block(b, |q| &q.u);
+            let w = V3::<L>::of_block(b, |q| &q.w);
+            let v = V3::<L>::of_block(b, |q| &q.rp) - V3::<L>::of_block(b, |q| &q.rd);
+            let len = v.norm_squared().sqrt();
+            let vn = v.div(len);
+            let terms = [
+                len,
+                acos_lanes(clamp_unit(vn.dot(&w))),
+                acos_lanes(clamp_unit(w.dot(&u))),
+                acos_lanes(clamp_unit(u.dot(&vn))),
+            ];
+            // the spare lanes of a last, partial block count nothing
+            let real = L::from_fn(|l| if first + l < n { 1.0 } else { 0.0 });
+            let keep = zero.lt(real);
+            for (s, t) in sums.iter_mut().zip(terms) {
+                *s = *s + L::select(keep, t, zero);
+            }
+        }
+        let mut out = [0.0; 4];
+        for (o, s) in out.iter_mut().zip(sums) {
+            let a = s.to_array();
+            *o = (a[0] + a[1]) + (a[2] + a[3]);
+        }
+        out
+    }
+}
+
 /// `α` of one frame: the axial vector of the antisymmetric part of `R̈ R⁻¹`, with
 /// `R = [u, v, w] Buv⁻¹` and `R̈ = [ü, v̈, ẅ] Buv⁻¹` (`None` when `R` is singular): the
 /// definition [`alpha_kernel`] computes four frames at a time, its reference in the tests.
@@ -477,37 +513,80 @@ mod lane_tests {
     use super::*;
 
     #[test]
-    fn lane_alpha_is_the_frame_formula_bit_for_bit() {
-        for n in [1, 3, 4, 5, 9, 14] {
+    fn geometry_sums_are_the_frame_sums() {
+        for n in [1, 3, 4, 6, 17] {
             let q: Vec<NaturalCoordinates> = (0..n)
                 .map(|i| {
-                    let t = i as f64 * 0.23;
-                    let u = Vector3::new(t.cos(), t.sin(), 0.04).normalize();
-                    let rp = Vector3::new(0.1 * t, 0.9, -0.05);
-                    let rd = rp - Vector3::new(0.02 * t.sin(), 0.41, 0.03);
-                    let w = Vector3::new(-0.1 * t.sin(), 0.07, 1.0).normalize();
-                    NaturalCoordinates { u, rp, rd, w }
+                    let t = i as f64 * 0.31;
+                    let u = Vector3::new(t.cos(), t.sin(), 0.2).normalize();
+                    let rp = Vector3::new(0.1, 0.8 + 0.01 * t, 0.0);
+                    let rd = rp - Vector3::new(0.05 * t.sin(), 0.4, 0.02);
+                    NaturalCoordinates {
+                        u,
+                        rp,
+                        rd,
+                        w: Vector3::new(0.1, 0.2 * t.cos(), 1.0).normalize(),
+                    }
                 })
                 .collect();
-            let qdd: Vec<Vector12> = (0..n)
-                .map(|i| Vector12::from_fn(|k, _| ((i * 12 + k) as f64 * 0.37).sin()))
-                .collect();
-            let buv_inv = Matrix3::new(1.0, 0.1, -0.02, 0.0, 2.4, 0.03, 0.0, 0.0, 1.01);
-            let mut alpha = vec![Vector3::zeros(); n];
-            assert_eq!(alpha_kernel(&q, &qdd, &buv_inv, &mut alpha), usize::MAX);
-            for i in 0..n {
-                let expected = alpha_frame(&q[i], &qdd[i], &buv_inv);
-                assert_eq!(Some(alpha[i]), expected, "n {n}, frame {i}");
+            let mut expected = [0.0; 4];
+            for qi in &q {
+                let v = qi.v();
+                let vn = v / v.norm();
+                expected[0] += v.norm();
+                expected[1] += vn.dot(&qi.w).clamp(-1.0, 1.0).acos();
+                expected[2] += qi.w.dot(&qi.u).clamp(-1.0, 1.0).acos();
+                expected[3] += qi.u.dot(&vn).clamp(-1.0, 1.0).acos();
             }
-            if n > 3 {
-                let mut bad = q.clone();
-                // a zero R: a determinant of exactly zero
-                bad[n - 2].u = Vector3::zeros();
-                bad[n - 2].w = Vector3::zeros();
-                bad[n - 2].rd = bad[n - 2].rp;
-                assert_eq!(alpha_frame(&bad[n - 2], &qdd[n - 2], &buv_inv), None);
-                assert_eq!(alpha_kernel(&bad, &qdd, &buv_inv, &mut alpha), n - 2);
+            for portable in [false, true] {
+                let sums = crate::lanes::with_portable(portable, || geometry_sums(&q));
+                for (s, e) in sums.iter().zip(expected) {
+                    assert!(
+                        (s - e).abs() <= 1e-14 * e.abs().max(1.0),
+                        "n {n}: {s} vs {e}"
+                    );
+                }
             }
+        }
+    }
+
+    #[test]
+    fn lane_alpha_is_the_frame_formula_bit_for_bit() {
+        // the AVX kernels, then the portable ones
+        for portable in [false, true] {
+            crate::lanes::with_portable(portable, || {
+                for n in [1, 3, 4, 5, 9, 14] {
+                    let q: Vec<NaturalCoordinates> = (0..n)
+                        .map(|i| {
+                            let t = i as f64 * 0.23;
+                            let u = Vector3::new(t.cos(), t.sin(), 0.04).normalize();
+                            let rp = Vector3::new(0.1 * t, 0.9, -0.05);
+                            let rd = rp - Vector3::new(0.02 * t.sin(), 0.41, 0.03);
+                            let w = Vector3::new(-0.1 * t.sin(), 0.07, 1.0).normalize();
+                            NaturalCoordinates { u, rp, rd, w }
+                        })
+                        .collect();
+                    let qdd: Vec<Vector12> = (0..n)
+                        .map(|i| Vector12::from_fn(|k, _| ((i * 12 + k) as f64 * 0.37).sin()))
+                        .collect();
+                    let buv_inv = Matrix3::new(1.0, 0.1, -0.02, 0.0, 2.4, 0.03, 0.0, 0.0, 1.01);
+                    let mut alpha = vec![Vector3::zeros(); n];
+                    assert_eq!(alpha_kernel(&q, &qdd, &buv_inv, &mut alpha), usize::MAX);
+                    for i in 0..n {
+                        let expected = alpha_frame(&q[i], &qdd[i], &buv_inv);
+                        assert_eq!(Some(alpha[i]), expected, "n {n}, frame {i}");
+                    }
+                    if n > 3 {
+                        let mut bad = q.clone();
+                        // a zero R: a determinant of exactly zero
+                        bad[n - 2].u = Vector3::zeros();
+                        bad[n - 2].w = Vector3::zeros();
+                        bad[n - 2].rd = bad[n - 2].rp;
+                        assert_eq!(alpha_frame(&bad[n - 2], &qdd[n - 2], &buv_inv), None);
+                        assert_eq!(alpha_kernel(&bad, &qdd, &buv_inv, &mut alpha), n - 2);
+                    }
+                }
+            });
         }
     }
 }

@@ -327,37 +327,45 @@ mod lane_tests {
 
     #[test]
     fn lane_kernel_is_the_frame_formula_bit_for_bit() {
-        for n in [2, 3, 4, 5, 8, 9, 13, 30] {
-            let r: Vec<Matrix3<f64>> = (0..n)
-                .map(|i| {
-                    let t = i as f64 * 0.17;
-                    Rotation3::from_euler_angles(0.3 * t, -0.2 + t, 0.7 * t.sin()).into_inner()
-                })
-                .collect();
-            let rp: Vec<Vector3<f64>> = (0..n)
-                .map(|i| Vector3::new((0.1 * i as f64).sin(), 0.02 * i as f64, 0.4))
-                .collect();
-            let rc: [Vec<f64>; 9] =
-                std::array::from_fn(|k| r.iter().map(|m| m[(k % 3, k / 3)]).collect());
-            let pc: [Vec<f64>; 3] = std::array::from_fn(|k| rp.iter().map(|p| p[k]).collect());
-            let (mut w, mut hh) = (vec![Matrix3x4::zeros(); n], vec![Matrix3x4::zeros(); n]);
-            let [r0, r1, r2, r3, r4, r5, r6, r7, r8] = &rc;
-            velocity_kernel(
-                &r,
-                &rp,
-                [r0, r1, r2, r3, r4, r5, r6, r7, r8],
-                [&pc[0], &pc[1], &pc[2]],
-                100.0,
-                &mut w,
-                &mut hh,
-            );
-            for i in 0..n {
-                assert_eq!(
-                    (w[i], hh[i]),
-                    velocity_frame(n, i, 100.0, &r, &rp),
-                    "n {n}, frame {i}"
-                );
-            }
+        // the AVX kernels, then the portable ones
+        for portable in [false, true] {
+            crate::lanes::with_portable(portable, || {
+                for n in [2, 3, 4, 5, 8, 9, 13, 30] {
+                    let r: Vec<Matrix3<f64>> = (0..n)
+                        .map(|i| {
+                            let t = i as f64 * 0.17;
+                            Rotation3::from_euler_angles(0.3 * t, -0.2 + t, 0.7 * t.sin())
+                                .into_inner()
+                        })
+                        .collect();
+                    let rp: Vec<Vector3<f64>> = (0..n)
+                        .map(|i| Vector3::new((0.1 * i as f64).sin(), 0.02 * i as f64, 0.4))
+                        .collect();
+                    let rc: [Vec<f64>; 9] =
+                        std::array::from_fn(|k| r.iter().map(|m| m[(k % 3, k / 3)]).collect());
+                    let pc: [Vec<f64>; 3] =
+                        std::array::from_fn(|k| rp.iter().map(|p| p[k]).collect());
+                    let (mut w, mut hh) =
+                        (vec![Matrix3x4::zeros(); n], vec![Matrix3x4::zeros(); n]);
+                    let [r0, r1, r2, r3, r4, r5, r6, r7, r8] = &rc;
+                    velocity_kernel(
+                        &r,
+                        &rp,
+                        [r0, r1, r2, r3, r4, r5, r6, r7, r8],
+                        [&pc[0], &pc[1], &pc[2]],
+                        100.0,
+                        &mut w,
+                        &mut hh,
+                    );
+                    for i in 0..n {
+                        assert_eq!(
+                            (w[i], hh[i]),
+                            velocity_frame(n, i, 100.0, &r, &rp),
+                            "n {n}, frame {i}"
+                        );
+                    }
+                }
+            });
         }
     }
 }

@@ -674,57 +674,63 @@ mod tests {
 
     #[test]
     fn lane_tuv_is_q2tuv_bit_for_bit_and_reports_the_first_bad_frame() {
-        for n in [1, 3, 4, 5, 9, 14] {
-            let q = coordinates(n);
-            let (mut r, mut rp) = (Vec::new(), Vec::new());
-            let mut lanes = Columns::default();
-            let com = Vector3::new(0.01, -0.2, 0.02);
-            tuv_frames(&q, 2, &mut r, &mut rp, Some((&mut lanes, &com, Method::VE))).unwrap();
-            for (i, qi) in q.iter().enumerate() {
-                let t = q2tuv(qi);
-                assert_eq!(
-                    r[i],
-                    t.fixed_view::<3, 3>(0, 0).into_owned(),
-                    "n {n}, frame {i}"
+        // the AVX kernels, then the portable ones
+        for portable in [false, true] {
+            crate::lanes::with_portable(portable, || {
+                for n in [1, 3, 4, 5, 9, 14] {
+                    let q = coordinates(n);
+                    let (mut r, mut rp) = (Vec::new(), Vec::new());
+                    let mut lanes = Columns::default();
+                    let com = Vector3::new(0.01, -0.2, 0.02);
+                    tuv_frames(&q, 2, &mut r, &mut rp, Some((&mut lanes, &com, Method::VE)))
+                        .unwrap();
+                    for (i, qi) in q.iter().enumerate() {
+                        let t = q2tuv(qi);
+                        assert_eq!(
+                            r[i],
+                            t.fixed_view::<3, 3>(0, 0).into_owned(),
+                            "n {n}, frame {i}"
+                        );
+                        assert_eq!(rp[i], qi.rp);
+                        let rc = r[i] * com;
+                        for c in 0..3 {
+                            assert_eq!(lanes.rc[c][i], rc[c]);
+                            assert_eq!(lanes.rp[c][i], qi.rp[c]);
+                        }
+                    }
+                    let (mut r2, mut rp2) = (Vec::new(), Vec::new());
+                    tuv_frames(&q, 2, &mut r2, &mut rp2, None).unwrap();
+                    assert_eq!((r2, rp2), (r, rp));
+                }
+                let mut q = coordinates(11);
+                q[6].u.y = f64::NAN;
+                q[9].rd = q[9].rp;
+                let err = tuv_frames(&q, 3, &mut Vec::new(), &mut Vec::new(), None).unwrap_err();
+                assert!(
+                    matches!(
+                        err,
+                        InvDynError::NonFinite {
+                            segment: 3,
+                            frame: 6,
+                            field: "u"
+                        }
+                    ),
+                    "{err:?}"
                 );
-                assert_eq!(rp[i], qi.rp);
-                let rc = r[i] * com;
-                for c in 0..3 {
-                    assert_eq!(lanes.rc[c][i], rc[c]);
-                    assert_eq!(lanes.rp[c][i], qi.rp[c]);
-                }
-            }
-            let (mut r2, mut rp2) = (Vec::new(), Vec::new());
-            tuv_frames(&q, 2, &mut r2, &mut rp2, None).unwrap();
-            assert_eq!((r2, rp2), (r, rp));
+                q[6].u.y = 0.0;
+                let err = tuv_frames(&q, 3, &mut Vec::new(), &mut Vec::new(), None).unwrap_err();
+                assert!(
+                    matches!(
+                        err,
+                        InvDynError::DegenerateBasis {
+                            segment: 3,
+                            frame: 9,
+                            ..
+                        }
+                    ),
+                    "{err:?}"
+                );
+            });
         }
-        let mut q = coordinates(11);
-        q[6].u.y = f64::NAN;
-        q[9].rd = q[9].rp;
-        let err = tuv_frames(&q, 3, &mut Vec::new(), &mut Vec::new(), None).unwrap_err();
-        assert!(
-            matches!(
-                err,
-                InvDynError::NonFinite {
-                    segment: 3,
-                    frame: 6,
-                    field: "u"
-                }
-            ),
-            "{err:?}"
-        );
-        q[6].u.y = 0.0;
-        let err = tuv_frames(&q, 3, &mut Vec::new(), &mut Vec::new(), None).unwrap_err();
-        assert!(
-            matches!(
-                err,
-                InvDynError::DegenerateBasis {
-                    segment: 3,
-                    frame: 9,
-                    ..
-                }
-            ),
-            "{err:?}"
-        );
     }
 }

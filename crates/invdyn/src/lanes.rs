@@ -61,6 +61,8 @@ pub(crate) trait Lanes:
     fn select(mask: Self::Mask, a: Self, b: Self) -> Self;
     /// Whether any lane of `mask` is set.
     fn any(mask: Self::Mask) -> bool;
+    /// Whether every lane of `mask` is set.
+    fn all(mask: Self::Mask) -> bool;
     /// The lanes of `mask`.
     fn mask_array(mask: Self::Mask) -> [bool; WIDTH];
 
@@ -68,7 +70,8 @@ pub(crate) trait Lanes:
     #[inline(always)]
     fn store(self, out: &mut [f64], first: usize) {
         if let Some(block) = out.get_mut(first..first + WIDTH) {
-            block.copy_from_slice(&self.to_array());
+            let block: &mut [f64; WIDTH] = block.try_into().expect("four lanes");
+            *block = self.to_array();
         } else {
             let a = self.to_array();
             for (o, x) in out[first..].iter_mut().zip(a) {
@@ -79,8 +82,8 @@ pub(crate) trait Lanes:
 
     /// Lane `l` is `f(l)`.
     #[inline(always)]
-    fn from_fn(f: impl FnMut(usize) -> f64) -> Self {
-        Self::from_array(std::array::from_fn(f))
+    fn from_fn(mut f: impl FnMut(usize) -> f64) -> Self {
+        Self::from_array([f(0), f(1), f(2), f(3)])
     }
 
     /// `0` when every lane is finite, NaN otherwise (`Σ x·0`; cheap to accumulate).
@@ -165,7 +168,11 @@ impl Lanes for Arr4 {
     }
     #[inline(always)]
     fn any(mask: [bool; WIDTH]) -> bool {
-        mask.iter().any(|&m| m)
+        (mask[0] | mask[1]) | (mask[2] | mask[3])
+    }
+    #[inline(always)]
+    fn all(mask: [bool; WIDTH]) -> bool {
+        (mask[0] & mask[1]) & (mask[2] & mask[3])
     }
     #[inline(always)]
     fn mask_array(mask: [bool; WIDTH]) -> [bool; WIDTH] {
@@ -285,6 +292,11 @@ mod avx {
             unsafe { _mm256_movemask_pd(mask) != 0 }
         }
         #[inline(always)]
+        fn all(mask: __m256d) -> bool {
+            // SAFETY: the processor has AVX (the type's invariant)
+            unsafe { _mm256_movemask_pd(mask) == 0b1111 }
+        }
+        #[inline(always)]
         fn mask_array(mask: __m256d) -> [bool; WIDTH] {
             // SAFETY: the processor has AVX (the type's invariant)
             let bits = unsafe { _mm256_movemask_pd(mask) };
@@ -301,7 +313,7 @@ mod avx {
 #[inline(always)]
 pub(crate) fn block<T>(s: &[T], first: usize) -> [&T; WIDTH] {
     match s.get(first..first + WIDTH) {
-        Some(b) => std::array::from_fn(|l| &b[l]),
+        Some(b) => [&b[0], &b[1], &b[2], &b[3]],
         None => {
             let n = s.len();
             assert!(first < n, "frame {first} of {n}");
@@ -333,11 +345,11 @@ impl<L: Lanes> V3<L> {
     /// The vectors `part(b[l])` of a block (see [`block`]) in lanes.
     #[inline(always)]
     pub fn of_block<T>(b: [&T; WIDTH], part: impl Fn(&T) -> &Vector3<f64>) -> Self {
-        let v = b.map(part);
+        let v = [part(b[0]), part(b[1]), part(b[2]), part(b[3])];
         Self::new(
-            L::from_fn(|l| v[l].x),
-            L::from_fn(|l| v[l].y),
-            L::from_fn(|l| v[l].z),
+            L::from_array([v[0].x, v[1].x, v[2].x, v[3].x]),
+            L::from_array([v[0].y, v[1].y, v[2].y, v[3].y]),
+            L::from_array([v[0].z, v[1].z, v[2].z, v[3].z]),
         )
     }
 
@@ -382,8 +394,16 @@ impl<L: Lanes> V3<L> {
     #[inline(always)]
     pub fn store(&self, s: &mut [Vector3<f64>], first: usize) {
         let (x, y, z) = (self.x.to_array(), self.y.to_array(), self.z.to_array());
-        for (l, v) in s[first..].iter_mut().take(WIDTH).enumerate() {
-            *v = Vector3::new(x[l], y[l], z[l]);
+        if let Some(b) = s.get_mut(first..first + WIDTH) {
+            let b: &mut [Vector3<f64>; WIDTH] = b.try_into().expect("four frames");
+            b[0] = Vector3::new(x[0], y[0], z[0]);
+            b[1] = Vector3::new(x[1], y[1], z[1]);
+            b[2] = Vector3::new(x[2], y[2], z[2]);
+            b[3] = Vector3::new(x[3], y[3], z[3]);
+        } else {
+            for (l, v) in s[first..].iter_mut().take(WIDTH).enumerate() {
+                *v = Vector3::new(x[l], y[l], z[l]);
+            }
         }
     }
 
@@ -456,15 +476,18 @@ impl<L: Lanes> M3<L> {
     #[inline(always)]
     pub fn load(s: &[Matrix3<f64>], first: usize) -> Self {
         let b = block(s, first);
-        let col = |c: usize| {
-            V3::new(
-                L::from_fn(|l| b[l][(0, c)]),
-                L::from_fn(|l| b[l][(1, c)]),
-                L::from_fn(|l| b[l][(2, c)]),
-            )
-        };
+        let [b0, b1, b2, b3] = b;
+        macro_rules! at {
+            ($r:expr, $c:expr) => {
+                L::from_array([b0[($r, $c)], b1[($r, $c)], b2[($r, $c)], b3[($r, $c)]])
+            };
+        }
         Self {
-            cols: [col(0), col(1), col(2)],
+            cols: [
+                V3::new(at!(0, 0), at!(1, 0), at!(2, 0)),
+                V3::new(at!(0, 1), at!(1, 1), at!(2, 1)),
+                V3::new(at!(0, 2), at!(1, 2), at!(2, 2)),
+            ],
         }
     }
 
@@ -515,6 +538,32 @@ impl<L: Lanes> M3<L> {
     }
 }
 
+#[cfg(test)]
+thread_local! {
+    /// Tests: run the portable copy of every kernel on this thread.
+    static PORTABLE: std::cell::Cell<bool> = const { std::cell::Cell::new(false) };
+}
+
+/// Whether the AVX copy of a kernel may run (always, except in tests run through
+/// [`with_portable`]).
+#[inline(always)]
+pub(crate) fn avx_allowed() -> bool {
+    #[cfg(test)]
+    if PORTABLE.with(std::cell::Cell::get) {
+        return false;
+    }
+    true
+}
+
+/// Tests: runs `f` with the portable copies of the kernels when `portable`.
+#[cfg(test)]
+pub(crate) fn with_portable<T>(portable: bool, f: impl FnOnce() -> T) -> T {
+    PORTABLE.with(|p| p.set(portable));
+    let out = f();
+    PORTABLE.with(|p| p.set(false));
+    out
+}
+
 /// Defines `fn $name(args) -> ret` from a body generic over `L: Lanes`: the body is
 /// compiled with `L = Ymm` for AVX and with `L = Arr4` for the baseline target, and the AVX
 /// copy runs when the processor has AVX (detected at run time, cached by the standard
@@ -537,7 +586,7 @@ macro_rules! lane_kernel {
             }
 
             #[cfg(target_arch = "x86_64")]
-            if std::arch::is_x86_feature_detected!("avx") {
+            if $crate::lanes::avx_allowed() && std::arch::is_x86_feature_detected!("avx") {
                 // SAFETY: the processor has AVX (checked just above), the requirement of a
                 // function compiled with `target_feature(enable = "avx")` and of `Ymm`.
                 #[allow(unsafe_code)]
@@ -578,6 +627,7 @@ mod tests {
         let a = [1.1, -2.3, 3.7, 1e-3];
         let b = [0.3, 7.9, -0.2, 5.5];
         let dispatched = expression(a, b);
+        assert_eq!(with_portable(true, || expression(a, b)), dispatched);
         let portable = {
             let (a, b) = (Arr4(a), Arr4(b));
             let r = ((a * b - a / b) + a * 2.0).abs().sqrt() - (-b);

@@ -60,10 +60,19 @@ pub(crate) fn atan2(y: f64, x: f64) -> f64 {
 }
 
 /// `acos x` for `x ∈ [−1, 1]` as `atan2(√((1 − x)(1 + x)), x)` with [`atan2`]: within a
-/// few units of 1e-16 of [`f64::acos`] (tested), three times cheaper. NaN for NaN.
+/// few units of 1e-16 of [`f64::acos`] (tested). NaN for NaN. The kernels use
+/// [`acos_lanes`].
+#[cfg_attr(not(test), allow(dead_code))]
 #[inline]
 pub(crate) fn acos(x: f64) -> f64 {
     atan2(((1.0 - x) * (1.0 + x)).sqrt(), x)
+}
+
+/// [`acos`] on four lanes (bitwise its result in each lane).
+#[inline(always)]
+pub(crate) fn acos_lanes<L: Lanes>(x: L) -> L {
+    let one = L::splat(1.0);
+    atan2_lanes(((one - x) * (one + x)).sqrt(), x)
 }
 
 /// [`atan2`] on four lanes: the same operations lane by lane, the branches as selects, so

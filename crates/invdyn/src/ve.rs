@@ -431,6 +431,52 @@ lane_kernel! {
     }
 }
 
+/// A segment's inertial parameters in lanes (every lane the same), for
+/// [`newton_euler_lanes`].
+pub(crate) struct InertiaLanes<L> {
+    mass: L,
+    com: V3<L>,
+    inertia: M3<L>,
+}
+
+impl<L: Lanes> InertiaLanes<L> {
+    #[inline(always)]
+    pub(crate) fn new(p: &InertialParameters) -> Self {
+        let col = |c: usize| p.inertia.column(c).into_owned();
+        Self {
+            mass: L::splat(p.mass),
+            com: V3::splat(&p.com),
+            inertia: M3 {
+                cols: [V3::splat(&col(0)), V3::splat(&col(1)), V3::splat(&col(2))],
+            },
+        }
+    }
+}
+
+/// [`newton_euler`] on four frames in lanes: its operations in its order (nalgebra's for
+/// the products), so bitwise its result in each lane.
+#[allow(clippy::too_many_arguments)]
+#[inline(always)]
+pub(crate) fn newton_euler_lanes<L: Lanes>(
+    p: &InertiaLanes<L>,
+    r: &M3<L>,
+    rp: &V3<L>,
+    omega: &V3<L>,
+    alpha: &V3<L>,
+    a: &V3<L>,
+    f_d: &V3<L>,
+    m_d: &V3<L>,
+    rp_d: &V3<L>,
+    g: &V3<L>,
+) -> (V3<L>, V3<L>) {
+    let f = (*a - *g).scale(p.mass) + *f_d;
+    let ia = r.mul_vec(&p.inertia.mul_vec(&r.tr_mul_vec(alpha)));
+    let iw = r.mul_vec(&p.inertia.mul_vec(&r.tr_mul_vec(omega)));
+    let c = r.mul_vec(&p.com);
+    let m = (((ia + omega.cross(&iw)) + *m_d) + c.cross(&f)) + ((*rp_d - *rp) - c).cross(f_d);
+    (f, m)
+}
+
 /// One step of `Dynamics_VE` (module docs): the joint force and moment at the proximal
 /// endpoint `rp` of a segment (ICS), from its inertial parameters `p`, rotation `r`,
 /// kinematics `omega`, `alpha`, `a` (ICS), the distal wrench `(f_d, m_d)` (action of this
@@ -495,52 +541,107 @@ mod tests {
 
     #[test]
     fn lane_kernels_are_the_frame_formulas_bit_for_bit() {
-        for n in [2, 3, 4, 5, 7, 8, 9, 10, 13, 40] {
-            let r = rotations(n);
-            let e: [Vec<f64>; 3] =
-                std::array::from_fn(|c| r.iter().map(|m| fixed_zyx_angles(m)[c]).collect());
-            let rp: Vec<Vector3<f64>> = (0..n)
-                .map(|i| Vector3::new((0.2 * i as f64).sin(), 0.01 * (i * i) as f64, 0.3))
-                .collect();
-            let com = Vector3::new(0.01, -0.2, 0.03);
-            let h = 100.0;
-            for correct in [true, false] {
-                let (mut w, mut a) = (vec![Vector3::zeros(); n], vec![Vector3::zeros(); n]);
-                let mut eu = vec![Matrix3::zeros(); n];
-                rates_kernel(
-                    [&e[0], &e[1], &e[2]],
-                    &r,
-                    h,
-                    correct,
-                    &mut w,
-                    &mut a,
-                    &mut eu,
-                );
-                let at = |j: usize| Vector3::new(e[0][j], e[1][j], e[2][j]);
-                for i in 0..n {
-                    let (ws, as_, es) = rates_frame(n, i, h, at, &r[i], correct);
-                    assert_eq!((w[i], a[i], eu[i]), (ws, as_, es), "n {n}, frame {i}");
+        // the AVX kernels, then the portable ones
+        for portable in [false, true] {
+            crate::lanes::with_portable(portable, || {
+                for n in [2, 3, 4, 5, 7, 8, 9, 10, 13, 40] {
+                    let r = rotations(n);
+                    let e: [Vec<f64>; 3] =
+                        std::array::from_fn(|c| r.iter().map(|m| fixed_zyx_angles(m)[c]).collect());
+                    let rp: Vec<Vector3<f64>> = (0..n)
+                        .map(|i| Vector3::new((0.2 * i as f64).sin(), 0.01 * (i * i) as f64, 0.3))
+                        .collect();
+                    let com = Vector3::new(0.01, -0.2, 0.03);
+                    let h = 100.0;
+                    for correct in [true, false] {
+                        let (mut w, mut a) = (vec![Vector3::zeros(); n], vec![Vector3::zeros(); n]);
+                        let mut eu = vec![Matrix3::zeros(); n];
+                        rates_kernel(
+                            [&e[0], &e[1], &e[2]],
+                            &r,
+                            h,
+                            correct,
+                            &mut w,
+                            &mut a,
+                            &mut eu,
+                        );
+                        let at = |j: usize| Vector3::new(e[0][j], e[1][j], e[2][j]);
+                        for i in 0..n {
+                            let (ws, as_, es) = rates_frame(n, i, h, at, &r[i], correct);
+                            assert_eq!((w[i], a[i], eu[i]), (ws, as_, es), "n {n}, frame {i}");
+                        }
+                        let (mut v, mut acc) =
+                            (vec![Vector3::zeros(); n], vec![Vector3::zeros(); n]);
+                        let rps: [Vec<f64>; 3] =
+                            std::array::from_fn(|c| rp.iter().map(|p| p[c]).collect());
+                        let rcs: [Vec<f64>; 3] =
+                            std::array::from_fn(|c| r.iter().map(|m| (m * com)[c]).collect());
+                        com_kernel(
+                            [&rps[0], &rps[1], &rps[2]],
+                            [&rcs[0], &rcs[1], &rcs[2]],
+                            &w,
+                            &a,
+                            h,
+                            &mut v,
+                            &mut acc,
+                        );
+                        let at = |j: usize| rp[j];
+                        for i in 0..n {
+                            let rc = r[i] * com;
+                            let vs = grad(n, i, h, at) + w[i].cross(&rc);
+                            let as_ =
+                                grad2(n, i, h, at) + a[i].cross(&rc) + w[i].cross(&w[i].cross(&rc));
+                            assert_eq!((v[i], acc[i]), (vs, as_), "n {n}, frame {i}");
+                        }
+                    }
                 }
-                let (mut v, mut acc) = (vec![Vector3::zeros(); n], vec![Vector3::zeros(); n]);
-                let rps: [Vec<f64>; 3] = std::array::from_fn(|c| rp.iter().map(|p| p[c]).collect());
-                let rcs: [Vec<f64>; 3] =
-                    std::array::from_fn(|c| r.iter().map(|m| (m * com)[c]).collect());
-                com_kernel(
-                    [&rps[0], &rps[1], &rps[2]],
-                    [&rcs[0], &rcs[1], &rcs[2]],
-                    &w,
-                    &a,
-                    h,
-                    &mut v,
-                    &mut acc,
+            });
+        }
+    }
+
+    #[test]
+    fn lane_newton_euler_is_the_scalar_step_bit_for_bit() {
+        use crate::lanes::Arr4;
+        let p = InertialParameters {
+            mass: 3.7,
+            com: Vector3::new(0.01, -0.21, 0.02),
+            inertia: Matrix3::new(0.05, 0.001, -0.002, 0.001, 0.01, 0.003, -0.002, 0.003, 0.04),
+        };
+        let r = rotations(6);
+        let v = |s: f64| -> Vec<Vector3<f64>> {
+            (0..6)
+                .map(|i| {
+                    Vector3::new(
+                        (s * i as f64).sin(),
+                        (s + 0.3 * i as f64).cos(),
+                        s - 0.1 * i as f64,
+                    )
+                })
+                .collect()
+        };
+        let (rp, w, al, a, fd, md, pd) = (v(0.3), v(1.1), v(-2.0), v(0.7), v(5.0), v(-0.4), v(0.9));
+        let g = Vector3::new(0.0, -9.81, 0.0);
+        for first in [0, 4] {
+            let (f, m) = newton_euler_lanes::<Arr4>(
+                &InertiaLanes::new(&p),
+                &M3::load(&r, first),
+                &V3::load(&rp, first),
+                &V3::load(&w, first),
+                &V3::load(&al, first),
+                &V3::load(&a, first),
+                &V3::load(&fd, first),
+                &V3::load(&md, first),
+                &V3::load(&pd, first),
+                &V3::splat(&g),
+            );
+            let (mut fo, mut mo) = (vec![Vector3::zeros(); 6], vec![Vector3::zeros(); 6]);
+            f.store(&mut fo, first);
+            m.store(&mut mo, first);
+            for k in first..(first + 4).min(6) {
+                let s = newton_euler(
+                    &p, &r[k], &rp[k], &w[k], &al[k], &a[k], &fd[k], &md[k], &pd[k], &g,
                 );
-                let at = |j: usize| rp[j];
-                for i in 0..n {
-                    let rc = r[i] * com;
-                    let vs = grad(n, i, h, at) + w[i].cross(&rc);
-                    let as_ = grad2(n, i, h, at) + a[i].cross(&rc) + w[i].cross(&w[i].cross(&rc));
-                    assert_eq!((v[i], acc[i]), (vs, as_), "n {n}, frame {i}");
-                }
+                assert_eq!((fo[k], mo[k]), s, "frame {k}");
             }
         }
     }

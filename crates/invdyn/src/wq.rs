@@ -25,7 +25,7 @@
 
 use nalgebra::{Matrix3, Vector3, Vector4};
 
-use crate::lanes::{Lanes, V3, WIDTH, block, lane_kernel};
+use crate::lanes::{Lanes, M3, V3, WIDTH, block, lane_kernel};
 #[cfg(doc)]
 use kid3d_rigid::quaternion::qinv;
 use kid3d_rigid::quaternion::{Quat, q2r, qprod, r2q_series_into};
@@ -290,6 +290,44 @@ lane_kernel! {
     }
 }
 
+/// [`rotation`] of frames `first..first + 4` of `q` in lanes (the last frame repeated past
+/// the end): `q2r`'s operations in its order, `E (s² − v·v) + 2 v vᵀ + 2 s ṽ` element by
+/// element, so bitwise its result in each lane.
+#[inline(always)]
+pub(crate) fn rotation_lanes<L: Lanes>(q: &[Quat], first: usize) -> M3<L> {
+    let b = block(q, first);
+    let s = L::from_fn(|l| b[l][0]);
+    let v = [
+        L::from_fn(|l| b[l][1]),
+        L::from_fn(|l| b[l][2]),
+        L::from_fn(|l| b[l][3]),
+    ];
+    let vv = V3::new(v[0], v[1], v[2]);
+    let k = s * s - vv.dot(&vv);
+    let (two_s, two_v) = (L::splat(2.0) * s, [v[0] * 2.0, v[1] * 2.0, v[2] * 2.0]);
+    let zero = L::splat(0.0);
+    // skew(v) = [0, −z, y; z, 0, −x; −y, x, 0]
+    let skew = [
+        [zero, -v[2], v[1]],
+        [v[2], zero, -v[0]],
+        [-v[1], v[0], zero],
+    ];
+    let mut m = [[zero; 3]; 3];
+    for (i, row) in m.iter_mut().enumerate() {
+        for (j, x) in row.iter_mut().enumerate() {
+            let id = if i == j { 1.0 } else { 0.0 };
+            *x = ((k * id) + two_v[i] * v[j]) + two_s * skew[i][j];
+        }
+    }
+    M3 {
+        cols: [
+            V3::new(m[0][0], m[1][0], m[2][0]),
+            V3::new(m[0][1], m[1][1], m[2][1]),
+            V3::new(m[0][2], m[1][2], m[2][2]),
+        ],
+    }
+}
+
 /// The rotation matrix the WQ dynamics uses for quaternion `q` (`q2R_array3`).
 #[inline(always)]
 pub fn rotation(q: &Quat) -> Matrix3<f64> {
@@ -302,56 +340,81 @@ mod tests {
     use kid3d_rigid::quaternion::qinv;
 
     #[test]
+    fn lane_rotation_is_q2r_bit_for_bit() {
+        let q: Vec<Quat> = (0..7)
+            .map(|i| {
+                Vector4::new(0.9 - 0.3 * i as f64, 0.2, -0.4 + 0.1 * i as f64, 0.3).normalize()
+            })
+            .collect();
+        for first in [0, 4] {
+            let r = rotation_lanes::<crate::lanes::Arr4>(&q, first);
+            let mut out = vec![Matrix3::zeros(); 7];
+            r.store(&mut out, first);
+            for k in first..(first + 4).min(7) {
+                assert_eq!(out[k], rotation(&q[k]), "frame {k}");
+            }
+        }
+    }
+
+    #[test]
     fn lane_kernels_are_the_frame_formulas_bit_for_bit() {
-        for n in [2, 3, 4, 5, 8, 9, 13, 30] {
-            let q: Vec<Quat> = (0..n)
-                .map(|i| {
-                    let t = i as f64 * 0.13;
-                    Vector4::new(t.cos(), 0.3 * t.sin(), -0.2, 0.1 * (2.0 * t).cos()).normalize()
-                })
-                .collect();
-            let mut cols: [Vec<f64>; 8] = std::array::from_fn(|_| vec![0.0; n]);
-            {
-                let [q0, q1, q2, q3, i0, i1, i2, i3] = &mut cols;
-                columns_kernel(&q, [q0, q1, q2, q3], [i0, i1, i2, i3]);
-            }
-            for (i, qq) in q.iter().enumerate() {
-                let inv = qinv(qq);
-                for c in 0..4 {
-                    assert_eq!(cols[c][i], qq[c]);
-                    assert_eq!(cols[4 + c][i], inv[c], "n {n}, frame {i}, component {c}");
+        // the AVX kernels, then the portable ones
+        for portable in [false, true] {
+            crate::lanes::with_portable(portable, || {
+                for n in [2, 3, 4, 5, 8, 9, 13, 30] {
+                    let q: Vec<Quat> = (0..n)
+                        .map(|i| {
+                            let t = i as f64 * 0.13;
+                            Vector4::new(t.cos(), 0.3 * t.sin(), -0.2, 0.1 * (2.0 * t).cos())
+                                .normalize()
+                        })
+                        .collect();
+                    let mut cols: [Vec<f64>; 8] = std::array::from_fn(|_| vec![0.0; n]);
+                    {
+                        let [q0, q1, q2, q3, i0, i1, i2, i3] = &mut cols;
+                        columns_kernel(&q, [q0, q1, q2, q3], [i0, i1, i2, i3]);
+                    }
+                    for (i, qq) in q.iter().enumerate() {
+                        let inv = qinv(qq);
+                        for c in 0..4 {
+                            assert_eq!(cols[c][i], qq[c]);
+                            assert_eq!(cols[4 + c][i], inv[c], "n {n}, frame {i}, component {c}");
+                        }
+                    }
+                    let rp: [Vec<f64>; 3] = std::array::from_fn(|c| {
+                        (0..n).map(|i| (0.1 * (i * (c + 1)) as f64).sin()).collect()
+                    });
+                    let com = Vector3::new(0.02, -0.25, 0.01);
+                    for com in [Some(&com), None] {
+                        let zeros = vec![Vector3::zeros(); n];
+                        let (mut w, mut a, mut v, mut acc) =
+                            (zeros.clone(), zeros.clone(), zeros.clone(), zeros);
+                        let [q0, q1, q2, q3, i0, i1, i2, i3] = &cols;
+                        rates_kernel(
+                            [q0, q1, q2, q3],
+                            [i0, i1, i2, i3],
+                            [&rp[0], &rp[1], &rp[2]],
+                            com,
+                            100.0,
+                            &mut w,
+                            &mut a,
+                            &mut v,
+                            &mut acc,
+                        );
+                        let aq =
+                            |j: usize| Vector4::new(cols[0][j], cols[1][j], cols[2][j], cols[3][j]);
+                        let aqi =
+                            |j: usize| Vector4::new(cols[4][j], cols[5][j], cols[6][j], cols[7][j]);
+                        let ap = |j: usize| Vector3::new(rp[0][j], rp[1][j], rp[2][j]);
+                        for i in 0..n {
+                            let (ws, als, lin) = rates_frame(n, i, 100.0, aq, aqi, ap, com);
+                            assert_eq!((w[i], a[i]), (ws, als), "n {n}, frame {i}");
+                            let expected = lin.unwrap_or((Vector3::zeros(), Vector3::zeros()));
+                            assert_eq!((v[i], acc[i]), expected, "n {n}, frame {i}");
+                        }
+                    }
                 }
-            }
-            let rp: [Vec<f64>; 3] = std::array::from_fn(|c| {
-                (0..n).map(|i| (0.1 * (i * (c + 1)) as f64).sin()).collect()
             });
-            let com = Vector3::new(0.02, -0.25, 0.01);
-            for com in [Some(&com), None] {
-                let zeros = vec![Vector3::zeros(); n];
-                let (mut w, mut a, mut v, mut acc) =
-                    (zeros.clone(), zeros.clone(), zeros.clone(), zeros);
-                let [q0, q1, q2, q3, i0, i1, i2, i3] = &cols;
-                rates_kernel(
-                    [q0, q1, q2, q3],
-                    [i0, i1, i2, i3],
-                    [&rp[0], &rp[1], &rp[2]],
-                    com,
-                    100.0,
-                    &mut w,
-                    &mut a,
-                    &mut v,
-                    &mut acc,
-                );
-                let aq = |j: usize| Vector4::new(cols[0][j], cols[1][j], cols[2][j], cols[3][j]);
-                let aqi = |j: usize| Vector4::new(cols[4][j], cols[5][j], cols[6][j], cols[7][j]);
-                let ap = |j: usize| Vector3::new(rp[0][j], rp[1][j], rp[2][j]);
-                for i in 0..n {
-                    let (ws, als, lin) = rates_frame(n, i, 100.0, aq, aqi, ap, com);
-                    assert_eq!((w[i], a[i]), (ws, als), "n {n}, frame {i}");
-                    let expected = lin.unwrap_or((Vector3::zeros(), Vector3::zeros()));
-                    assert_eq!((v[i], acc[i]), expected, "n {n}, frame {i}");
-                }
-            }
         }
     }
 }

@@ -10,7 +10,6 @@ pub mod euler;
 pub mod functional;
 pub mod homogeneous;
 pub mod landmarks;
-pub mod lanes;
 pub mod quaternion;
 pub mod signal;
 pub mod vector;
