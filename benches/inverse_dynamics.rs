@@ -7,7 +7,8 @@
 //! * `recursive_dynamics`: the recursive dynamics alone, from precomputed kinematics;
 //! * `zero_phase_filter`: the toolbox's filter on 100,000 frames of `Vector3`: one series
 //!   allocating its result (`filtfilt`) against four series at once in place
-//!   (`filtfilt_in_place_with`, what the WQ kinematics do), in component-frames per second.
+//!   (`filtfilt_in_place_with`, what the WQ kinematics do), two series of `Vector3` (the VE
+//!   use) and two of `Matrix3x4` (the HM use), in component-frames per second.
 //!
 //! The first three run on one thread (a one-thread rayon pool): the targets are per core. Two
 //! more groups run the 100,000-frame trial on every core (`*_all_threads`): from
@@ -155,7 +156,39 @@ fn filter(c: &mut Criterion) {
             black_box(&work);
         });
     });
+    group.throughput(Throughput::Elements(2 * 3 * n as u64));
+    let mut pair = [series[0].clone(), series[1].clone()];
+    group.bench_function("in_place_2_series_vector3", |b| {
+        b.iter(|| {
+            let [s0, s1] = &mut pair;
+            bw.filtfilt_in_place_with([s0.as_mut_slice(), s1.as_mut_slice()], &mut buffer)
+                .expect("filter");
+            black_box(&pair);
+        });
+    });
+    group.throughput(Throughput::Elements(2 * 12 * n as u64));
+    let mut matrices = [0, 2].map(|s| matrix_series(&series[s], &series[s + 1]));
+    group.bench_function("in_place_2_series_matrix3x4", |b| {
+        b.iter(|| {
+            let [s0, s1] = &mut matrices;
+            bw.filtfilt_in_place_with([s0.as_mut_slice(), s1.as_mut_slice()], &mut buffer)
+                .expect("filter");
+            black_box(&matrices);
+        });
+    });
     group.finish();
+}
+
+/// A series of 3×4 matrices built from two series of vectors (columns `u`, `v`, `u × v`,
+/// `u − v`), as the HM kinematics filter them.
+fn matrix_series(
+    u: &[nalgebra::Vector3<f64>],
+    v: &[nalgebra::Vector3<f64>],
+) -> Vec<nalgebra::Matrix3x4<f64>> {
+    u.iter()
+        .zip(v)
+        .map(|(u, v)| nalgebra::Matrix3x4::from_columns(&[*u, *v, u.cross(v), u - v]))
+        .collect()
 }
 
 criterion_group!(benches, bench, filter);

@@ -363,10 +363,31 @@ fn recurse<L: Lanes>(
             for i in 0..3 {
                 let (fd, md, pd, of, om) = stage(i, &mut out_f, &mut out_m, ground, seg);
                 let si = s[i];
-                for (o, k) in frames.clone().enumerate() {
-                    let phi = hm::OriginWrench::at(&fd[o], &md[o], &pd[k]);
-                    let phi = hm::phi_step(&phi, &js[i], &si.r[k], &si.rp[k], &si.h[k], &g);
-                    (of[o], om[o]) = phi.about(&si.rp[k]);
+                let js = &js[i];
+                let j3s = M3::<L> {
+                    cols: [
+                        V3::splat(&js.fixed_view::<3, 1>(0, 0).into_owned()),
+                        V3::splat(&js.fixed_view::<3, 1>(0, 1).into_owned()),
+                        V3::splat(&js.fixed_view::<3, 1>(0, 2).into_owned()),
+                    ],
+                };
+                let jv = V3::<L>::splat(&js.fixed_view::<3, 1>(0, 3).into_owned());
+                let (m, gl) = (L::splat(js[(3, 3)]), V3::<L>::splat(&g));
+                // four frames at a time (`hm::phi_step_lanes`, bitwise `hm::phi_step`)
+                for o in (0..n).step_by(WIDTH) {
+                    let k = start + o;
+                    let rp = V3::load(&si.rp, k);
+                    let phi = hm::OriginWrenchLanes::at(
+                        &V3::load(fd, o),
+                        &V3::load(md, o),
+                        &V3::load(pd, k),
+                    );
+                    let h = hm::load_h(&si.h, k);
+                    let phi =
+                        hm::phi_step_lanes(&phi, &j3s, &jv, m, &M3::load(&si.r, k), &rp, &h, &gl);
+                    let (f, mo) = phi.about(&rp);
+                    f.store(of, o);
+                    mo.store(om, o);
                 }
             }
         }

@@ -25,7 +25,7 @@ use kid3d_rigid::vector::skew;
 
 use crate::InvDynError;
 use crate::kinematics::{Ctx, SegmentKinematics, SegmentScratch, axial, grad, grad2};
-use crate::lanes::{Lanes, V3, WIDTH, lane_kernel};
+use crate::lanes::{self, Lanes, M3, V3, WIDTH, lane_kernel};
 
 /// Pseudo-inertia matrix about `rP` in SCS:
 ///
@@ -202,19 +202,93 @@ pub(crate) fn kinematics(
         segment,
         "homogeneous velocity and acceleration matrices",
     )?;
-    k.omega.extend(k.w.iter().map(axial));
-    k.alpha.extend(k.h.iter().map(axial));
-    if let Some(com) = com {
-        k.v.reserve(n);
-        k.a.reserve(n);
-        for i in 0..n {
-            let rc = k.r[i] * com + k.rp[i];
-            let rc4 = Vector4::new(rc.x, rc.y, rc.z, 1.0);
-            k.v.push(k.w[i] * rc4);
-            k.a.push(k.h[i] * rc4);
+    let com_frames = if com.is_some() { n } else { 0 };
+    for (x, len) in [
+        (&mut k.omega, n),
+        (&mut k.alpha, n),
+        (&mut k.v, com_frames),
+        (&mut k.a, com_frames),
+    ] {
+        x.resize(len, Vector3::zeros());
+    }
+    let c = &scratch.columns;
+    let ([p0, p1, p2], [c0, c1, c2]) = (&c.rp, &c.rc);
+    rates_kernel(
+        &k.w,
+        &k.h,
+        [p0, p1, p2],
+        [c0, c1, c2],
+        com.is_some(),
+        &mut k.omega,
+        &mut k.alpha,
+        &mut k.v,
+        &mut k.a,
+    );
+    Ok(())
+}
+
+/// `ω, α` (the axial vectors of the filtered `W`, `H`) and, with a centre of mass, `v = W
+/// [rC; 1]`, `a = H [rC; 1]`, `rC = rP + R rCˢ`, of one frame: the definition
+/// [`rates_kernel`] computes four frames at a time, its reference in the tests.
+#[cfg_attr(not(test), allow(dead_code))]
+#[inline(always)]
+fn rates_frame(
+    w: &Matrix3x4<f64>,
+    h: &Matrix3x4<f64>,
+    rc: &Vector3<f64>,
+) -> (Vector3<f64>, Vector3<f64>, Vector3<f64>, Vector3<f64>) {
+    let rc4 = Vector4::new(rc.x, rc.y, rc.z, 1.0);
+    (axial(w), axial(h), w * rc4, h * rc4)
+}
+
+/// [`crate::kinematics::axial`] of a 3×3 block in lanes.
+#[inline(always)]
+fn axial_lanes<L: Lanes>(m: &M3<L>) -> V3<L> {
+    V3::new(
+        (-m.at(1, 2) + m.at(2, 1)) / 2.0,
+        (m.at(0, 2) - m.at(2, 0)) / 2.0,
+        (-m.at(0, 1) + m.at(1, 0)) / 2.0,
+    )
+}
+
+lane_kernel! {
+    /// [`rates_frame`] of every frame, four frames at a time (the same operations, in
+    /// nalgebra's order for the products): `rp`, `rc` the component series of `rP` and
+    /// `R rCˢ`; `v`, `a` written only `with_com`.
+    fn rates_kernel<L>(
+        w: &[Matrix3x4<f64>],
+        h: &[Matrix3x4<f64>],
+        rp: [&[f64]; 3],
+        rc: [&[f64]; 3],
+        with_com: bool,
+        omega: &mut [Vector3<f64>],
+        alpha: &mut [Vector3<f64>],
+        v: &mut [Vector3<f64>],
+        a: &mut [Vector3<f64>],
+    ) {
+        let n = w.len();
+        for first in (0..n).step_by(WIDTH) {
+            let (w3, w4) = load_h::<L>(w, first);
+            let (h3, h4) = load_h::<L>(h, first);
+            axial_lanes(&w3).store(omega, first);
+            axial_lanes(&h3).store(alpha, first);
+            if with_com {
+                // the component series hold the frames; the last block repeats its last one
+                let at = |c: &[f64], k: usize| c[k.min(n - 1)];
+                let col = |s: &[&[f64]; 3]| {
+                    [0, 1, 2].map(|c| [0, 1, 2, 3].map(|l| at(s[c], first + l)))
+                };
+                let (p, q) = (col(&rp), col(&rc));
+                let centre = V3::new(
+                    L::from_array(q[0]) + L::from_array(p[0]),
+                    L::from_array(q[1]) + L::from_array(p[1]),
+                    L::from_array(q[2]) + L::from_array(p[2]),
+                );
+                (w3.mul_vec(&centre) + w4).store(v, first);
+                (h3.mul_vec(&centre) + h4).store(a, first);
+            }
         }
     }
-    Ok(())
 }
 
 /// The wrench matrix at the ICS origin of a force `f` and moment `m` acting at `p`:
@@ -320,10 +394,186 @@ pub fn phi_step(
     }
 }
 
+/// [`OriginWrench`] in lanes.
+#[derive(Clone, Copy)]
+pub(crate) struct OriginWrenchLanes<L> {
+    pub force: V3<L>,
+    pub moment: V3<L>,
+}
+
+impl<L: Lanes> OriginWrenchLanes<L> {
+    /// [`OriginWrench::at`].
+    #[inline(always)]
+    pub(crate) fn at(f: &V3<L>, m: &V3<L>, p: &V3<L>) -> Self {
+        Self {
+            force: *f,
+            moment: *m + p.cross(f),
+        }
+    }
+
+    /// [`OriginWrench::about`].
+    #[inline(always)]
+    pub(crate) fn about(&self, p: &V3<L>) -> (V3<L>, V3<L>) {
+        (self.force, self.moment + self.force.cross(p))
+    }
+}
+
+/// Frames `first..first + 4` of a series of `H` (top rows) in lanes: the 3×3 block and the
+/// fourth column (the last frame repeated past the end).
+#[inline(always)]
+pub(crate) fn load_h<L: Lanes>(h: &[Matrix3x4<f64>], first: usize) -> (M3<L>, V3<L>) {
+    let [b0, b1, b2, b3] = lanes::block(h, first);
+    macro_rules! at {
+        ($r:expr, $c:expr) => {
+            L::from_array([b0[($r, $c)], b1[($r, $c)], b2[($r, $c)], b3[($r, $c)]])
+        };
+    }
+    (
+        M3 {
+            cols: [
+                V3::new(at!(0, 0), at!(1, 0), at!(2, 0)),
+                V3::new(at!(0, 1), at!(1, 1), at!(2, 1)),
+                V3::new(at!(0, 2), at!(1, 2), at!(2, 2)),
+            ],
+        },
+        V3::new(at!(0, 3), at!(1, 3), at!(2, 3)),
+    )
+}
+
+/// [`phi_step`] on four frames in lanes (its operations in its order, nalgebra's for the
+/// products), so bitwise its result in each lane: `js3` the 3×3 block of `Jˢ`, `jv` its
+/// fourth column, `m` the mass (all the same in every lane), `h` as [`load_h`] gives it.
+#[allow(clippy::too_many_arguments)]
+#[inline(always)]
+pub(crate) fn phi_step_lanes<L: Lanes>(
+    phi_d: &OriginWrenchLanes<L>,
+    j3s: &M3<L>,
+    jv: &V3<L>,
+    m: L,
+    r: &M3<L>,
+    rp: &V3<L>,
+    h: &(M3<L>, V3<L>),
+    g: &V3<L>,
+) -> OriginWrenchLanes<L> {
+    let (a3, h4) = h;
+    let a = *h4 - *g;
+    let c = r.mul_vec(jv);
+    let k = c + rp.scale(m);
+    let a3k = a3.mul_vec(&k);
+    let qm = a3.mul(r).mul(j3s);
+    let rot = (r.cols[0].cross(&qm.cols[0]) + r.cols[1].cross(&qm.cols[1]))
+        + r.cols[2].cross(&qm.cols[2]);
+    let dm = ((rot + c.cross(&a3.mul_vec(rp))) + rp.cross(&a3k)) + k.cross(&a);
+    OriginWrenchLanes {
+        force: (phi_d.force + a3k) + a.scale(m),
+        moment: phi_d.moment + dm,
+    }
+}
+
 #[cfg(test)]
 mod lane_tests {
     use super::*;
     use nalgebra::Rotation3;
+
+    #[test]
+    fn lane_phi_step_is_the_scalar_step_bit_for_bit() {
+        use crate::lanes::Arr4;
+        let p = InertialParameters {
+            mass: 3.7,
+            com: Vector3::new(0.01, -0.21, 0.02),
+            inertia: Matrix3::new(0.05, 0.001, -0.002, 0.001, 0.01, 0.003, -0.002, 0.003, 0.04),
+        };
+        let js = pseudo_inertia(&p, Compat::Correct);
+        let r: Vec<Matrix3<f64>> = (0..6)
+            .map(|i| nalgebra::Rotation3::from_euler_angles(0.3 * i as f64, 0.1, -0.2).into_inner())
+            .collect();
+        let v = |s: f64| -> Vec<Vector3<f64>> {
+            (0..6)
+                .map(|i| Vector3::new((s * i as f64).sin(), s.cos(), s - 0.1 * i as f64))
+                .collect()
+        };
+        let (rp, fd, md, pd) = (v(0.3), v(1.7), v(-0.6), v(2.2));
+        let h: Vec<Matrix3x4<f64>> = (0..6)
+            .map(|i| Matrix3x4::from_fn(|a, b| ((a * 4 + b + i) as f64 * 0.41).cos()))
+            .collect();
+        let g = Vector3::new(0.0, -9.81, 0.0);
+        let j3s: Matrix3<f64> = js.fixed_view::<3, 3>(0, 0).into_owned();
+        let jv: Vector3<f64> = js.fixed_view::<3, 1>(0, 3).into_owned();
+        let j3l = M3::<Arr4> {
+            cols: [0, 1, 2].map(|c| V3::splat(&j3s.column(c).into_owned())),
+        };
+        for first in [0, 4] {
+            let phi = OriginWrenchLanes::at(
+                &V3::<Arr4>::load(&fd, first),
+                &V3::load(&md, first),
+                &V3::load(&pd, first),
+            );
+            let out = phi_step_lanes(
+                &phi,
+                &j3l,
+                &V3::splat(&jv),
+                Arr4::splat(js[(3, 3)]),
+                &M3::load(&r, first),
+                &V3::load(&rp, first),
+                &load_h(&h, first),
+                &V3::splat(&g),
+            );
+            let (f, m) = out.about(&V3::load(&rp, first));
+            let (mut fo, mut mo) = (vec![Vector3::zeros(); 6], vec![Vector3::zeros(); 6]);
+            f.store(&mut fo, first);
+            m.store(&mut mo, first);
+            for k in first..(first + 4).min(6) {
+                let phi = OriginWrench::at(&fd[k], &md[k], &pd[k]);
+                let s = phi_step(&phi, &js, &r[k], &rp[k], &h[k], &g).about(&rp[k]);
+                assert_eq!((fo[k], mo[k]), s, "frame {k}");
+            }
+        }
+    }
+
+    #[test]
+    fn lane_rates_are_the_frame_formulas_bit_for_bit() {
+        for n in [1, 3, 4, 6, 9] {
+            let m = |s: f64| -> Vec<Matrix3x4<f64>> {
+                (0..n)
+                    .map(|i| Matrix3x4::from_fn(|a, b| ((a * 4 + b + i) as f64 * s).sin()))
+                    .collect()
+            };
+            let (w, h) = (m(0.37), m(-0.91));
+            let col = |s: f64| -> [Vec<f64>; 3] {
+                std::array::from_fn(|c| (0..n).map(|i| (s * (i + c) as f64).cos()).collect())
+            };
+            let (rp, rc) = (col(0.2), col(1.3));
+            for portable in [false, true] {
+                let zeros = vec![Vector3::zeros(); n];
+                let mut out = [zeros.clone(), zeros.clone(), zeros.clone(), zeros];
+                let [o0, o1, o2, o3] = &mut out;
+                crate::lanes::with_portable(portable, || {
+                    rates_kernel(
+                        &w,
+                        &h,
+                        [&rp[0], &rp[1], &rp[2]],
+                        [&rc[0], &rc[1], &rc[2]],
+                        true,
+                        o0,
+                        o1,
+                        o2,
+                        o3,
+                    )
+                });
+                for i in 0..n {
+                    // rC = R rCˢ + rP, in that order
+                    let centre = Vector3::new(rc[0][i], rc[1][i], rc[2][i])
+                        + Vector3::new(rp[0][i], rp[1][i], rp[2][i]);
+                    let expected = rates_frame(&w[i], &h[i], &centre);
+                    assert_eq!(
+                        (out[0][i], out[1][i], out[2][i], out[3][i]),
+                        expected,
+                        "n {n}, frame {i}"
+                    );
+                }
+            }
+        }
+    }
 
     #[test]
     fn lane_kernel_is_the_frame_formula_bit_for_bit() {

@@ -529,6 +529,18 @@ impl<L: Lanes> M3<L> {
         )
     }
 
+    /// `M B`, column `j` the product `M b_j` ([`M3::mul_vec`]; nalgebra's order).
+    #[inline(always)]
+    pub fn mul(&self, b: &Self) -> Self {
+        Self {
+            cols: [
+                self.mul_vec(&b.cols[0]),
+                self.mul_vec(&b.cols[1]),
+                self.mul_vec(&b.cols[2]),
+            ],
+        }
+    }
+
     /// `Mᵀ v`: the dot products of the columns with `v`.
     #[cfg_attr(not(test), allow(dead_code))]
     #[inline(always)]

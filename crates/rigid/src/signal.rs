@@ -147,15 +147,21 @@ impl Butterworth {
     }
 
     /// [`Butterworth::filtfilt`] of `N` series of equal length at once, in place, with a
-    /// caller-owned work buffer (no allocation once it has grown).
+    /// caller-owned work buffer (no allocation once it has grown; its size depends on
+    /// `N·R·C` only, not on the length of the series).
     ///
-    /// The `N·R·C` components are gathered frame by frame into rows of `work` (padded to a
-    /// multiple of 4 lanes, with the [`FILTFILT_PAD`] reflected samples at both ends), both
-    /// passes run over the rows four lanes at a time — independent recursions side by side,
-    /// which the compiler maps to vector instructions — and the rows are scattered back.
-    /// Each component gets exactly the arithmetic of the one-series algorithm (transposed
-    /// direct form II, `y = b₀x + z₁, z_i = b_i x + z_{i+1} − a_i y`), hence bitwise the
-    /// same result as [`Butterworth::filtfilt`].
+    /// The values are checked first (all finite). The series are then grouped into planes
+    /// of at most 12 lanes (whole series side by side, 4 Vector3 or one 3×4 matrix a plane,
+    /// lanes padded to a multiple of 4); a plane is filtered forward, then backward, all its
+    /// lanes side by side in the same loop iteration: independent recursions whose latencies
+    /// overlap, in vector registers of 4 lanes (AVX; with AVX-512VL, 32 of them, when the
+    /// processor has it; never fused multiply-add). Each pass goes over the 12 reflected
+    /// samples of the plane's padding and over the frames, 128 frames at a time: gathered
+    /// from the series into the plane, filtered, scattered back in place. A plane of one
+    /// series whose frames are whole blocks of 4 lanes (3×4, 4×4 matrices, 12×1 vectors)
+    /// is filtered in place without copies. Each component gets exactly the arithmetic of the one-series
+    /// algorithm (transposed direct form II, `y = b₀x + z₁, z_i = b_i x + z_{i+1} − a_i y`,
+    /// in this order), hence bitwise the same result as [`Butterworth::filtfilt`].
     ///
     /// On error the series are unchanged.
     ///
@@ -187,166 +193,588 @@ impl Butterworth {
                 why: "zero-phase filtering pads 12 frames at each end",
             });
         }
-        let l = R * C;
-        let width = (N * l).div_ceil(LANES) * LANES;
-        let rows = n + 2 * P;
-        // every lane used is written below; spare lanes are never read back
-        if work.len() < rows * width {
-            work.resize(rows * width, 0.0);
+        let len = Planes::new(R * C, N).size();
+        // every value of `work[..len]` is written before it is read
+        if work.len() < len {
+            work.resize(len, 0.0);
         }
-        let work = &mut work[..rows * width];
-        // check, then gather: frame i of series s goes to row P + i, lanes s·l..(s+1)·l
-        let first_bad = series
-            .iter()
-            .filter_map(|x| {
-                let flat: &[f64] = bytemuck::cast_slice(x);
-                if flat.iter().fold(false, |bad, v| bad | !v.is_finite()) {
-                    flat.iter().position(|v| !v.is_finite()).map(|p| p / l)
-                } else {
-                    None
-                }
-            })
-            .min();
-        if let Some(frame) = first_bad {
-            return Err(RigidError::NonFinite {
-                what: "filter input",
-                frame,
-            });
-        }
-        for (s, x) in series.iter().enumerate() {
-            let flat: &[f64] = bytemuck::cast_slice(x);
-            let rows = work[P * width..].chunks_exact_mut(width);
-            for (row, m) in rows.zip(flat.chunks_exact(R * C)) {
-                row[s * l..(s + 1) * l].copy_from_slice(m);
+        let taps = Taps::new(self);
+        #[cfg(target_arch = "x86_64")]
+        if std::arch::is_x86_feature_detected!("avx512f")
+            && std::arch::is_x86_feature_detected!("avx512vl")
+        {
+            // SAFETY: the processor supports AVX-512F and AVX-512VL (checked just above),
+            // the only requirement of a function compiled with these target features.
+            #[allow(unsafe_code)]
+            unsafe {
+                return filtfilt_avx512(&taps, series, &mut work[..len]);
             }
         }
-        // odd reflection: row j < P is 2 x₀ − x_{P−j}; row P + n + j is 2 x_{n−1} − x_{n−2−j}
-        for j in 0..P {
-            for c in 0..width {
-                let first = work[P * width + c];
-                let last = work[(P + n - 1) * width + c];
-                work[j * width + c] = first * 2.0 - work[(2 * P - j) * width + c];
-                work[(P + n + j) * width + c] = last * 2.0 - work[(P + n - 2 - j) * width + c];
-            }
-        }
-        let zi = self.unit_state();
-        for block in (0..width).step_by(LANES) {
-            for backward in [false, true] {
-                self.pass_block(work, width, block, &zi, backward);
-            }
-        }
-        for (s, x) in series.into_iter().enumerate() {
-            let flat: &mut [f64] = bytemuck::cast_slice_mut(x);
-            let rows = work[P * width..].chunks_exact(width);
-            for (row, m) in rows.zip(flat.chunks_exact_mut(R * C)) {
-                m.copy_from_slice(&row[s * l..(s + 1) * l]);
-            }
-        }
-        Ok(())
-    }
-
-    /// One pass over lanes `block..block + LANES` of the rows of `work` (row-major, `width`
-    /// lanes a row): forward over every row, or backward from the last row down to the
-    /// first kept one (row [`FILTFILT_PAD`]; the outputs of the leading padding are not
-    /// used), from the steady state `zi · x_first`. On x86-64 processors with AVX the same
-    /// code is compiled for AVX (wider registers, three-operand instructions; no fused
-    /// multiply-add, so the rounding is that of the portable code).
-    #[inline]
-    fn pass_block(
-        &self,
-        work: &mut [f64],
-        width: usize,
-        block: usize,
-        zi: &[f64; 4],
-        backward: bool,
-    ) {
         #[cfg(target_arch = "x86_64")]
         if std::arch::is_x86_feature_detected!("avx") {
             // SAFETY: the processor supports AVX (checked just above), the only
             // requirement of a function compiled with `target_feature(enable = "avx")`.
             #[allow(unsafe_code)]
             unsafe {
-                pass_block_avx(&self.b, &self.a, work, width, block, zi, backward);
+                return filtfilt_avx(&taps, series, &mut work[..len]);
             }
-            return;
         }
-        pass_block_portable(&self.b, &self.a, work, width, block, zi, backward);
+        filtfilt_portable(&taps, series, &mut work[..len])
     }
 }
 
-/// [`Butterworth::pass_block`] compiled for AVX.
+/// The coefficients and steady state of a [`Butterworth`] as the passes use them.
+#[derive(Clone, Copy, Debug)]
+struct Taps {
+    /// Numerator `b0..b4`.
+    b: [f64; 5],
+    /// Denominator `a0..a4`.
+    a: [f64; 5],
+    /// Steady-state initial conditions for a unit input.
+    zi: [f64; 4],
+}
+
+impl Taps {
+    /// The taps of `bw`.
+    fn new(bw: &Butterworth) -> Self {
+        Self {
+            b: bw.b,
+            a: bw.a,
+            zi: bw.unit_state(),
+        }
+    }
+
+    /// Whether `b₀ = b₄` and `b₁ = b₃` bitwise (so that `b₀x = b₄x` and `b₁x = b₃x`).
+    fn symmetric(&self) -> bool {
+        let b = self.b.map(f64::to_bits);
+        b[0] == b[4] && b[1] == b[3]
+    }
+}
+
+/// Lanes are padded to a multiple of this (the lanes of one vector register with AVX).
+const LANES: usize = 4;
+/// Lanes of a plane, filtered in the same loop iteration (a matrix wider than this gets a
+/// plane of its own).
+const GROUP: usize = 12;
+
+/// How the series are laid out in the planes of the work buffer: whole series side by
+/// side, `per_plane` of them a plane, lanes padded to a multiple of [`LANES`]. A plane has
+/// [`FILTFILT_PAD`] rows for the leading padding, as many for the trailing padding, then
+/// [`TILE`] rows for the tile of frames being filtered.
+#[derive(Clone, Copy, Debug)]
+struct Planes {
+    /// Components of a series (`R·C`).
+    len: usize,
+    /// Number of series.
+    series: usize,
+    /// Series a plane (all planes but the last are full).
+    per_plane: usize,
+}
+
+impl Planes {
+    /// Rows of a plane.
+    const ROWS: usize = 2 * FILTFILT_PAD + TILE;
+
+    /// The layout of `series` series of `len` components.
+    #[inline(always)]
+    fn new(len: usize, series: usize) -> Self {
+        Self {
+            len,
+            series,
+            per_plane: (GROUP / len).clamp(1, series),
+        }
+    }
+
+    /// Lanes of a full plane.
+    #[inline(always)]
+    fn full(&self) -> usize {
+        (self.per_plane * self.len).div_ceil(LANES) * LANES
+    }
+
+    /// Number of planes.
+    #[inline(always)]
+    fn count(&self) -> usize {
+        self.series.div_ceil(self.per_plane)
+    }
+
+    /// The series of plane `g`.
+    #[inline(always)]
+    fn part(&self, g: usize) -> std::ops::Range<usize> {
+        g * self.per_plane..self.series.min((g + 1) * self.per_plane)
+    }
+
+    /// Lanes of plane `g`.
+    #[inline(always)]
+    fn lanes(&self, g: usize) -> usize {
+        (self.part(g).len() * self.len).div_ceil(LANES) * LANES
+    }
+
+    /// The values of plane `g` in the work buffer.
+    #[inline(always)]
+    fn range(&self, g: usize) -> std::ops::Range<usize> {
+        let start = g * self.full() * Self::ROWS;
+        start..start + self.lanes(g) * Self::ROWS
+    }
+
+    /// Values of the work buffer.
+    #[inline(always)]
+    fn size(&self) -> usize {
+        self.range(self.count() - 1).end
+    }
+}
+
+/// [`filtfilt_lanes`] compiled for AVX-512 (VL: 32 vector registers, so that the states
+/// of all the blocks of a plane stay in registers), with AVX vectors.
+///
+/// # Safety
+/// The processor must support AVX-512F and AVX-512VL.
+#[cfg(target_arch = "x86_64")]
+#[allow(unsafe_code)]
+#[target_feature(enable = "avx512f,avx512vl")]
+unsafe fn filtfilt_avx512<const R: usize, const C: usize, const N: usize>(
+    taps: &Taps,
+    series: [&mut [SMatrix<f64, R, C>]; N],
+    work: &mut [f64],
+) -> Result<(), RigidError> {
+    if taps.symmetric() {
+        filtfilt_lanes::<Avx, true, R, C, N>(taps, series, work)
+    } else {
+        filtfilt_lanes::<Avx, false, R, C, N>(taps, series, work)
+    }
+}
+
+/// [`filtfilt_lanes`] compiled for AVX, with AVX vectors.
 ///
 /// # Safety
 /// The processor must support AVX.
 #[cfg(target_arch = "x86_64")]
 #[allow(unsafe_code)]
 #[target_feature(enable = "avx")]
-unsafe fn pass_block_avx(
-    b: &[f64; 5],
-    a: &[f64; 5],
+unsafe fn filtfilt_avx<const R: usize, const C: usize, const N: usize>(
+    taps: &Taps,
+    series: [&mut [SMatrix<f64, R, C>]; N],
     work: &mut [f64],
-    width: usize,
-    block: usize,
-    zi: &[f64; 4],
-    backward: bool,
-) {
-    pass_block_portable(b, a, work, width, block, zi, backward);
-}
-
-/// [`Butterworth::pass_block`] in portable code (inlined into the AVX variant).
-#[inline(always)]
-fn pass_block_portable(
-    b: &[f64; 5],
-    a: &[f64; 5],
-    work: &mut [f64],
-    width: usize,
-    block: usize,
-    zi: &[f64; 4],
-    backward: bool,
-) {
-    let rows = work.len() / width;
-    let first = if backward { rows - 1 } else { 0 };
-    let x0: [f64; LANES] = std::array::from_fn(|c| work[first * width + block + c]);
-    let mut z = [zi[0], zi[1], zi[2], zi[3]].map(|k| x0.map(|x| x * k));
-    if backward {
-        for row in work[FILTFILT_PAD * width..].chunks_exact_mut(width).rev() {
-            step_lanes(lanes_of(row, block), &mut z, b, a);
-        }
+) -> Result<(), RigidError> {
+    if taps.symmetric() {
+        filtfilt_lanes::<Avx, true, R, C, N>(taps, series, work)
     } else {
-        for row in work.chunks_exact_mut(width) {
-            step_lanes(lanes_of(row, block), &mut z, b, a);
+        filtfilt_lanes::<Avx, false, R, C, N>(taps, series, work)
+    }
+}
+
+/// Frames filtered at a time: a tile is gathered from the series into a plane, filtered and
+/// scattered back while it stays in the L1 cache.
+const TILE: usize = 128;
+
+/// [`filtfilt_lanes`] with the portable vectors, for general or symmetric numerators.
+#[inline(always)]
+fn filtfilt_portable<const R: usize, const C: usize, const N: usize>(
+    taps: &Taps,
+    series: [&mut [SMatrix<f64, R, C>]; N],
+    work: &mut [f64],
+) -> Result<(), RigidError> {
+    if taps.symmetric() {
+        filtfilt_lanes::<[f64; LANES], true, R, C, N>(taps, series, work)
+    } else {
+        filtfilt_lanes::<[f64; LANES], false, R, C, N>(taps, series, work)
+    }
+}
+
+/// The first frame of `x` holding NaN or infinity (checked a chunk of values at a time,
+/// without early exit inside a chunk, so that the check is vectorised).
+#[inline(always)]
+fn first_non_finite<const R: usize, const C: usize>(x: &[SMatrix<f64, R, C>]) -> Option<usize> {
+    const CHUNK: usize = 64;
+    let flat: &[f64] = bytemuck::cast_slice(x);
+    for (c, chunk) in flat.chunks(CHUNK).enumerate() {
+        let mut bad = false;
+        for v in chunk {
+            bad |= !v.is_finite();
+        }
+        if bad {
+            let at = chunk.iter().position(|v| !v.is_finite()).unwrap_or(0);
+            return Some((c * CHUNK + at) / (R * C));
+        }
+    }
+    None
+}
+
+/// [`Butterworth::filtfilt_in_place_with`] on `N ≥ 1` series of equal length
+/// `n > FILTFILT_PAD`, `work` of exactly the planes' size: the finite check, then the
+/// forward pass of every plane, then the backward pass of every plane (last plane first,
+/// whose last frames are still in the cache).
+#[inline(always)]
+fn filtfilt_lanes<V: Vector, const SYM: bool, const R: usize, const C: usize, const N: usize>(
+    taps: &Taps,
+    mut series: [&mut [SMatrix<f64, R, C>]; N],
+    work: &mut [f64],
+) -> Result<(), RigidError> {
+    let mut first_bad = None;
+    for x in &series {
+        if let Some(frame) = first_non_finite(x) {
+            first_bad = Some(first_bad.map_or(frame, |f: usize| f.min(frame)));
+        }
+    }
+    if let Some(frame) = first_bad {
+        return Err(RigidError::NonFinite {
+            what: "filter input",
+            frame,
+        });
+    }
+    let k = &Coefs::<V>::new(taps);
+    let planes = Planes::new(R * C, N);
+    if (R * C).is_multiple_of(LANES) && planes.per_plane == 1 {
+        // one series a plane, whole blocks: the frames are the rows, filtered in place
+        for (x, plane) in series
+            .iter_mut()
+            .zip(work.chunks_exact_mut(planes.full() * Planes::ROWS))
+        {
+            match R * C / LANES {
+                1 => direct::<V, SYM, R, C, 1>(k, x, plane),
+                2 => direct::<V, SYM, R, C, 2>(k, x, plane),
+                3 => direct::<V, SYM, R, C, 3>(k, x, plane),
+                _ => direct::<V, SYM, R, C, 4>(k, x, plane),
+            }
+        }
+        return Ok(());
+    }
+    for g in 0..planes.count() {
+        let part = &mut series[planes.part(g)];
+        let plane = &mut work[planes.range(g)];
+        match planes.lanes(g) / LANES {
+            1 => forward::<V, SYM, R, C, 1>(k, part, plane),
+            2 => forward::<V, SYM, R, C, 2>(k, part, plane),
+            3 => forward::<V, SYM, R, C, 3>(k, part, plane),
+            _ => forward::<V, SYM, R, C, 4>(k, part, plane),
+        }
+    }
+    for g in (0..planes.count()).rev() {
+        let part = &mut series[planes.part(g)];
+        let plane = &mut work[planes.range(g)];
+        match planes.lanes(g) / LANES {
+            1 => backward::<V, SYM, R, C, 1>(k, part, plane),
+            2 => backward::<V, SYM, R, C, 2>(k, part, plane),
+            3 => backward::<V, SYM, R, C, 3>(k, part, plane),
+            _ => backward::<V, SYM, R, C, 4>(k, part, plane),
+        }
+    }
+    Ok(())
+}
+
+/// A plane of `G` blocks of [`LANES`] lanes a row, split into its leading padding, its
+/// trailing padding and its tile (see [`Planes`]); the spare lanes of the tile are zeroed.
+#[inline(always)]
+fn split_plane<const G: usize>(plane: &mut [f64], used: usize) -> [&mut [[[f64; LANES]; G]]; 3] {
+    const P: usize = FILTFILT_PAD;
+    let (blocks, []) = plane.as_chunks_mut::<LANES>() else {
+        unreachable!("rows of whole blocks")
+    };
+    let (rows, []) = blocks.as_chunks_mut::<G>() else {
+        unreachable!("rows of G blocks")
+    };
+    let (head, rest) = rows.split_at_mut(P);
+    let (tail, tile) = rest.split_at_mut(P);
+    if used < G * LANES {
+        for row in tile.iter_mut() {
+            row.as_flattened_mut()[used..].fill(0.0);
+        }
+    }
+    [head, tail, tile]
+}
+
+/// Writes the matrices of a row, series after series, and zeroes the spare lanes.
+#[inline(always)]
+fn put_row<const R: usize, const C: usize, const G: usize>(
+    row: &mut [[f64; LANES]; G],
+    matrices: impl Iterator<Item = SMatrix<f64, R, C>>,
+) {
+    let flat = row.as_flattened_mut();
+    let mut used = 0;
+    for m in matrices {
+        flat[used..used + R * C].copy_from_slice(m.as_slice());
+        used += R * C;
+    }
+    flat[used..].fill(0.0);
+}
+
+/// Frames `t0..t0 + tile.len()` of the series `part` into the rows of `tile` (the lanes of
+/// series `s` from `s·R·C`).
+#[inline(always)]
+fn gather<const R: usize, const C: usize, const G: usize>(
+    part: &[&mut [SMatrix<f64, R, C>]],
+    t0: usize,
+    tile: &mut [[[f64; LANES]; G]],
+) {
+    let (l, t1) = (R * C, t0 + tile.len());
+    for (s, x) in part.iter().enumerate() {
+        for (row, m) in tile.iter_mut().zip(&x[t0..t1]) {
+            row.as_flattened_mut()[s * l..(s + 1) * l].copy_from_slice(m.as_slice());
         }
     }
 }
 
-/// Lanes `block..block + LANES` of a row.
+/// The rows of `tile` into frames `t0..t0 + tile.len()` of the series `part`.
 #[inline(always)]
-fn lanes_of(row: &mut [f64], block: usize) -> &mut [f64; LANES] {
-    (&mut row[block..block + LANES])
-        .try_into()
-        .expect("a block of LANES lanes")
+fn scatter<const R: usize, const C: usize, const G: usize>(
+    tile: &[[[f64; LANES]; G]],
+    part: &mut [&mut [SMatrix<f64, R, C>]],
+    t0: usize,
+) {
+    let l = R * C;
+    for (s, x) in part.iter_mut().enumerate() {
+        for (m, row) in x[t0..t0 + tile.len()].iter_mut().zip(tile) {
+            m.as_mut_slice()
+                .copy_from_slice(&row.as_flattened()[s * l..(s + 1) * l]);
+        }
+    }
 }
 
-/// One sample of the transposed direct form II on `LANES` independent lanes:
-/// `y = b₀x + z₁; z_i = b_i x + z_{i+1} − a_i y; z₄ = b₄ x − a₄ y`, `x ← y`.
+/// The forward pass over the series `part` of one plane of `G` blocks of [`LANES`] lanes:
+/// writes the [`FILTFILT_PAD`] samples of odd reflection at each end of the plane
+/// (`2 x₀ − x_{P−j}` before, `2 x_{n−1} − x_{n−2−j}` after), then filters the leading
+/// padding from the steady state `zi · x_first`, the frames tile by tile (gathered into the
+/// plane, filtered, scattered back into the series in place), and the trailing padding
+/// (whose outputs stay in the plane for [`backward`]).
 #[inline(always)]
-fn step_lanes(x: &mut [f64; LANES], z: &mut [[f64; LANES]; 4], b: &[f64; 5], a: &[f64; 5]) {
-    let xin = *x;
-    let mut y = [0.0; LANES];
-    for c in 0..LANES {
-        y[c] = xin[c] * b[0] + z[0][c];
+fn forward<V: Vector, const SYM: bool, const R: usize, const C: usize, const G: usize>(
+    k: &Coefs<V>,
+    part: &mut [&mut [SMatrix<f64, R, C>]],
+    plane: &mut [f64],
+) {
+    const P: usize = FILTFILT_PAD;
+    let n = part[0].len();
+    let [head, tail, tile] = split_plane::<G>(plane, part.len() * R * C);
+    for j in 0..P {
+        put_row(&mut head[j], part.iter().map(|x| x[0] * 2.0 - x[P - j]));
+        put_row(
+            &mut tail[j],
+            part.iter().map(|x| x[n - 1] * 2.0 - x[n - 2 - j]),
+        );
     }
-    for c in 0..LANES {
-        z[0][c] = xin[c] * b[1] + z[1][c] - y[c] * a[1];
-        z[1][c] = xin[c] * b[2] + z[2][c] - y[c] * a[2];
-        z[2][c] = xin[c] * b[3] + z[3][c] - y[c] * a[3];
-        z[3][c] = xin[c] * b[4] - y[c] * a[4];
+    let mut z = steady(k, &head[0]);
+    for row in head.iter_mut() {
+        step::<V, G, SYM>(row, &mut z, k);
     }
-    *x = y;
+    for t0 in (0..n).step_by(TILE) {
+        let tile = &mut tile[..TILE.min(n - t0)];
+        gather(part, t0, tile);
+        for row in tile.iter_mut() {
+            step::<V, G, SYM>(row, &mut z, k);
+        }
+        scatter(tile, part, t0);
+    }
+    for row in tail.iter_mut() {
+        step::<V, G, SYM>(row, &mut z, k);
+    }
 }
 
-/// Lanes filtered side by side in [`Butterworth::filtfilt_in_place_with`].
-const LANES: usize = 4;
+/// Both passes over one series whose frames are whole blocks of [`LANES`] values (`G`
+/// blocks a frame), in place: the padding is written into the plane as in [`forward`],
+/// the frames are the rows.
+#[inline(always)]
+fn direct<V: Vector, const SYM: bool, const R: usize, const C: usize, const G: usize>(
+    k: &Coefs<V>,
+    x: &mut [SMatrix<f64, R, C>],
+    plane: &mut [f64],
+) {
+    const P: usize = FILTFILT_PAD;
+    let n = x.len();
+    let [head, tail, _] = split_plane::<G>(plane, G * LANES);
+    for j in 0..P {
+        put_row(&mut head[j], std::iter::once(x[0] * 2.0 - x[P - j]));
+        put_row(&mut tail[j], std::iter::once(x[n - 1] * 2.0 - x[n - 2 - j]));
+    }
+    let (blocks, []) = bytemuck::cast_slice_mut::<_, f64>(x).as_chunks_mut::<LANES>() else {
+        unreachable!("frames of whole blocks")
+    };
+    let (frames, []) = blocks.as_chunks_mut::<G>() else {
+        unreachable!("frames of G blocks")
+    };
+    let mut z = steady(k, &head[0]);
+    for row in head
+        .iter_mut()
+        .chain(frames.iter_mut())
+        .chain(tail.iter_mut())
+    {
+        step::<V, G, SYM>(row, &mut z, k);
+    }
+    let mut z = steady(k, &tail[P - 1]);
+    for row in frames.iter_mut().chain(tail.iter_mut()).rev() {
+        step::<V, G, SYM>(row, &mut z, k);
+    }
+}
+
+/// The backward pass over the series `part` of one plane after [`forward`]: filters from
+/// the last row of the trailing padding down to the first frame (the outputs of the leading
+/// padding are not used) from the steady state `zi · x_last`, the frames tile by tile from
+/// the last one (gathered, filtered, scattered back in place).
+#[inline(always)]
+fn backward<V: Vector, const SYM: bool, const R: usize, const C: usize, const G: usize>(
+    k: &Coefs<V>,
+    part: &mut [&mut [SMatrix<f64, R, C>]],
+    plane: &mut [f64],
+) {
+    let n = part[0].len();
+    let [_, tail, tile] = split_plane::<G>(plane, part.len() * R * C);
+    let mut z = steady(k, &tail[tail.len() - 1]);
+    for row in tail.iter_mut().rev() {
+        step::<V, G, SYM>(row, &mut z, k);
+    }
+    let mut t1 = n;
+    while t1 > 0 {
+        let t0 = t1.saturating_sub(TILE);
+        let tile = &mut tile[..t1 - t0];
+        gather(part, t0, tile);
+        for row in tile.iter_mut().rev() {
+            step::<V, G, SYM>(row, &mut z, k);
+        }
+        scatter(tile, part, t0);
+        t1 = t0;
+    }
+}
+
+/// [`LANES`] values of `f64` with the lane-by-lane arithmetic of the passes, each
+/// operation correctly rounded (no fused multiply-add), so that every implementation gives
+/// bitwise the same results.
+trait Vector: Copy {
+    /// The vector holding `x`.
+    fn load(x: [f64; LANES]) -> Self;
+    /// The lanes of the vector.
+    fn store(self) -> [f64; LANES];
+    /// `v` in every lane.
+    fn splat(v: f64) -> Self;
+    /// Lane-by-lane sum.
+    fn add(self, o: Self) -> Self;
+    /// Lane-by-lane difference.
+    fn sub(self, o: Self) -> Self;
+    /// Lane-by-lane product.
+    fn mul(self, o: Self) -> Self;
+}
+
+impl Vector for [f64; LANES] {
+    #[inline(always)]
+    fn load(x: [f64; LANES]) -> Self {
+        x
+    }
+    #[inline(always)]
+    fn store(self) -> [f64; LANES] {
+        self
+    }
+    #[inline(always)]
+    fn splat(v: f64) -> Self {
+        [v; LANES]
+    }
+    #[inline(always)]
+    fn add(self, o: Self) -> Self {
+        std::array::from_fn(|c| self[c] + o[c])
+    }
+    #[inline(always)]
+    fn sub(self, o: Self) -> Self {
+        std::array::from_fn(|c| self[c] - o[c])
+    }
+    #[inline(always)]
+    fn mul(self, o: Self) -> Self {
+        std::array::from_fn(|c| self[c] * o[c])
+    }
+}
+
+/// An AVX register of [`LANES`] values. Only [`filtfilt_avx`] (compiled for AVX, called
+/// once the processor is known to support it) uses this type: the intrinsics below are
+/// inlined into it.
+#[cfg(target_arch = "x86_64")]
+#[derive(Clone, Copy)]
+struct Avx(std::arch::x86_64::__m256d);
+
+#[cfg(target_arch = "x86_64")]
+#[allow(unsafe_code)]
+impl Vector for Avx {
+    #[inline(always)]
+    fn load(x: [f64; LANES]) -> Self {
+        Avx(bytemuck::cast(x))
+    }
+    #[inline(always)]
+    fn store(self) -> [f64; LANES] {
+        bytemuck::cast(self.0)
+    }
+    #[inline(always)]
+    fn splat(v: f64) -> Self {
+        // SAFETY: `Avx` is only used in code reached through `filtfilt_avx`, after the
+        // processor was found to support AVX (see the type).
+        Avx(unsafe { std::arch::x86_64::_mm256_set1_pd(v) })
+    }
+    #[inline(always)]
+    fn add(self, o: Self) -> Self {
+        // SAFETY: as in `splat`.
+        Avx(unsafe { std::arch::x86_64::_mm256_add_pd(self.0, o.0) })
+    }
+    #[inline(always)]
+    fn sub(self, o: Self) -> Self {
+        // SAFETY: as in `splat`.
+        Avx(unsafe { std::arch::x86_64::_mm256_sub_pd(self.0, o.0) })
+    }
+    #[inline(always)]
+    fn mul(self, o: Self) -> Self {
+        // SAFETY: as in `splat`.
+        Avx(unsafe { std::arch::x86_64::_mm256_mul_pd(self.0, o.0) })
+    }
+}
+
+/// The coefficients and the unit steady state of a [`Butterworth`] in every lane.
+#[derive(Clone, Copy)]
+struct Coefs<V> {
+    /// Numerator `b0..b4`.
+    b: [V; 5],
+    /// Denominator `a0..a4`.
+    a: [V; 5],
+    /// Steady-state initial conditions for a unit input.
+    zi: [V; 4],
+}
+
+impl<V: Vector> Coefs<V> {
+    /// The coefficients of `taps` in every lane.
+    #[inline(always)]
+    fn new(taps: &Taps) -> Self {
+        Self {
+            b: taps.b.map(V::splat),
+            a: taps.a.map(V::splat),
+            zi: taps.zi.map(V::splat),
+        }
+    }
+}
+
+/// The steady state `zi · x₀` of `G` blocks.
+#[inline(always)]
+fn steady<V: Vector, const G: usize>(k: &Coefs<V>, x0: &[[f64; LANES]; G]) -> [[V; 4]; G] {
+    x0.map(|x| {
+        let x = V::load(x);
+        k.zi.map(|c| x.mul(c))
+    })
+}
+
+/// One sample of the transposed direct form II on `G` blocks of [`LANES`] independent lanes:
+/// `y = b₀x + z₁; z_i = b_i x + z_{i+1} − a_i y; z₄ = b₄ x − a₄ y`, `x ← y`. With `SYM`
+/// (`b₀ = b₄` and `b₁ = b₃` bitwise, as for [`Butterworth::lowpass`]) the products
+/// `b₀x` and `b₁x` serve twice.
+#[inline(always)]
+fn step<V: Vector, const G: usize, const SYM: bool>(
+    x: &mut [[f64; LANES]; G],
+    z: &mut [[V; 4]; G],
+    k: &Coefs<V>,
+) {
+    for (x, z) in x.iter_mut().zip(z.iter_mut()) {
+        let xin = V::load(*x);
+        let xb0 = xin.mul(k.b[0]);
+        let xb1 = xin.mul(k.b[1]);
+        let xb3 = if SYM { xb1 } else { xin.mul(k.b[3]) };
+        let xb4 = if SYM { xb0 } else { xin.mul(k.b[4]) };
+        let y = xb0.add(z[0]);
+        z[0] = xb1.add(z[1]).sub(y.mul(k.a[1]));
+        z[1] = xin.mul(k.b[2]).add(z[2]).sub(y.mul(k.a[2]));
+        z[2] = xb3.add(z[3]).sub(y.mul(k.a[3]));
+        z[3] = xb4.sub(y.mul(k.a[4]));
+        *x = y.store();
+    }
+}
 
 /// Zero-phase low-pass of a series as the toolbox does (`Vfilt_array3`, `Mfilt_array3`):
 /// [`Butterworth::lowpass`]`(f, fc)` then [`Butterworth::filtfilt`].
@@ -432,23 +860,68 @@ pub fn derivative_into<const R: usize, const C: usize>(
 mod tests {
     use super::*;
 
-    #[test]
-    fn the_avx_and_portable_passes_agree_bit_for_bit() {
+    /// `N` series of `R×C` matrices, deterministic pseudo-random values in `[-0.5, 0.5)`.
+    fn data<const R: usize, const C: usize, const N: usize>(
+        n: usize,
+    ) -> [Vec<SMatrix<f64, R, C>>; N] {
+        std::array::from_fn(|s| {
+            (0..n)
+                .map(|i| {
+                    SMatrix::from_fn(|r, c| {
+                        let k = ((i * R + r) * C + c) * N + s;
+                        ((k * 7919) % 1000) as f64 * 1e-3 - 0.5
+                    })
+                })
+                .collect()
+        })
+    }
+
+    /// The portable and the dispatched (AVX when available) code agree bit for bit on `N`
+    /// series of `R×C` matrices.
+    fn agree<const R: usize, const C: usize, const N: usize>() {
         let bw = Butterworth::lowpass(100.0, 6.0).unwrap();
-        let zi = bw.unit_state();
-        let width = 8;
-        let data: Vec<f64> = (0..width * 60)
-            .map(|i| ((i * 7919) % 1000) as f64 * 1e-3 - 0.5)
-            .collect();
-        for backward in [false, true] {
-            for block in [0, 4] {
-                let mut portable = data.clone();
-                pass_block_portable(&bw.b, &bw.a, &mut portable, width, block, &zi, backward);
-                assert_ne!(portable, data);
-                let mut dispatched = data.clone();
-                bw.pass_block(&mut dispatched, width, block, &zi, backward);
-                assert_eq!(portable, dispatched, "block {block}, backward {backward}");
+        let taps = Taps::new(&bw);
+        for n in [13, 61] {
+            let x = data::<R, C, N>(n);
+            let mut portable = x.clone();
+            let len = Planes::new(R * C, N).size();
+            let mut work = vec![f64::NAN; len];
+            filtfilt_portable(
+                &taps,
+                portable.each_mut().map(|s| s.as_mut_slice()),
+                &mut work,
+            )
+            .unwrap();
+            assert_ne!(portable, x);
+            let mut dispatched = x.clone();
+            let mut work = vec![f64::NAN; len + 5];
+            bw.filtfilt_in_place_with(dispatched.each_mut().map(|s| s.as_mut_slice()), &mut work)
+                .unwrap();
+            assert_eq!(portable, dispatched, "{R}×{C}, {N} series, {n} frames");
+            #[cfg(target_arch = "x86_64")]
+            if std::arch::is_x86_feature_detected!("avx") {
+                let mut avx = x.clone();
+                // SAFETY: the processor supports AVX (checked just above).
+                #[allow(unsafe_code)]
+                unsafe {
+                    filtfilt_avx(&taps, avx.each_mut().map(|s| s.as_mut_slice()), &mut work)
+                        .unwrap();
+                }
+                assert_eq!(portable, avx, "AVX: {R}×{C}, {N} series, {n} frames");
             }
         }
+    }
+
+    #[test]
+    fn the_avx_and_portable_passes_agree_bit_for_bit() {
+        agree::<3, 1, 1>();
+        agree::<3, 1, 2>();
+        agree::<3, 1, 3>();
+        agree::<3, 1, 4>();
+        agree::<3, 1, 8>();
+        agree::<3, 1, 25>();
+        agree::<12, 1, 1>();
+        agree::<3, 4, 2>();
+        agree::<4, 4, 1>();
     }
 }

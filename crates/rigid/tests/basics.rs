@@ -8,7 +8,7 @@ use kid3d_rigid::homogeneous::{from_parts, tinv};
 use kid3d_rigid::quaternion::{q2r, qinv, qlog, qprod, r2q, r2q_series, vexp};
 use kid3d_rigid::signal::{Butterworth, derivative, lowpass};
 use kid3d_rigid::vector::{skew, unit, vnop, vnop_checked};
-use nalgebra::{Matrix3, Matrix4, Rotation3, Unit, Vector1, Vector3, Vector4};
+use nalgebra::{Matrix3, Matrix3x4, Matrix4, Rotation3, SMatrix, Unit, Vector1, Vector3, Vector4};
 use proptest::prelude::*;
 
 fn rotation() -> impl Strategy<Value = Matrix3<f64>> {
@@ -227,9 +227,12 @@ fn filtfilt_behaviour() {
 
 /// `filtfilt` written out plainly: a padded copy, a forward pass, a backward pass over the
 /// reversed copy, the padding cut off.
-fn plain_filtfilt(bw: &Butterworth, x: &[Vector3<f64>]) -> Vec<Vector3<f64>> {
+fn plain_filtfilt<const R: usize, const C: usize>(
+    bw: &Butterworth,
+    x: &[SMatrix<f64, R, C>],
+) -> Vec<SMatrix<f64, R, C>> {
     let (n, p) = (x.len(), 12);
-    let mut buf: Vec<Vector3<f64>> = (1..=p).rev().map(|k| x[0] * 2.0 - x[k]).collect();
+    let mut buf: Vec<SMatrix<f64, R, C>> = (1..=p).rev().map(|k| x[0] * 2.0 - x[k]).collect();
     buf.extend_from_slice(x);
     buf.extend((1..=p).map(|k| x[n - 1] * 2.0 - x[n - 1 - k]));
     let k = bw.b.iter().sum::<f64>() / bw.a.iter().sum::<f64>();
@@ -239,7 +242,7 @@ fn plain_filtfilt(bw: &Butterworth, x: &[Vector3<f64>]) -> Vec<Vector3<f64>> {
         acc += bw.b[i] - k * bw.a[i];
         zi[i - 1] = acc;
     }
-    let pass = |buf: &mut Vec<Vector3<f64>>| {
+    let pass = |buf: &mut Vec<SMatrix<f64, R, C>>| {
         let x0 = buf[0];
         let mut z = zi.map(|c| x0 * c);
         for xi in buf.iter_mut() {
@@ -283,18 +286,57 @@ fn filtfilt_in_place_is_the_plain_algorithm_bit_for_bit() {
             .unwrap();
         assert_eq!([y0, y1, y2], plain, "n = {n}: three series in lock-step");
     }
-    // 25 series of 3 components: 75 lanes, filtered in two groups of lanes
-    let xs: Vec<Vec<Vector3<f64>>> = (0..25).map(|k| series(0.1 * k as f64, 60)).collect();
-    let mut ys = xs.clone();
-    let views: [&mut [Vector3<f64>]; 25] = ys
-        .iter_mut()
-        .map(|y| y.as_mut_slice())
-        .collect::<Vec<_>>()
-        .try_into()
-        .expect("25 series");
-    bw.filtfilt_in_place(views).unwrap();
-    for (k, (x, y)) in xs.iter().zip(&ys).enumerate() {
-        assert_eq!(*y, plain_filtfilt(&bw, x), "series {k} of 25");
+    // 1, 2, 3, 8 and 25 series of 3 components (3 to 75 lanes, one to seven planes), with
+    // a work buffer reused across widths (stale values from the previous call)
+    fn many<const N: usize>(bw: &Butterworth, work: &mut Vec<f64>, n: usize) {
+        let xs: [Vec<Vector3<f64>>; N] = std::array::from_fn(|k| {
+            (0..n)
+                .map(|i| {
+                    let t = i as f64 * 0.01 + 0.1 * k as f64;
+                    Vector3::new((7.0 * t).sin(), (3.0 * t).cos() * 2.0, t * t - 0.3)
+                })
+                .collect()
+        });
+        let mut ys = xs.clone();
+        bw.filtfilt_in_place_with(ys.each_mut().map(|y| y.as_mut_slice()), work)
+            .unwrap();
+        for (k, (x, y)) in xs.iter().zip(&ys).enumerate() {
+            assert_eq!(*y, plain_filtfilt(bw, x), "series {k} of {N}, n = {n}");
+        }
+    }
+    let mut work = Vec::new();
+    // a numerator without the symmetry of the Butterworth design (the general kernel)
+    let general = Butterworth {
+        b: [0.1, 0.2, 0.3, 0.25, 0.05],
+        a: bw.a,
+    };
+    many::<3>(&general, &mut work, 200);
+    many::<2>(&general, &mut work, 200);
+    for n in [13, 60, 257] {
+        many::<25>(&bw, &mut work, n);
+        many::<1>(&bw, &mut work, n);
+        many::<8>(&bw, &mut work, n);
+        many::<2>(&bw, &mut work, n);
+        many::<3>(&bw, &mut work, n);
+    }
+    // a pair of 3×4 matrices: 24 lanes, two planes
+    for n in [13, 100] {
+        let xs: [Vec<Matrix3x4<f64>>; 2] = std::array::from_fn(|k| {
+            (0..n)
+                .map(|i| {
+                    Matrix3x4::from_fn(|r, c| {
+                        let t = i as f64 * 0.01 + 0.2 * (k * 12 + r * 4 + c) as f64;
+                        (3.0 * t).sin() + t * (r as f64 - c as f64)
+                    })
+                })
+                .collect()
+        });
+        let mut ys = xs.clone();
+        bw.filtfilt_in_place_with(ys.each_mut().map(|y| y.as_mut_slice()), &mut work)
+            .unwrap();
+        for (k, (x, y)) in xs.iter().zip(&ys).enumerate() {
+            assert_eq!(*y, plain_filtfilt(&bw, x), "matrix series {k}, n = {n}");
+        }
     }
     // errors: unequal lengths (inputs untouched), too short, NaN in the second series
     let (mut a, mut b) = (series(0.0, 40), series(0.0, 41));
@@ -319,6 +361,46 @@ fn filtfilt_in_place_is_the_plain_algorithm_bit_for_bit() {
             frame: 21
         })
     );
+    assert_eq!(a[30].x.to_bits(), f64::NAN.to_bits());
+    assert_eq!(b[21].y, f64::INFINITY);
+    assert_eq!(a[29], series(0.0, 40)[29], "unchanged on error");
+    // the first bad frame over all series, at either end, any width; inputs untouched
+    let clean: [Vec<Vector3<f64>>; 8] = std::array::from_fn(|k| series(0.3 * k as f64, 300));
+    for (bad, expected) in [
+        (vec![(0, 0, f64::NAN)], 0),
+        (vec![(7, 299, f64::NEG_INFINITY), (3, 298, f64::NAN)], 298),
+        (vec![(5, 130, f64::INFINITY), (2, 131, f64::NAN)], 130),
+    ] {
+        let mut xs = clean.clone();
+        for &(s, i, v) in &bad {
+            xs[s][i].z = v;
+        }
+        let before = xs.clone();
+        assert_eq!(
+            bw.filtfilt_in_place_with(xs.each_mut().map(|x| x.as_mut_slice()), &mut work),
+            Err(RigidError::NonFinite {
+                what: "filter input",
+                frame: expected
+            })
+        );
+        for (x, y) in xs.iter().flatten().zip(before.iter().flatten()) {
+            assert_eq!(x.map(f64::to_bits), y.map(f64::to_bits));
+        }
+    }
+    let mut m = [
+        vec![Matrix3x4::repeat(1.0); 50],
+        vec![Matrix3x4::repeat(2.0); 50],
+    ];
+    m[1][17][(2, 3)] = f64::INFINITY;
+    let before = m.clone();
+    assert_eq!(
+        bw.filtfilt_in_place_with(m.each_mut().map(|x| x.as_mut_slice()), &mut work),
+        Err(RigidError::NonFinite {
+            what: "filter input",
+            frame: 17
+        })
+    );
+    assert_eq!(m, before);
 }
 
 #[test]
