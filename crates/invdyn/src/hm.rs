@@ -273,17 +273,21 @@ lane_kernel! {
             axial_lanes(&w3).store(omega, first);
             axial_lanes(&h3).store(alpha, first);
             if with_com {
-                // the component series hold the frames; the last block repeats its last one
-                let at = |c: &[f64], k: usize| c[k.min(n - 1)];
-                let col = |s: &[&[f64]; 3]| {
-                    [0, 1, 2].map(|c| [0, 1, 2, 3].map(|l| at(s[c], first + l)))
+                // R rCˢ + rP; a last, partial block repeats its last frame
+                let centre = if first + WIDTH <= n {
+                    V3::<L>::load_columns(&rc, first) + V3::load_columns(&rp, first)
+                } else {
+                    let at = |c: &[f64], l: usize| c[(first + l).min(n - 1)];
+                    let gather = |s: &[&[f64]; 3], c: usize| {
+                        [at(s[c], 0), at(s[c], 1), at(s[c], 2), at(s[c], 3)]
+                    };
+                    let (q, p) = (
+                        [gather(&rc, 0), gather(&rc, 1), gather(&rc, 2)],
+                        [gather(&rp, 0), gather(&rp, 1), gather(&rp, 2)],
+                    );
+                    V3::new(L::from_array(q[0]), L::from_array(q[1]), L::from_array(q[2]))
+                        + V3::new(L::from_array(p[0]), L::from_array(p[1]), L::from_array(p[2]))
                 };
-                let (p, q) = (col(&rp), col(&rc));
-                let centre = V3::new(
-                    L::from_array(q[0]) + L::from_array(p[0]),
-                    L::from_array(q[1]) + L::from_array(p[1]),
-                    L::from_array(q[2]) + L::from_array(p[2]),
-                );
                 (w3.mul_vec(&centre) + w4).store(v, first);
                 (h3.mul_vec(&centre) + h4).store(a, first);
             }

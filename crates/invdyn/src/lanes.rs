@@ -55,6 +55,8 @@ pub(crate) trait Lanes:
     fn sqrt(self) -> Self;
     /// `|x|` in each lane.
     fn abs(self) -> Self;
+    /// `⌊x⌋` in each lane.
+    fn floor(self) -> Self;
     /// `self < other` in each lane (false when unordered).
     fn lt(self, other: Self) -> Self::Mask;
     /// `if mask { a } else { b }` in each lane.
@@ -155,6 +157,10 @@ impl Lanes for Arr4 {
     #[inline(always)]
     fn abs(self) -> Self {
         Self(self.0.map(f64::abs))
+    }
+    #[inline(always)]
+    fn floor(self) -> Self {
+        Self(self.0.map(f64::floor))
     }
     #[inline(always)]
     fn lt(self, other: Self) -> [bool; WIDTH] {
@@ -275,6 +281,11 @@ mod avx {
         fn abs(self) -> Self {
             // SAFETY: the processor has AVX (the type's invariant)
             Ymm(unsafe { _mm256_andnot_pd(_mm256_set1_pd(-0.0), self.0) })
+        }
+        #[inline(always)]
+        fn floor(self) -> Self {
+            // SAFETY: the processor has AVX (the type's invariant)
+            Ymm(unsafe { _mm256_round_pd::<{ _MM_FROUND_TO_NEG_INF | _MM_FROUND_NO_EXC }>(self.0) })
         }
         #[inline(always)]
         fn lt(self, other: Self) -> __m256d {

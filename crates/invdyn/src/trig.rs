@@ -8,7 +8,9 @@
 //! `π − a` and the sign of `y`, the constants split in two parts to keep their rounding
 //! out of the result. Absolute error a few units of 1e-16 (tested against the C library).
 
-use crate::lanes::{Lanes, WIDTH};
+use crate::lanes::Lanes;
+#[cfg(test)]
+use crate::lanes::WIDTH;
 
 /// `atan(k/8)`, `k = 0..=8`, correctly rounded.
 const ATAN_EIGHTHS: [f64; 9] = [
@@ -85,8 +87,9 @@ pub(crate) fn atan2_lanes<L: Lanes>(y: L, x: L) -> L {
     let num = L::select(swap, ax, ay);
     let den = L::select(swap, ay, ax);
     let t = num / den;
-    let k: [i32; WIDTH] = (t * 8.0 + 0.5).to_array().map(|v| v as i32);
-    let c = L::from_fn(|l| k[l] as f64) * 0.125;
+    // k = ⌊8t + ½⌋ (the scalar truncation: 8t + ½ > 0), then atan(k/8) by selects
+    let k = (t * 8.0 + 0.5).floor();
+    let c = k * 0.125;
     let r = (t - c) / (L::splat(1.0) + t * c);
     let r2 = r * r;
     let s = L::splat;
@@ -96,7 +99,10 @@ pub(crate) fn atan2_lanes<L: Lanes>(y: L, x: L) -> L {
             + r2 * (s(1.0 / 5.0)
                 + r2 * (s(-1.0 / 7.0)
                     + r2 * (s(1.0 / 9.0) + r2 * (s(-1.0 / 11.0) + r2 * (1.0 / 13.0))))));
-    let base = L::from_fn(|l| ATAN_EIGHTHS[k[l].clamp(0, 8) as usize]);
+    let mut base = s(ATAN_EIGHTHS[0]);
+    for (j, &v) in ATAN_EIGHTHS.iter().enumerate().skip(1) {
+        base = L::select(k.lt(s(j as f64)), base, s(v));
+    }
     let mut a = base + series;
     a = L::select(swap, (s(std::f64::consts::FRAC_PI_2) - a) + FRAC_PI_2_LO, a);
     a = L::select(x.lt(s(0.0)), (s(std::f64::consts::PI) - a) + PI_LO, a);
