@@ -395,6 +395,28 @@ fn tuv_lanes<L: Lanes>(q: &[NaturalCoordinates], first: usize) -> (M3<L>, V3<L>)
     (M3 { cols: [u, y, z] }, rp)
 }
 
+/// [`tuv_lanes`] of frames `first..first + 4`, stored into `r`, `rp` when every value is
+/// finite (`None`, nothing stored, otherwise).
+#[inline(always)]
+fn tuv_block<L: Lanes>(
+    q: &[NaturalCoordinates],
+    first: usize,
+    r: &mut [Matrix3<f64>],
+    rp: &mut [Vector3<f64>],
+) -> Option<(M3<L>, V3<L>)> {
+    let (rot, origin) = tuv_lanes::<L>(q, first);
+    let nan = rot.cols[0].nan_if_not_finite()
+        + rot.cols[1].nan_if_not_finite()
+        + rot.cols[2].nan_if_not_finite()
+        + origin.nan_if_not_finite();
+    if nan != 0.0 {
+        return None;
+    }
+    rot.store(r, first);
+    origin.store(rp, first);
+    Some((rot, origin))
+}
+
 lane_kernel! {
     /// [`tuv_lanes`] over all frames into `r`, `rp` (of `q`'s length); the first frame of
     /// the first block holding a non-finite value, or `usize::MAX`.
@@ -404,16 +426,9 @@ lane_kernel! {
         rp: &mut [Vector3<f64>],
     ) -> usize {
         for first in (0..q.len()).step_by(WIDTH) {
-            let (rot, origin) = tuv_lanes::<L>(q, first);
-            let nan = rot.cols[0].nan_if_not_finite()
-                + rot.cols[1].nan_if_not_finite()
-                + rot.cols[2].nan_if_not_finite()
-                + origin.nan_if_not_finite();
-            if nan != 0.0 {
+            if tuv_block::<L>(q, first, r, rp).is_none() {
                 return first;
             }
-            rot.store(r, first);
-            origin.store(rp, first);
         }
         usize::MAX
     }
@@ -438,16 +453,9 @@ lane_kernel! {
         let (mut angles, mut rps, mut rcs, rot_columns) = (angles, rps, rcs, rot);
         let c = V3::splat(com);
         for first in (0..q.len()).step_by(WIDTH) {
-            let (rot, origin) = tuv_lanes::<L>(q, first);
-            let nan = rot.cols[0].nan_if_not_finite()
-                + rot.cols[1].nan_if_not_finite()
-                + rot.cols[2].nan_if_not_finite()
-                + origin.nan_if_not_finite();
-            if nan != 0.0 {
+            let Some((rot, origin)) = tuv_block::<L>(q, first, r, rp) else {
                 return first;
-            }
-            rot.store(r, first);
-            origin.store(rp, first);
+            };
             let rc = rot.mul_vec(&c);
             origin.store_columns(&mut rps, first);
             rc.store_columns(&mut rcs, first);

@@ -28,6 +28,13 @@
 //! * [`inverse_dynamics`] — both, plus the JCS components ([`jcs`]);
 //! * one module per method: [`ve`], [`hm`], [`wq`], [`gc`];
 //! * [`synthetic`] — trials with exact answers.
+//!
+//! The per-frame work runs four frames at a time: each kernel is written once on a lane
+//! type of four `f64` and compiled twice, for AVX (one 256-bit register a lane set) and for
+//! the baseline target, the AVX copy chosen at run time. Both use the same IEEE operations
+//! in the same order as the per-frame formulas the modules document (no fused
+//! multiply-add), so the results are bitwise those of the scalar definitions, whichever
+//! copy runs; the unit tests check each kernel against its scalar definition on both.
 
 pub mod dynamics;
 pub mod error;

@@ -283,11 +283,11 @@ pub(crate) fn kinematics(
         segment,
         "angular velocity and acceleration",
     )?;
-    if let Some(com) = com {
+    // with a centre of mass, `R rCˢ` is in `scratch.columns.rc` (written with `R`)
+    if com.is_some() {
         for s in [&mut k.v, &mut k.a] {
             s.resize(n, Vector3::zeros());
         }
-        let _ = com; // `R rCˢ` is in `scratch.columns.rc`
         let [p0, p1, p2] = &scratch.columns.rp;
         let [c0, c1, c2] = &scratch.columns.rc;
         com_kernel(
