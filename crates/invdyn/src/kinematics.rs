@@ -109,7 +109,7 @@ pub(crate) struct Columns {
 /// Reusable work buffers of one segment's kinematics.
 #[derive(Clone, Debug, Default)]
 pub(crate) struct SegmentScratch {
-    /// VE, WQ: series of components.
+    /// VE, WQ, HM: series of components.
     pub columns: Columns,
     pub v12: [Vec<gc::Vector12>; 2],
     pub filter: Vec<f64>,
@@ -301,8 +301,9 @@ pub(crate) fn map_natcoord(e: NatCoordError, segment: usize, frame: usize) -> In
 
 /// `Tuv` rotation and origin of a body segment over frames into `r`, `rp` (resized to the
 /// frames of `q`), each frame checked: NaN in `Q` or a degenerate basis is an error naming
-/// the segment and frame. With `angles`, also the fixed-ZYX Euler angles of each `R` into
-/// its three series (VE, see [`ve`]). Four frames at a time ([`tuv_lanes`]).
+/// the segment and frame. With `columns` (the series to fill, the centre of mass, the
+/// method: VE, WQ, HM), also the series of components of [`Columns`] the method's kernels
+/// read. Four frames at a time ([`tuv_lanes`]).
 pub(crate) fn tuv_frames(
     q: &[NaturalCoordinates],
     segment: usize,
@@ -353,7 +354,9 @@ pub(crate) fn tuv_frames(
     if bad == usize::MAX {
         return Ok(());
     }
-    // the block holding a non-finite T: find its first bad frame and say why
+    // T depends on every value of Q, and q2tuv divides by sin γ, |v| and the third pivot:
+    // NaN or a degenerate basis shows as a non-finite T (x · 0 is NaN exactly for
+    // non-finite x). In the block holding one, find its first bad frame and say why.
     for (frame, qi) in q.iter().enumerate().skip(bad) {
         let t = q2tuv(qi);
         if t.iter().fold(0.0, |acc, x| acc + x * 0.0) != 0.0 {
