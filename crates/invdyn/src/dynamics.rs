@@ -12,7 +12,7 @@ use rayon::prelude::*;
 use crate::kinematics::{Kinematics, PARALLEL_MIN_FRAMES, check_shape};
 #[cfg(target_arch = "x86_64")]
 use crate::lanes::Ymm;
-use crate::lanes::{Arr4, Lanes, M3, V3, WIDTH};
+use crate::lanes::{self, Arr4, Lanes, M3, V3, WIDTH};
 use crate::{InvDynError, Method, gc, hm, ve, wq};
 
 /// The wrench at one joint over frames: the action of the proximal segment on the distal
@@ -404,6 +404,25 @@ fn recurse<L: Lanes>(
             for i in 0..3 {
                 let (fd, md, pd, of, om) = stage(i, &mut out_f, &mut out_m, ground, seg);
                 let (q, qdd) = (&trial.segments[i + 1].q, &seg[i + 1].qdd);
+                if solver == crate::GcSolver::NullSpace {
+                    // four frames at a time (`gc::null_space_step_lanes`, bitwise
+                    // `gc::wrench_step`); the null-space form has no singular system
+                    for o in (0..n).step_by(WIDTH) {
+                        let k = start + o;
+                        let (f, m) = gc::null_space_step_lanes::<L>(
+                            &models[i],
+                            lanes::block(q, k),
+                            lanes::block(qdd, k),
+                            &V3::load(fd, o),
+                            &V3::load(md, o),
+                            &V3::load(pd, k),
+                            &g,
+                        );
+                        f.store(of, o);
+                        m.store(om, o);
+                    }
+                    continue;
+                }
                 for (o, k) in frames.clone().enumerate() {
                     let (fd, md, pd) = (fd[o], md[o], pd[k]);
                     let (f, m, l) =

@@ -508,9 +508,122 @@ pub fn wrench_step(
     }
 }
 
+/// [`wrench_step`] with [`GcSolver::NullSpace`] on four frames in lanes (its operations in
+/// its order), so bitwise its result in each lane: `q`, `qdd` blocks of frames
+/// ([`lanes::block`]), the distal wrench `(f_d, m_d)` at `rp_d`, gravity `g`.
+#[allow(clippy::too_many_arguments)]
+#[inline(always)]
+pub(crate) fn null_space_step_lanes<L: Lanes>(
+    model: &SegmentModel,
+    q: [&NaturalCoordinates; WIDTH],
+    qdd: [&NaturalCoordinates; WIDTH],
+    f_d: &V3<L>,
+    m_d: &V3<L>,
+    rp_d: &V3<L>,
+    g: &Vector3<f64>,
+) -> (V3<L>, V3<L>) {
+    let x = [
+        V3::<L>::of_block(qdd, |q| &q.u),
+        V3::<L>::of_block(qdd, |q| &q.rp),
+        V3::<L>::of_block(qdd, |q| &q.rd),
+        V3::<L>::of_block(qdd, |q| &q.w),
+    ];
+    let c = model.nc_coefficients();
+    let mg = g * model.mass;
+    let zero = V3::splat(&Vector3::zeros());
+    // y = G Q̈ − N^Cᵀ m g, block by block (`mass_times`, then the weight)
+    let mut y = [zero; 4];
+    for (a, ya) in y.iter_mut().enumerate() {
+        let (g0, g1, g2, g3) = (
+            L::splat(model.g[(a, 0)]),
+            L::splat(model.g[(a, 1)]),
+            L::splat(model.g[(a, 2)]),
+            L::splat(model.g[(a, 3)]),
+        );
+        let s = ((x[0].scale(g0) + x[1].scale(g1)) + x[2].scale(g2)) + x[3].scale(g3);
+        *ya = (zero + s) + V3::splat(&(-mg * c[a]));
+    }
+    let u = V3::<L>::of_block(q, |q| &q.u);
+    let rp = V3::<L>::of_block(q, |q| &q.rp);
+    let rd = V3::<L>::of_block(q, |q| &q.rd);
+    let w = V3::<L>::of_block(q, |q| &q.w);
+    // Zᵀ y (`zt`)
+    let f = y[1] + y[2];
+    let m = ((u.cross(&y[0]) + rp.cross(&y[1])) + rd.cross(&y[2])) + w.cross(&y[3]);
+    let f = f + *f_d;
+    let mo = (m + rp_d.cross(f_d)) + *m_d;
+    (f, mo - rp.cross(&f))
+}
+
 #[cfg(test)]
 mod lane_tests {
     use super::*;
+
+    #[test]
+    fn lane_null_space_step_is_the_scalar_step_bit_for_bit() {
+        use crate::lanes::Arr4;
+        let q: Vec<NaturalCoordinates> = (0..6)
+            .map(|i| {
+                let t = i as f64 * 0.29;
+                let u = Vector3::new(t.cos(), t.sin(), 0.1).normalize();
+                let rp = Vector3::new(0.1 * t, 0.85, -0.03);
+                let rd = rp - Vector3::new(0.03 * t.sin(), 0.4, 0.02);
+                let w = Vector3::new(-0.1, 0.05 * t, 1.0).normalize();
+                NaturalCoordinates { u, rp, rd, w }
+            })
+            .collect();
+        let qdd: Vec<NaturalCoordinates> = q
+            .iter()
+            .enumerate()
+            .map(|(i, x)| NaturalCoordinates {
+                u: x.w * (0.3 * i as f64),
+                rp: x.u * -1.7,
+                rd: x.rp * 0.4,
+                w: x.rd * (0.1 - i as f64),
+            })
+            .collect();
+        let p = InertialParameters {
+            mass: 4.1,
+            com: Vector3::new(0.01, -0.18, 0.02),
+            inertia: Matrix3::new(0.06, 0.002, 0.0, 0.002, 0.012, -0.001, 0.0, -0.001, 0.05),
+        };
+        let model = SegmentModel::new(&q, &p, Compat::Correct, 2).unwrap();
+        let v = |s: f64| -> Vec<Vector3<f64>> {
+            (0..6)
+                .map(|i| Vector3::new((s * i as f64).sin(), s, s.cos() - 0.1 * i as f64))
+                .collect()
+        };
+        let (fd, md, pd) = (v(1.3), v(-0.7), v(0.4));
+        let g = Vector3::new(0.0, -9.81, 0.0);
+        for first in [0, 4] {
+            let (f, m) = null_space_step_lanes::<Arr4>(
+                &model,
+                lanes::block(&q, first),
+                lanes::block(&qdd, first),
+                &V3::load(&fd, first),
+                &V3::load(&md, first),
+                &V3::load(&pd, first),
+                &g,
+            );
+            let (mut fo, mut mo) = (vec![Vector3::zeros(); 6], vec![Vector3::zeros(); 6]);
+            f.store(&mut fo, first);
+            m.store(&mut mo, first);
+            for k in first..(first + 4).min(6) {
+                let (fs, ms, l) = wrench_step(
+                    &model,
+                    &q[k],
+                    &qdd[k],
+                    &fd[k],
+                    &md[k],
+                    &pd[k],
+                    &g,
+                    GcSolver::NullSpace,
+                )
+                .unwrap();
+                assert_eq!((fo[k], mo[k], l), (fs, ms, None), "frame {k}");
+            }
+        }
+    }
 
     #[test]
     fn geometry_sums_are_the_frame_sums() {
