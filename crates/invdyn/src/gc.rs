@@ -292,7 +292,9 @@ pub(crate) fn kinematics(
             what: "[u, rP - rD, w] Buv⁻¹",
         });
     }
+    k.a.clear();
     k.a.extend(qdd.iter().map(|x| model.com_of(x)));
+    k.qdd.clear();
     k.qdd.extend(qdd.iter().map(from12));
     k.gc = Some(model);
     Ok(())

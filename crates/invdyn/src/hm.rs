@@ -131,8 +131,8 @@ lane_kernel! {
         hh: &mut [Matrix3x4<f64>],
     ) {
         let n = r.len();
-        let inner_end = if n >= 4 { 2 + (n - 4) / WIDTH * WIDTH } else { 2 };
-        for i in (0..2.min(n)).chain(inner_end.max(2).min(n)..n) {
+        let (inner_end, edges) = lanes::interior_blocks(n);
+        for i in edges {
             (w[i], hh[i]) = velocity_frame(n, i, h, r, rp);
         }
         let h2 = 0.5 * h;

@@ -68,27 +68,34 @@ pub struct SegmentKinematics {
 }
 
 impl SegmentKinematics {
-    /// Empties the series `method` does not overwrite in place (`None`: a segment without
-    /// kinematics), keeping the allocations. `r` and `rp` are always kept: they are resized
-    /// and overwritten, and so are VE's and WQ's `omega`, `alpha`, `v`, `a`, VE's `euler`
-    /// and HM's `w`, `h` (no zero-filling pass when the frame count does not change).
+    /// Empties the series `method` does not produce (`None`: a segment without kinematics),
+    /// keeping the allocations. Each method sets the length of the series it produces
+    /// itself (and `r`, `rp` are always resized), so that a reused output of the same length
+    /// is overwritten in place, with no zero-filling pass.
     fn clear(&mut self, method: Option<Method>) {
-        if !matches!(method, Some(Method::VE | Method::WQ)) {
+        let is = |m: Method| method == Some(m);
+        if method.is_none() || is(Method::GC) {
             self.omega.clear();
-            self.alpha.clear();
             self.v.clear();
+        }
+        if method.is_none() {
+            self.alpha.clear();
             self.a.clear();
         }
-        if method != Some(Method::VE) {
+        if !is(Method::VE) {
             self.euler.clear();
         }
-        self.q.clear();
-        if method != Some(Method::HM) {
+        if !is(Method::WQ) {
+            self.q.clear();
+        }
+        if !is(Method::HM) {
             self.w.clear();
             self.h.clear();
         }
-        self.qdd.clear();
-        self.gc = None;
+        if !is(Method::GC) {
+            self.qdd.clear();
+            self.gc = None;
+        }
     }
 }
 
@@ -100,7 +107,8 @@ pub(crate) struct Columns {
     pub angles: [Vec<f64>; 3],
     /// `rP`.
     pub rp: [Vec<f64>; 3],
-    /// `R rCˢ`, the centre of mass from `rP` in ICS (zero without inertial parameters).
+    /// VE, HM: `R rCˢ`, the centre of mass from `rP` in ICS (zero without inertial
+    /// parameters); WQ: unused.
     pub rc: [Vec<f64>; 3],
     /// HM: `R` by columns (`R₁₁, R₂₁, R₃₁, R₁₂, …`); VE, WQ: unused.
     pub rot: [Vec<f64>; 9],
@@ -323,13 +331,18 @@ pub(crate) fn tuv_frames(
                 rot,
             } = lanes;
             let (with_angles, with_rotation) = (method == Method::VE, method == Method::HM);
+            let with_rc = with_angles || with_rotation;
+            let lengths = |on: bool| if on { n } else { 0 };
             for a in angles.iter_mut() {
-                a.resize(if with_angles { n } else { 0 }, 0.0);
+                a.resize(lengths(with_angles), 0.0);
             }
             for a in rot.iter_mut() {
-                a.resize(if with_rotation { n } else { 0 }, 0.0);
+                a.resize(lengths(with_rotation), 0.0);
             }
-            for a in rps.iter_mut().chain(rc.iter_mut()) {
+            for a in rc.iter_mut() {
+                a.resize(lengths(with_rc), 0.0);
+            }
+            for a in rps.iter_mut() {
                 a.resize(n, 0.0);
             }
             let [a0, a1, a2] = angles;
@@ -347,6 +360,7 @@ pub(crate) fn tuv_frames(
                 com,
                 with_angles,
                 with_rotation,
+                with_rc,
             )
         }
         None => tuv_kernel(q, r, rp),
@@ -438,9 +452,9 @@ lane_kernel! {
 }
 
 lane_kernel! {
-    /// [`tuv_kernel`], and `rP`, `R rCˢ`, (`with_angles`, VE) the fixed-ZYX Euler angles of
-    /// each rotation ([`ve::fixed_zyx_angles_lanes`]) and (`with_rotation`, HM) `R` into
-    /// series of components.
+    /// [`tuv_kernel`], and `rP`, (`with_rc`, VE and HM) `R rCˢ`, (`with_angles`, VE) the
+    /// fixed-ZYX Euler angles of each rotation ([`ve::fixed_zyx_angles_lanes`]) and
+    /// (`with_rotation`, HM) `R` into series of components.
     fn tuv_columns_kernel<L>(
         q: &[NaturalCoordinates],
         r: &mut [Matrix3<f64>],
@@ -452,6 +466,7 @@ lane_kernel! {
         com: &Vector3<f64>,
         with_angles: bool,
         with_rotation: bool,
+        with_rc: bool,
     ) -> usize {
         let (mut angles, mut rps, mut rcs, rot_columns) = (angles, rps, rcs, rot);
         let c = V3::splat(com);
@@ -459,9 +474,10 @@ lane_kernel! {
             let Some((rot, origin)) = tuv_block::<L>(q, first, r, rp) else {
                 return first;
             };
-            let rc = rot.mul_vec(&c);
             origin.store_columns(&mut rps, first);
-            rc.store_columns(&mut rcs, first);
+            if with_rc {
+                rot.mul_vec(&c).store_columns(&mut rcs, first);
+            }
             if with_angles {
                 ve::fixed_zyx_angles_lanes(&rot).store_columns(&mut angles, first);
             }

@@ -61,8 +61,8 @@ pub(crate) trait Lanes:
     fn lt(self, other: Self) -> Self::Mask;
     /// `if mask { a } else { b }` in each lane.
     fn select(mask: Self::Mask, a: Self, b: Self) -> Self;
-    /// Whether any lane of `mask` is set.
-    fn any(mask: Self::Mask) -> bool;
+    /// `a && b` in each lane.
+    fn and(a: Self::Mask, b: Self::Mask) -> Self::Mask;
     /// Whether every lane of `mask` is set.
     fn all(mask: Self::Mask) -> bool;
     /// The lanes of `mask`.
@@ -173,8 +173,8 @@ impl Lanes for Arr4 {
         ))
     }
     #[inline(always)]
-    fn any(mask: [bool; WIDTH]) -> bool {
-        (mask[0] | mask[1]) | (mask[2] | mask[3])
+    fn and(a: [bool; WIDTH], b: [bool; WIDTH]) -> [bool; WIDTH] {
+        [a[0] & b[0], a[1] & b[1], a[2] & b[2], a[3] & b[3]]
     }
     #[inline(always)]
     fn all(mask: [bool; WIDTH]) -> bool {
@@ -298,9 +298,9 @@ mod avx {
             Ymm(unsafe { _mm256_blendv_pd(b.0, a.0, mask) })
         }
         #[inline(always)]
-        fn any(mask: __m256d) -> bool {
+        fn and(a: __m256d, b: __m256d) -> __m256d {
             // SAFETY: the processor has AVX (the type's invariant)
-            unsafe { _mm256_movemask_pd(mask) != 0 }
+            unsafe { _mm256_and_pd(a, b) }
         }
         #[inline(always)]
         fn all(mask: __m256d) -> bool {
@@ -331,6 +331,19 @@ pub(crate) fn block<T>(s: &[T], first: usize) -> [&T; WIDTH] {
             std::array::from_fn(|l| &s[(first + l).min(n - 1)])
         }
     }
+}
+
+/// How a series of `n` frames splits for the kernels that read frames `i − 2 ..= i + 2`
+/// (central `gradient` and `gradient(gradient)`): blocks of four frames from frame 2 up to
+/// the returned end (every frame of a block with two neighbours on each side), and the
+/// frames left over at both ends, to be done one by one with the one-sided formulas.
+pub(crate) fn interior_blocks(n: usize) -> (usize, impl Iterator<Item = usize>) {
+    let end = if n >= 4 {
+        2 + (n - 4) / WIDTH * WIDTH
+    } else {
+        2
+    };
+    (end, (0..2.min(n)).chain(end.min(n)..n))
 }
 
 /// A 3-vector of lanes: four frames of a `Vector3<f64>`.
@@ -483,7 +496,6 @@ pub(crate) struct M3<L> {
 
 impl<L: Lanes> M3<L> {
     /// Frames `first..first + 4` of `s` (the last frame repeated past the end).
-    #[cfg_attr(not(test), allow(dead_code))]
     #[inline(always)]
     pub fn load(s: &[Matrix3<f64>], first: usize) -> Self {
         let b = block(s, first);
@@ -553,7 +565,6 @@ impl<L: Lanes> M3<L> {
     }
 
     /// `Mᵀ v`: the dot products of the columns with `v`.
-    #[cfg_attr(not(test), allow(dead_code))]
     #[inline(always)]
     pub fn tr_mul_vec(&self, v: &V3<L>) -> V3<L> {
         let [c0, c1, c2] = &self.cols;
@@ -631,6 +642,22 @@ mod tests {
             let (a, b) = (L::from_array(a), L::from_array(b));
             let r = ((a * b - a / b) + a * 2.0).abs().sqrt() - (-b);
             L::select(a.lt(b), r, L::select(b.lt(a), b, a)).to_array()
+        }
+    }
+
+    lane_kernel! {
+        /// The lane type the dispatch picked.
+        fn picked<L>() -> &'static str {
+            std::any::type_name::<L>()
+        }
+    }
+
+    #[test]
+    fn the_portable_switch_picks_the_portable_lanes() {
+        assert!(with_portable(true, picked).ends_with("Arr4"));
+        #[cfg(target_arch = "x86_64")]
+        if std::arch::is_x86_feature_detected!("avx") {
+            assert!(picked().ends_with("Ymm"));
         }
     }
 

@@ -108,16 +108,14 @@ pub(crate) fn atan2_lanes<L: Lanes>(y: L, x: L) -> L {
     a = L::select(x.lt(s(0.0)), (s(std::f64::consts::PI) - a) + PI_LO, a);
     a = L::select(y.lt(s(0.0)), -a, a);
     // the lanes the scalar function hands to the C library: den not in (0, ∞) or num = 0
-    let regular = L::select(
-        s(0.0).lt(den),
-        L::select(den.lt(s(f64::INFINITY)), s(1.0), s(0.0)),
-        s(0.0),
+    let regular = L::and(
+        L::and(s(0.0).lt(den), den.lt(s(f64::INFINITY))),
+        s(0.0).lt(num),
     );
-    let special = L::select(s(0.0).lt(num), regular, s(0.0)).lt(s(0.5));
-    if L::any(special) {
+    if !L::all(regular) {
         let (mut out, ya, xa) = (a.to_array(), y.to_array(), x.to_array());
-        for (l, is) in L::mask_array(special).into_iter().enumerate() {
-            if is {
+        for (l, ok) in L::mask_array(regular).into_iter().enumerate() {
+            if !ok {
                 out[l] = ya[l].atan2(xa[l]);
             }
         }

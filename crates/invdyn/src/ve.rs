@@ -31,7 +31,7 @@ use kid3d_rigid::Compat;
 
 use crate::InvDynError;
 use crate::kinematics::{Ctx, SegmentKinematics, SegmentScratch, grad, grad2};
-use crate::lanes::{Lanes, M3, V3, WIDTH, block, lane_kernel};
+use crate::lanes::{self, Lanes, M3, V3, WIDTH, block, lane_kernel};
 use crate::trig::{atan2, atan2_lanes};
 
 /// Unwraps an angle series in place as MATLAB's `unwrap`: wherever consecutive values
@@ -358,10 +358,8 @@ lane_kernel! {
         let mut scalar = |i: usize| {
             (omega[i], alpha[i], euler[i]) = rates_frame(n, i, h, at, &r[i], correct);
         };
-        // blocks of frames i..i + 4 with i ≥ 2 and i + 4 + 2 ≤ n use the interior formulas;
-        // the first two frames and those from `inner_end` on are done one by one
-        let inner_end = if n >= 4 { 2 + (n - 4) / WIDTH * WIDTH } else { 2 };
-        for i in (0..2.min(n)).chain(inner_end.max(2).min(n)..n) {
+        let (inner_end, edges) = lanes::interior_blocks(n);
+        for i in edges {
             scalar(i);
         }
         let h2 = 0.5 * h;
@@ -414,8 +412,8 @@ lane_kernel! {
     ) {
         let n = omega.len();
         let at = |j: usize| Vector3::new(rp[0][j], rp[1][j], rp[2][j]);
-        let inner_end = if n >= 4 { 2 + (n - 4) / WIDTH * WIDTH } else { 2 };
-        for i in (0..2.min(n)).chain(inner_end.max(2).min(n)..n) {
+        let (inner_end, edges) = lanes::interior_blocks(n);
+        for i in edges {
             let rc = Vector3::new(rc[0][i], rc[1][i], rc[2][i]);
             let (w, al) = (omega[i], alpha[i]);
             v[i] = grad(n, i, h, at) + w.cross(&rc);

@@ -25,7 +25,7 @@
 
 use nalgebra::{Matrix3, Vector3, Vector4};
 
-use crate::lanes::{Lanes, M3, V3, WIDTH, block, lane_kernel};
+use crate::lanes::{self, Lanes, M3, V3, WIDTH, block, lane_kernel};
 #[cfg(doc)]
 use kid3d_rigid::quaternion::qinv;
 use kid3d_rigid::quaternion::{Quat, q2r, qprod, r2q_series_into};
@@ -256,8 +256,8 @@ lane_kernel! {
         let aq = |j: usize| Vector4::new(q[0][j], q[1][j], q[2][j], q[3][j]);
         let aqi = |j: usize| Vector4::new(qi[0][j], qi[1][j], qi[2][j], qi[3][j]);
         let ap = |j: usize| Vector3::new(rp[0][j], rp[1][j], rp[2][j]);
-        let inner_end = if n >= 4 { 2 + (n - 4) / WIDTH * WIDTH } else { 2 };
-        for i in (0..2.min(n)).chain(inner_end.max(2).min(n)..n) {
+        let (inner_end, edges) = lanes::interior_blocks(n);
+        for i in edges {
             let (w, al, lin) = rates_frame(n, i, h, aq, aqi, ap, com);
             (omega[i], alpha[i]) = (w, al);
             if let Some((vi, ai)) = lin {
