@@ -175,6 +175,99 @@ pub fn dynamics_into(
     kin: &Kinematics,
     out: &mut Vec<JointWrench>,
 ) -> Result<(), InvDynError> {
+    dynamics_jcs_into(trial, kin, out, false).map(|_| ())
+}
+
+/// Frames of a tile of [`dynamics_jcs_into`]: the recursion's outputs of a tile (three
+/// joints' force and moment, 48 B a frame each) and what the JCS projection reads back
+/// (the proximal `Q`, the distal `R`) stay in the L2 cache between the two.
+const TILE: usize = 512;
+
+/// One tile of the joint outputs: frames `start..start + len` of joints 1..=3.
+struct Tile<'a> {
+    start: usize,
+    force: [&'a mut [Vector3<f64>]; 3],
+    moment: [&'a mut [Vector3<f64>]; 3],
+    /// Empty slices without the JCS projection.
+    force_jcs: [&'a mut [Vector3<f64>]; 3],
+    moment_jcs: [&'a mut [Vector3<f64>]; 3],
+}
+
+/// The tiles of `TILE` frames of the outputs of joints 1..=3 (`joints` = `out[1..=3]`, the
+/// wrenches sized; the JCS outputs sized like them, or empty).
+fn tiles(joints: &mut [JointWrench]) -> Vec<Tile<'_>> {
+    type Chunks<'a> = std::slice::ChunksMut<'a, Vector3<f64>>;
+    fn chunks(v: &mut [Vector3<f64>]) -> Chunks<'_> {
+        v.chunks_mut(TILE)
+    }
+    let [j1, j2, j3] = joints else {
+        unreachable!("three joints")
+    };
+    let mut f = [
+        chunks(&mut j1.force),
+        chunks(&mut j2.force),
+        chunks(&mut j3.force),
+    ];
+    let mut m = [
+        chunks(&mut j1.moment),
+        chunks(&mut j2.moment),
+        chunks(&mut j3.moment),
+    ];
+    let mut fj = [
+        chunks(&mut j1.force_jcs),
+        chunks(&mut j2.force_jcs),
+        chunks(&mut j3.force_jcs),
+    ];
+    let mut mj = [
+        chunks(&mut j1.moment_jcs),
+        chunks(&mut j2.moment_jcs),
+        chunks(&mut j3.moment_jcs),
+    ];
+    // empty JCS outputs give empty tiles
+    fn next3<'a>(c: &mut [Chunks<'a>; 3]) -> [&'a mut [Vector3<f64>]; 3] {
+        let [a, b, d] = c;
+        [
+            a.next().unwrap_or_default(),
+            b.next().unwrap_or_default(),
+            d.next().unwrap_or_default(),
+        ]
+    }
+    let mut out = Vec::new();
+    let mut start = 0;
+    while let ([Some(f1), Some(f2), Some(f3)], [Some(m1), Some(m2), Some(m3)]) = (
+        [f[0].next(), f[1].next(), f[2].next()],
+        [m[0].next(), m[1].next(), m[2].next()],
+    ) {
+        let len = f1.len();
+        out.push(Tile {
+            start,
+            force: [f1, f2, f3],
+            moment: [m1, m2, m3],
+            force_jcs: next3(&mut fj),
+            moment_jcs: next3(&mut mj),
+        });
+        start += len;
+    }
+    out
+}
+
+/// [`dynamics_into`] and, with `jcs`, the JCS components of joints 1..=3 (`force_jcs`,
+/// `moment_jcs`, as [`crate::jcs::project_pair_into`]) computed tile by tile right after
+/// the recursion of each tile of frames, while its wrenches are in the cache.
+///
+/// `Ok(false)` when some frame's JCS is degenerate: the JCS outputs are then incomplete,
+/// and the caller projects again joint by joint to report the first degenerate frame in
+/// joint order (the wrenches are complete). With the direct GC solver (frame by frame,
+/// sequential) the projection is left to the caller too (`Ok(false)`).
+///
+/// # Errors
+/// As [`dynamics()`].
+pub(crate) fn dynamics_jcs_into(
+    trial: &Trial,
+    kin: &Kinematics,
+    out: &mut Vec<JointWrench>,
+    jcs: bool,
+) -> Result<bool, InvDynError> {
     let opts = &kin.options;
     let n = check_shape(trial, opts)?;
     let p = [
@@ -186,66 +279,98 @@ pub fn dynamics_into(
     check_ground(trial)?;
     out.resize_with(4, JointWrench::default);
     out.truncate(4);
+    // the multipliers of the direct GC solver are appended frame by frame: sequential
+    let direct = kin.method == Method::GC && opts.gc_solver == crate::GcSolver::Direct;
+    let jcs = jcs && !direct;
     // every series is overwritten whole: sized, not cleared (no zeroing pass when a
     // buffer is reused at the same length)
     let zero = Vector3::zeros();
-    for j in out.iter_mut() {
-        j.force_jcs.clear();
-        j.moment_jcs.clear();
-        j.lagrange.clear();
-        j.force.resize(n, zero);
-        j.moment.resize(n, zero);
+    for (j, w) in out.iter_mut().enumerate() {
+        w.lagrange.clear();
+        w.force.resize(n, zero);
+        w.moment.resize(n, zero);
+        let projected = if jcs && j > 0 { n } else { 0 };
+        w.force_jcs.resize(projected, zero);
+        w.moment_jcs.resize(projected, zero);
     }
     out[0].force.copy_from_slice(&trial.grf_force);
     out[0].moment.copy_from_slice(&trial.grf_moment);
     let g = opts.gravity;
     let seg = &kin.segments;
     let (j0, rest) = out.split_at_mut(1);
-    let [j1, j2, j3] = rest else {
-        unreachable!("four joints")
-    };
-    let (f0, m0, cop) = (&j0[0].force[..n], &j0[0].moment[..n], &seg[0].rp[..n]);
-    // outputs written by index: no capacity check per frame
-    let out_f = [&mut j1.force[..n], &mut j2.force[..n], &mut j3.force[..n]];
-    let out_m = [
-        &mut j1.moment[..n],
-        &mut j2.moment[..n],
-        &mut j3.moment[..n],
-    ];
-    let lagrange = [&mut j1.lagrange, &mut j2.lagrange, &mut j3.lagrange];
     let frames = Frames {
         trial,
         kin,
         p,
-        f0,
-        m0,
-        cop,
+        f0: &j0[0].force[..n],
+        m0: &j0[0].moment[..n],
+        cop: &seg[0].rp[..n],
         g,
     };
-    // the multipliers of the direct GC solver are appended frame by frame: sequential
-    let direct = kin.method == Method::GC && opts.gc_solver == crate::GcSolver::Direct;
-    if n < PARALLEL_MIN_FRAMES || direct {
-        return recurse_dispatch(&frames, 0, out_f, out_m, Some(lagrange));
+    if direct {
+        let [j1, j2, j3] = rest else {
+            unreachable!("three joints")
+        };
+        let out_f = [&mut j1.force[..n], &mut j2.force[..n], &mut j3.force[..n]];
+        let out_m = [
+            &mut j1.moment[..n],
+            &mut j2.moment[..n],
+            &mut j3.moment[..n],
+        ];
+        let lagrange = [&mut j1.lagrange, &mut j2.lagrange, &mut j3.lagrange];
+        recurse_dispatch(&frames, 0, out_f, out_m, Some(lagrange))?;
+        return Ok(false);
     }
-    // blocks of frames in parallel, the first error in frame order reported
-    const BLOCK: usize = 1024;
-    let [f1, f2, f3] = out_f;
-    let [m1, m2, m3] = out_m;
-    let blocks: Vec<_> = f1
-        .chunks_mut(BLOCK)
-        .zip(f2.chunks_mut(BLOCK))
-        .zip(f3.chunks_mut(BLOCK))
-        .zip(m1.chunks_mut(BLOCK))
-        .zip(m2.chunks_mut(BLOCK))
-        .zip(m3.chunks_mut(BLOCK))
-        .enumerate()
-        .map(|(b, (((((f1, f2), f3), m1), m2), m3))| (b * BLOCK, [f1, f2, f3], [m1, m2, m3]))
-        .collect();
-    let results: Vec<Result<(), InvDynError>> = blocks
-        .into_par_iter()
-        .map(|(start, f, m)| recurse_dispatch(&frames, start, f, m, None))
-        .collect();
-    results.into_iter().collect()
+    // tile by tile (in parallel on long trials): the recursion, then the projections
+    let tile = |t: Tile<'_>| -> Result<bool, InvDynError> {
+        let Tile {
+            start,
+            force: [f1, f2, f3],
+            moment: [m1, m2, m3],
+            force_jcs,
+            moment_jcs,
+        } = t;
+        recurse_dispatch(
+            &frames,
+            start,
+            [&mut *f1, &mut *f2, &mut *f3],
+            [&mut *m1, &mut *m2, &mut *m3],
+            None,
+        )?;
+        if !jcs {
+            return Ok(true);
+        }
+        let frames = start..start + f1.len();
+        let (force, moment) = ([&*f1, &*f2, &*f3], [&*m1, &*m2, &*m3]);
+        for (j, (fj, mj)) in force_jcs.into_iter().zip(moment_jcs).enumerate() {
+            let joint = j + 1;
+            let projected = crate::jcs::project_blocks(
+                joint,
+                force[j],
+                moment[j],
+                &trial.segments[joint + 1].q[frames.clone()],
+                &seg[joint].r[frames.clone()],
+                fj,
+                mj,
+            );
+            if projected.is_err() {
+                return Ok(false);
+            }
+        }
+        Ok(true)
+    };
+    let tiles = tiles(rest);
+    // the first error in frame order (the recursion's), else whether every JCS was defined
+    let results: Vec<Result<bool, InvDynError>> = if n >= PARALLEL_MIN_FRAMES {
+        tiles.into_par_iter().map(tile).collect()
+    } else {
+        tiles.into_iter().map(tile).collect()
+    };
+    let mut complete = true;
+    for r in results {
+        complete &= r?;
+    }
+    Ok(complete)
 }
 
 /// [`recurse`], compiled for AVX when the processor has it.

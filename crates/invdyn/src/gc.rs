@@ -37,7 +37,7 @@ use kid3d_natcoord::{InertialParameters, NaturalCoordinates};
 use kid3d_rigid::Compat;
 use kid3d_rigid::vector::skew;
 
-use crate::kinematics::{Ctx, SegmentKinematics, SegmentScratch, axial, grad};
+use crate::kinematics::{Ctx, SegmentKinematics, SegmentScratch, axial};
 use crate::lanes::{self, Lanes, M3, V3, WIDTH, lane_kernel};
 use crate::trig::acos_lanes;
 use crate::{GcSolver, InvDynError};
@@ -51,6 +51,8 @@ fn to12(q: &NaturalCoordinates) -> Vector12 {
     *bytemuck::cast_ref::<NaturalCoordinates, Vector12>(q)
 }
 
+/// The natural coordinates of a 12-vector (the inverse of [`to12`]).
+#[cfg(test)]
 #[inline]
 fn from12(x: &Vector12) -> NaturalCoordinates {
     *bytemuck::cast_ref::<Vector12, NaturalCoordinates>(x)
@@ -256,6 +258,10 @@ pub fn moment_interpolation_t(q: &NaturalCoordinates) -> Option<SMatrix<f64, 12,
 }
 
 /// The GC kinematics of one segment (module docs): fills `qdd`, `a`, `alpha`, `gc`.
+///
+/// `Q̇` is differentiated into the scratch, `Q̈` straight into `k.qdd` (the same memory
+/// as a series of [`Vector12`]), both over the flat values ([`gradient_kernel`]) and
+/// filtered in place; `α` and `a` come from one pass over `Q̈` ([`alpha_kernel`]).
 pub(crate) fn kinematics(
     k: &mut SegmentKinematics,
     q: &[NaturalCoordinates],
@@ -267,24 +273,29 @@ pub(crate) fn kinematics(
     let n = q.len();
     let h = ctx.inv_dt;
     let model = SegmentModel::new(q, p, ctx.compat, segment)?;
-    let [dq, qdd] = &mut scratch.v12;
+    let dq = &mut scratch.v12;
     let work = &mut scratch.filter;
-    let aq = |j: usize| to12(&q[j]);
-    dq.clear();
-    dq.extend((0..n).map(|i| grad(n, i, h, aq)));
+    // every value is written by the gradient: resizing a reused buffer of the same length
+    // fills nothing
+    dq.resize(n, Vector12::zeros());
+    gradient_kernel(
+        NaturalCoordinates::as_flat(q),
+        bytemuck::cast_slice_mut(dq.as_mut_slice()),
+        h,
+    );
     ctx.smooth([dq.as_mut_slice()], work, segment, "first derivative of Q")?;
-    let dq = &*dq;
-    let adq = |j: usize| dq[j];
-    qdd.clear();
-    qdd.extend((0..n).map(|i| grad(n, i, h, adq)));
-    ctx.smooth(
-        [qdd.as_mut_slice()],
-        work,
-        segment,
-        "second derivative of Q",
-    )?;
+    k.qdd.resize(n, bytemuck::Zeroable::zeroed());
+    let qdd: &mut [Vector12] = bytemuck::cast_slice_mut(k.qdd.as_mut_slice());
+    gradient_kernel(
+        bytemuck::cast_slice(dq.as_slice()),
+        bytemuck::cast_slice_mut(&mut *qdd),
+        h,
+    );
+    ctx.smooth([&mut *qdd], work, segment, "second derivative of Q")?;
     k.alpha.resize(n, Vector3::zeros());
-    let singular = alpha_kernel(q, qdd, &model.buv_inv, &mut k.alpha);
+    k.a.resize(n, Vector3::zeros());
+    let nc = model.nc_coefficients();
+    let singular = alpha_kernel(q, qdd, &model.buv_inv, &nc, &mut k.alpha, &mut k.a);
     if singular != usize::MAX {
         return Err(InvDynError::Singular {
             segment,
@@ -292,12 +303,51 @@ pub(crate) fn kinematics(
             what: "[u, rP - rD, w] Buv⁻¹",
         });
     }
-    k.a.clear();
-    k.a.extend(qdd.iter().map(|x| model.com_of(x)));
-    k.qdd.clear();
-    k.qdd.extend(qdd.iter().map(from12));
     k.gc = Some(model);
     Ok(())
+}
+
+/// Values a frame of natural coordinates (or their derivatives).
+const STRIDE: usize = 12;
+
+lane_kernel! {
+    /// MATLAB's `gradient` over frames ([`crate::kinematics::grad`], element by element)
+    /// of a series of frames of [`STRIDE`] contiguous values, `x` flat, into `out` (as
+    /// long): one-sided `(x₁ − x₀) f` and `(x_{n−1} − x_{n−2}) f` at the ends,
+    /// `(x_{i+1} − x_{i−1}) (f/2)` inside, four values at a time (a frame is three blocks
+    /// of four).
+    ///
+    /// # Panics
+    /// When the lengths differ or are not a multiple of [`STRIDE`], or for a single frame.
+    fn gradient_kernel<L>(x: &[f64], out: &mut [f64], inv_dt: f64) {
+        let (xs, x_rest) = x.as_chunks::<STRIDE>();
+        let (os, out_rest) = out.as_chunks_mut::<STRIDE>();
+        let n = xs.len();
+        assert!(
+            x_rest.is_empty() && out_rest.is_empty() && os.len() == n,
+            "two series of {STRIDE} values a frame, of the same length"
+        );
+        if n == 0 {
+            return;
+        }
+        assert!(n >= 2, "a gradient needs two frames");
+        let f = L::splat(inv_dt);
+        frame_difference(&mut os[0], &xs[1], &xs[0], f);
+        frame_difference(&mut os[n - 1], &xs[n - 1], &xs[n - 2], f);
+        let h2 = L::splat(0.5 * inv_dt);
+        let inside = os[1..n - 1].iter_mut().zip(&xs[2..]).zip(&xs[..n - 2]);
+        for ((o, next), previous) in inside {
+            frame_difference(o, next, previous, h2);
+        }
+    }
+}
+
+/// `out = (a − b) k` for the [`STRIDE`] values of one frame, in three blocks of four lanes.
+#[inline(always)]
+fn frame_difference<L: Lanes>(out: &mut [f64; STRIDE], a: &[f64; STRIDE], b: &[f64; STRIDE], k: L) {
+    for j in [0, WIDTH, 2 * WIDTH] {
+        ((L::load(a, j) - L::load(b, j)) * k).store(out, j);
+    }
 }
 
 /// `min(max(x, −1), 1)` in lanes (`f64::clamp`'s comparisons; NaN stays NaN).
@@ -311,7 +361,8 @@ fn clamp_unit<L: Lanes>(x: L) -> L {
 lane_kernel! {
     /// The sums over the frames of `L = |rP − rD|` and of the angles `α = acos(v̂·w)`,
     /// `β = acos(w·u)`, `γ = acos(u·v̂)` (`v̂ = (rP − rD)/L`), four frames at a time (one
-    /// partial sum a lane, added up at the end), with [`acos_lanes`].
+    /// partial sum a lane, added up at the end), with [`acos_lanes`] (so the sums of
+    /// [`acos`], within a few units of 1e-16 a frame of [`f64::acos`]).
     fn geometry_sums<L>(q: &[NaturalCoordinates]) -> [f64; 4] {
         let n = q.len();
         let zero = L::splat(0.0);
@@ -379,15 +430,20 @@ fn times_constant<L: Lanes>(a: &M3<L>, b: &Matrix3<f64>) -> M3<L> {
 }
 
 lane_kernel! {
-    /// [`alpha_frame`] of every frame into `alpha`, four frames at a time (nalgebra's
-    /// operations in its order: cofactor inverse, products); the first frame whose `R` is
-    /// singular (determinant zero), or `usize::MAX`.
+    /// [`alpha_frame`] of every frame into `alpha` and the centre of mass's acceleration
+    /// `N^C Q̈` ([`SegmentModel::com_of`], its order: `((c₀ ü + c₁ r̈P) + c₂ r̈D) + c₃ ẅ`,
+    /// `nc` the coefficients of [`SegmentModel::nc_coefficients`]) into `a`, four frames at
+    /// a time (nalgebra's operations in its order: cofactor inverse, products); the first
+    /// frame whose `R` is singular (determinant zero), or `usize::MAX`.
     fn alpha_kernel<L>(
         q: &[NaturalCoordinates],
         qdd: &[Vector12],
         buv_inv: &Matrix3<f64>,
+        nc: &[f64; 4],
         alpha: &mut [Vector3<f64>],
+        a: &mut [Vector3<f64>],
     ) -> usize {
+        let (c0, c1, c2, c3) = (L::splat(nc[0]), L::splat(nc[1]), L::splat(nc[2]), L::splat(nc[3]));
         for first in (0..q.len()).step_by(WIDTH) {
             let b = lanes::block(q, first);
             let x = lanes::block(qdd, first);
@@ -399,6 +455,7 @@ lane_kernel! {
             let xp = V3::new(L::from_fn(|l| x[l][3]), L::from_fn(|l| x[l][4]), L::from_fn(|l| x[l][5]));
             let xd = V3::new(L::from_fn(|l| x[l][6]), L::from_fn(|l| x[l][7]), L::from_fn(|l| x[l][8]));
             let xw = V3::new(L::from_fn(|l| x[l][9]), L::from_fn(|l| x[l][10]), L::from_fn(|l| x[l][11]));
+            (((xu.scale(c0) + xp.scale(c1)) + xd.scale(c2)) + xw.scale(c3)).store(a, first);
             let r = times_constant(&M3 { cols: [u, rp - rd, w] }, buv_inv);
             let rdd = times_constant(&M3 { cols: [xu, xp - xd, xw] }, buv_inv);
             let m = |i: usize, j: usize| r.at(i - 1, j - 1);
@@ -560,6 +617,246 @@ pub(crate) fn null_space_step_lanes<L: Lanes>(
 #[cfg(test)]
 mod lane_tests {
     use super::*;
+    use crate::trig::acos;
+
+    /// Inertial parameters of a shank-like segment.
+    fn inertial() -> InertialParameters {
+        InertialParameters {
+            mass: 3.2,
+            com: Vector3::new(0.01, -0.17, 0.015),
+            inertia: Matrix3::new(0.04, 0.001, 0.0, 0.001, 0.008, -0.002, 0.0, -0.002, 0.038),
+        }
+    }
+
+    /// Whether two matrices hold the same bits (NaN and the sign of zero included).
+    fn same_bits<const R: usize, const C: usize>(
+        a: &SMatrix<f64, R, C>,
+        b: &SMatrix<f64, R, C>,
+    ) -> bool {
+        a.iter()
+            .zip(b.iter())
+            .all(|(x, y)| x.to_bits() == y.to_bits())
+    }
+
+    /// Whether two series of matrices hold the same bits.
+    fn same_series<const R: usize, const C: usize>(
+        a: &[SMatrix<f64, R, C>],
+        b: &[SMatrix<f64, R, C>],
+    ) -> bool {
+        a.len() == b.len() && a.iter().zip(b).all(|(x, y)| same_bits(x, y))
+    }
+
+    /// A deterministic pseudo-random number in `[−1, 1)` (64-bit LCG).
+    fn random(state: &mut u64) -> f64 {
+        *state = state
+            .wrapping_mul(6_364_136_223_846_793_005)
+            .wrapping_add(1_442_695_040_888_963_407);
+        (*state >> 11) as f64 / (1u64 << 52) as f64 - 1.0
+    }
+
+    /// The GC kinematics as they were first written, frame by frame on [`Vector12`]s:
+    /// [`grad`] of `Q`, filtered, [`grad`] of that, filtered, then [`alpha_frame`],
+    /// [`SegmentModel::com_of`] and [`from12`] of each frame; the reference of
+    /// [`kinematics`].
+    fn reference_kinematics(
+        k: &mut SegmentKinematics,
+        q: &[NaturalCoordinates],
+        p: &InertialParameters,
+        ctx: &Ctx,
+        segment: usize,
+    ) -> Result<(), InvDynError> {
+        use crate::kinematics::grad;
+        let n = q.len();
+        let h = ctx.inv_dt;
+        let model = SegmentModel::new(q, p, ctx.compat, segment)?;
+        let mut work = Vec::new();
+        let aq = |j: usize| to12(&q[j]);
+        let mut dq: Vec<Vector12> = (0..n).map(|i| grad(n, i, h, aq)).collect();
+        ctx.smooth(
+            [dq.as_mut_slice()],
+            &mut work,
+            segment,
+            "first derivative of Q",
+        )?;
+        let adq = |j: usize| dq[j];
+        let mut qdd: Vec<Vector12> = (0..n).map(|i| grad(n, i, h, adq)).collect();
+        let what = "second derivative of Q";
+        ctx.smooth([qdd.as_mut_slice()], &mut work, segment, what)?;
+        k.alpha.clear();
+        for (i, (qi, x)) in q.iter().zip(&qdd).enumerate() {
+            let alpha = alpha_frame(qi, x, &model.buv_inv).ok_or(InvDynError::Singular {
+                segment,
+                frame: i,
+                what: "[u, rP - rD, w] Buv⁻¹",
+            })?;
+            k.alpha.push(alpha);
+        }
+        k.a = qdd.iter().map(|x| model.com_of(x)).collect();
+        k.qdd = qdd.iter().map(from12).collect();
+        k.gc = Some(model);
+        Ok(())
+    }
+
+    /// [`kinematics`] and [`reference_kinematics`] of `q` give bitwise the same series, or
+    /// the same error; with `reused`, [`kinematics`] writes over the outputs and scratch of
+    /// an earlier run. The result of [`kinematics`].
+    fn check_against_reference(
+        q: &[NaturalCoordinates],
+        ctx: &Ctx,
+        reused: bool,
+        what: &str,
+    ) -> Result<(), InvDynError> {
+        let p = inertial();
+        let mut expected = SegmentKinematics::default();
+        let want = reference_kinematics(&mut expected, q, &p, ctx, 2);
+        let mut got = SegmentKinematics::default();
+        let mut scratch = SegmentScratch::default();
+        if reused {
+            let mut other = q.to_vec();
+            for x in other.iter_mut() {
+                x.rp.x += 0.5;
+                x.u.y *= 0.9;
+            }
+            kinematics(&mut got, &other, &p, ctx, 2, &mut scratch).unwrap();
+        }
+        let result = kinematics(&mut got, q, &p, ctx, 2, &mut scratch);
+        assert_eq!(result, want, "{what}");
+        if want.is_ok() {
+            let (gq, eq) = (
+                bytemuck::cast_slice::<_, Vector12>(&got.qdd),
+                bytemuck::cast_slice::<_, Vector12>(&expected.qdd),
+            );
+            assert!(same_series(gq, eq), "{what}: Q''");
+            assert!(same_series(&got.a, &expected.a), "{what}: a");
+            assert!(same_series(&got.alpha, &expected.alpha), "{what}: alpha");
+            assert_eq!(got.gc, expected.gc, "{what}: model");
+        }
+        result
+    }
+
+    #[test]
+    fn gradient_kernel_is_grad_bit_for_bit() {
+        use crate::kinematics::grad;
+        let mut state = 7;
+        for portable in [false, true] {
+            for n in [2, 3, 4, 5, 6, 9, 17] {
+                let x: Vec<Vector12> = (0..n)
+                    .map(|_| Vector12::from_fn(|_, _| random(&mut state) * 3.0))
+                    .collect();
+                let mut out = vec![Vector12::repeat(f64::NAN); n];
+                let h = 100.0 + random(&mut state);
+                crate::lanes::with_portable(portable, || {
+                    gradient_kernel(
+                        bytemuck::cast_slice(&x),
+                        bytemuck::cast_slice_mut(&mut out),
+                        h,
+                    )
+                });
+                let expected: Vec<Vector12> = (0..n).map(|i| grad(n, i, h, |j| x[j])).collect();
+                assert!(same_series(&out, &expected), "n {n}, portable {portable}");
+            }
+        }
+    }
+
+    #[test]
+    fn kinematics_are_the_frame_by_frame_formulation_bit_for_bit() {
+        use crate::synthetic::{ChainSpec, SyntheticTrial};
+        let filtered = Ctx::new(&crate::Options::default()).unwrap();
+        let unfiltered = Ctx::new(&crate::Options::default().with_fc(None)).unwrap();
+        let trial = SyntheticTrial::new(&ChainSpec::default(), 101, 100.0).trial;
+        let mut state = 11;
+        for portable in [false, true] {
+            crate::lanes::with_portable(portable, || {
+                for (c, ctx) in [&filtered, &unfiltered].into_iter().enumerate() {
+                    for (i, s) in trial.segments.iter().enumerate().take(4).skip(1) {
+                        let what = format!("synthetic segment {i}, ctx {c}, portable {portable}");
+                        check_against_reference(&s.q, ctx, i == 2, &what).unwrap();
+                    }
+                    for n in [13, 14, 15, 16, 30, 57] {
+                        // the synthetic foot, its values perturbed at random
+                        let q: Vec<NaturalCoordinates> = trial.segments[1].q[..n]
+                            .iter()
+                            .map(|x| {
+                                let mut a = x.to_array();
+                                for v in a.iter_mut() {
+                                    *v += 0.01 * random(&mut state);
+                                }
+                                NaturalCoordinates::from_array(a)
+                            })
+                            .collect();
+                        let what = format!("random, {n} frames, ctx {c}, portable {portable}");
+                        check_against_reference(&q, ctx, n == 30, &what).unwrap();
+                        // a NaN: the same error at the same frame
+                        let mut bad = q.clone();
+                        bad[n / 2].rd.z = f64::NAN;
+                        check_against_reference(&bad, ctx, false, &format!("NaN, {what}"))
+                            .unwrap_err();
+                        // a huge value: the geometry finite, a derivative not
+                        for (big, d) in [(f64::MAX, "first"), (1e306, "second")] {
+                            let mut bad = q.clone();
+                            bad[n / 2].u.x = big;
+                            let e =
+                                check_against_reference(&bad, ctx, false, &format!("{d}, {what}"));
+                            // unfiltered, the non-finite derivative itself is the error
+                            if c == 1 {
+                                let expected = format!("{d} derivative of Q");
+                                let named = match &e {
+                                    Err(InvDynError::NonFiniteResult { what, .. }) => *what,
+                                    _ => "",
+                                };
+                                assert_eq!(named, expected, "{e:?}");
+                            }
+                        }
+                    }
+                }
+                // without filtering, a Q̈ of only two frames
+                let q = &trial.segments[3].q[..2];
+                check_against_reference(q, &unfiltered, false, "two frames").unwrap();
+            });
+        }
+    }
+
+    #[test]
+    fn a_singular_frame_is_the_same_error() {
+        let unfiltered = Ctx::new(&crate::Options::default().with_fc(None)).unwrap();
+        let trial = crate::synthetic::SyntheticTrial::new(
+            &crate::synthetic::ChainSpec::default(),
+            20,
+            100.0,
+        )
+        .trial;
+        for portable in [false, true] {
+            crate::lanes::with_portable(portable, || {
+                let mut q = trial.segments[2].q.clone();
+                // `u = w = 0` at frame 9: the first column of `R` is zero, its determinant
+                // exactly zero (`Buv⁻¹` is upper triangular)
+                q[9].u = Vector3::zeros();
+                q[9].w = Vector3::zeros();
+                let p = inertial();
+                let mut k = SegmentKinematics::default();
+                let err = kinematics(
+                    &mut k,
+                    &q,
+                    &p,
+                    &unfiltered,
+                    2,
+                    &mut SegmentScratch::default(),
+                );
+                assert!(
+                    matches!(
+                        err,
+                        Err(InvDynError::Singular {
+                            segment: 2,
+                            frame: 9,
+                            ..
+                        })
+                    ),
+                    "{err:?}"
+                );
+                check_against_reference(&q, &unfiltered, false, "singular").unwrap_err();
+            });
+        }
+    }
 
     #[test]
     fn lane_null_space_step_is_the_scalar_step_bit_for_bit() {
@@ -627,6 +924,62 @@ mod lane_tests {
         }
     }
 
+    /// [`geometry_sums`] as scalars: lane `l` of a block sums the terms of frames
+    /// `l, l + 4, …` with [`acos`], the partial sums added up as the kernel does.
+    fn geometry_sums_reference(q: &[NaturalCoordinates]) -> [f64; 4] {
+        let mut lanes = [[0.0; 4]; WIDTH];
+        for (i, qi) in q.iter().enumerate() {
+            let (u, w, v) = (qi.u, qi.w, qi.rp - qi.rd);
+            let dot = |a: &Vector3<f64>, b: &Vector3<f64>| a.x * b.x + a.y * b.y + a.z * b.z;
+            let len = dot(&v, &v).sqrt();
+            let vn = Vector3::new(v.x / len, v.y / len, v.z / len);
+            let terms = [
+                len,
+                acos(dot(&vn, &w).clamp(-1.0, 1.0)),
+                acos(dot(&w, &u).clamp(-1.0, 1.0)),
+                acos(dot(&u, &vn).clamp(-1.0, 1.0)),
+            ];
+            for (s, t) in lanes[i % WIDTH].iter_mut().zip(terms) {
+                *s += t;
+            }
+        }
+        // spare lanes of a last, partial block add zeros
+        if !q.len().is_multiple_of(WIDTH) {
+            for lane in lanes.iter_mut().skip(q.len() % WIDTH) {
+                for s in lane.iter_mut() {
+                    *s += 0.0;
+                }
+            }
+        }
+        std::array::from_fn(|k| (lanes[0][k] + lanes[1][k]) + (lanes[2][k] + lanes[3][k]))
+    }
+
+    #[test]
+    fn geometry_sums_are_the_scalar_sums_bit_for_bit() {
+        let mut state = 5;
+        for n in [1, 2, 3, 4, 5, 6, 9, 17, 40] {
+            let q: Vec<NaturalCoordinates> = (0..n)
+                .map(|_| {
+                    let mut a = [0.0; 12];
+                    for v in a.iter_mut() {
+                        *v = random(&mut state);
+                    }
+                    let mut x = NaturalCoordinates::from_array(a);
+                    x.u = x.u.normalize();
+                    x.w = x.w.normalize();
+                    x
+                })
+                .collect();
+            let expected = geometry_sums_reference(&q);
+            for portable in [false, true] {
+                let sums = crate::lanes::with_portable(portable, || geometry_sums(&q));
+                for (s, e) in sums.iter().zip(expected) {
+                    assert_eq!(s.to_bits(), e.to_bits(), "n {n}: {s} vs {e}");
+                }
+            }
+        }
+    }
+
     #[test]
     fn geometry_sums_are_the_frame_sums() {
         for n in [1, 3, 4, 6, 17] {
@@ -685,11 +1038,16 @@ mod lane_tests {
                         .map(|i| Vector12::from_fn(|k, _| ((i * 12 + k) as f64 * 0.37).sin()))
                         .collect();
                     let buv_inv = Matrix3::new(1.0, 0.1, -0.02, 0.0, 2.4, 0.03, 0.0, 0.0, 1.01);
+                    let model = SegmentModel::new(&q, &inertial(), Compat::Correct, 1).unwrap();
+                    let nc = model.nc_coefficients();
                     let mut alpha = vec![Vector3::zeros(); n];
-                    assert_eq!(alpha_kernel(&q, &qdd, &buv_inv, &mut alpha), usize::MAX);
+                    let mut a = vec![Vector3::zeros(); n];
+                    let singular = alpha_kernel(&q, &qdd, &buv_inv, &nc, &mut alpha, &mut a);
+                    assert_eq!(singular, usize::MAX);
                     for i in 0..n {
                         let expected = alpha_frame(&q[i], &qdd[i], &buv_inv);
                         assert_eq!(Some(alpha[i]), expected, "n {n}, frame {i}");
+                        assert!(same_bits(&a[i], &model.com_of(&qdd[i])), "n {n}, frame {i}");
                     }
                     if n > 3 {
                         let mut bad = q.clone();
@@ -698,7 +1056,8 @@ mod lane_tests {
                         bad[n - 2].w = Vector3::zeros();
                         bad[n - 2].rd = bad[n - 2].rp;
                         assert_eq!(alpha_frame(&bad[n - 2], &qdd[n - 2], &buv_inv), None);
-                        assert_eq!(alpha_kernel(&bad, &qdd, &buv_inv, &mut alpha), n - 2);
+                        let singular = alpha_kernel(&bad, &qdd, &buv_inv, &nc, &mut alpha, &mut a);
+                        assert_eq!(singular, n - 2);
                     }
                 }
             });

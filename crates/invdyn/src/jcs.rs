@@ -328,7 +328,7 @@ lane_kernel! {
     /// [`project_frame`] over all frames into `oa` and `ob` (of the frames' length), four
     /// frames at a time in the same operation order; a block with a degenerate frame goes
     /// frame by frame, to report the first one.
-    fn project_blocks<L>(
+    pub(crate) fn project_blocks<L>(
         joint: usize,
         a: &[Vector3<f64>],
         b: &[Vector3<f64>],

@@ -119,7 +119,8 @@ pub(crate) struct Columns {
 pub(crate) struct SegmentScratch {
     /// VE, WQ, HM: series of components.
     pub columns: Columns,
-    pub v12: [Vec<gc::Vector12>; 2],
+    /// GC: `Q̇`.
+    pub v12: Vec<gc::Vector12>,
     pub filter: Vec<f64>,
     /// WQ: the components of `q` then of `q⁻¹`, a series each.
     pub quat: [Vec<f64>; 8],
@@ -307,29 +308,47 @@ pub(crate) fn map_natcoord(e: NatCoordError, segment: usize, frame: usize) -> In
     }
 }
 
+/// What [`tuv_frames`] writes besides `R` and `rP`: the series of components of
+/// [`Columns`] the method's kernels read.
+pub(crate) struct ColumnsFor<'a> {
+    /// The series to fill.
+    pub columns: &'a mut Columns,
+    /// The segment's centre of mass `rCˢ` (zero without inertial parameters).
+    pub com: &'a Vector3<f64>,
+    /// The method: VE, WQ or HM.
+    pub method: Method,
+    /// VE: the angles unwrapped over frames as they are computed ([`ve::unwrap`], for
+    /// [`Compat::Correct`]).
+    pub unwrap: bool,
+}
+
 /// `Tuv` rotation and origin of a body segment over frames into `r`, `rp` (resized to the
 /// frames of `q`), each frame checked: NaN in `Q` or a degenerate basis is an error naming
-/// the segment and frame. With `columns` (the series to fill, the centre of mass, the
-/// method: VE, WQ, HM), also the series of components of [`Columns`] the method's kernels
-/// read. Four frames at a time ([`tuv_lanes`]).
+/// the segment and frame. With `columns`, also the series of components of [`Columns`]
+/// the method's kernels read. Four frames at a time ([`tuv_lanes`]).
 pub(crate) fn tuv_frames(
     q: &[NaturalCoordinates],
     segment: usize,
     r: &mut Vec<Matrix3<f64>>,
     rp: &mut Vec<Vector3<f64>>,
-    columns: Option<(&mut Columns, &Vector3<f64>, Method)>,
+    columns: Option<ColumnsFor<'_>>,
 ) -> Result<(), InvDynError> {
     let n = q.len();
     r.resize(n, Matrix3::zeros());
     rp.resize(n, Vector3::zeros());
     let bad = match columns {
-        Some((lanes, com, method)) => {
+        Some(ColumnsFor {
+            columns,
+            com,
+            method,
+            unwrap,
+        }) => {
             let Columns {
                 angles,
                 rp: rps,
                 rc,
                 rot,
-            } = lanes;
+            } = columns;
             let (with_angles, with_rotation) = (method == Method::VE, method == Method::HM);
             let with_rc = with_angles || with_rotation;
             let lengths = |on: bool| if on { n } else { 0 };
@@ -359,6 +378,7 @@ pub(crate) fn tuv_frames(
                 [r0, r1, r2, r3, r4, r5, r6, r7, r8],
                 com,
                 with_angles,
+                with_angles && unwrap,
                 with_rotation,
                 with_rc,
             )
@@ -453,8 +473,9 @@ lane_kernel! {
 
 lane_kernel! {
     /// [`tuv_kernel`], and `rP`, (`with_rc`, VE and HM) `R rCˢ`, (`with_angles`, VE) the
-    /// fixed-ZYX Euler angles of each rotation ([`ve::fixed_zyx_angles_lanes`]) and
-    /// (`with_rotation`, HM) `R` into series of components.
+    /// fixed-ZYX Euler angles of each rotation ([`ve::fixed_zyx_angles_lanes`]; unwrapped
+    /// over frames with `unwrap`, [`ve::unwrap`]) and (`with_rotation`, HM) `R` into
+    /// series of components.
     fn tuv_columns_kernel<L>(
         q: &[NaturalCoordinates],
         r: &mut [Matrix3<f64>],
@@ -465,11 +486,13 @@ lane_kernel! {
         rot: [&mut [f64]; 9],
         com: &Vector3<f64>,
         with_angles: bool,
+        unwrap: bool,
         with_rotation: bool,
         with_rc: bool,
     ) -> usize {
         let (mut angles, mut rps, mut rcs, rot_columns) = (angles, rps, rcs, rot);
         let c = V3::splat(com);
+        let mut unwrapping = [ve::Unwrapping::default(); 3];
         for first in (0..q.len()).step_by(WIDTH) {
             let Some((rot, origin)) = tuv_block::<L>(q, first, r, rp) else {
                 return first;
@@ -479,7 +502,17 @@ lane_kernel! {
                 rot.mul_vec(&c).store_columns(&mut rcs, first);
             }
             if with_angles {
-                ve::fixed_zyx_angles_lanes(&rot).store_columns(&mut angles, first);
+                let e = ve::fixed_zyx_angles_lanes(&rot);
+                if unwrap {
+                    // frame by frame: each value's correction depends on the previous one
+                    let count = (q.len() - first).min(WIDTH);
+                    let raw = [e.x.to_array(), e.y.to_array(), e.z.to_array()];
+                    for ((u, raw), out) in unwrapping.iter_mut().zip(raw).zip(angles.iter_mut()) {
+                        L::from_array(u.block(raw, count)).store(out, first);
+                    }
+                } else {
+                    e.store_columns(&mut angles, first);
+                }
             }
             if with_rotation {
                 for (c, col) in rot.cols.iter().enumerate() {
@@ -645,9 +678,11 @@ fn segment_job(
         }
         None => None,
     };
-    let columns = matches!(method, Method::VE | Method::WQ | Method::HM).then(|| {
-        let com = com.as_ref().unwrap_or(&ZERO);
-        (&mut scratch.columns, com, method)
+    let columns = matches!(method, Method::VE | Method::WQ | Method::HM).then(|| ColumnsFor {
+        columns: &mut scratch.columns,
+        com: com.as_ref().unwrap_or(&ZERO),
+        method,
+        unwrap: ctx.compat == Compat::Correct,
     });
     tuv_frames(&seg.q, i, &mut k.r, &mut k.rp, columns)?;
     let last_kinematic = if method == Method::GC { 3 } else { 4 };
@@ -687,9 +722,14 @@ mod tests {
 
     /// Natural coordinates of a slightly non-orthogonal segment turning over frames.
     fn coordinates(n: usize) -> Vec<NaturalCoordinates> {
+        turning(n, 0.21)
+    }
+
+    /// [`coordinates`] turning `rate` rad a frame (from 1 rad, the angles wrap).
+    fn turning(n: usize, rate: f64) -> Vec<NaturalCoordinates> {
         (0..n)
             .map(|i| {
-                let t = i as f64 * 0.21;
+                let t = i as f64 * rate;
                 let u = Vector3::new(t.cos(), t.sin(), 0.05).normalize();
                 let rp = Vector3::new(0.1 * t, 0.9 + 0.01 * t.sin(), -0.05);
                 let rd = rp - Vector3::new(0.02 * t.sin(), 0.41, 0.03 * t.cos());
@@ -709,8 +749,19 @@ mod tests {
                     let (mut r, mut rp) = (Vec::new(), Vec::new());
                     let mut lanes = Columns::default();
                     let com = Vector3::new(0.01, -0.2, 0.02);
-                    tuv_frames(&q, 2, &mut r, &mut rp, Some((&mut lanes, &com, Method::VE)))
-                        .unwrap();
+                    tuv_frames(
+                        &q,
+                        2,
+                        &mut r,
+                        &mut rp,
+                        Some(ColumnsFor {
+                            columns: &mut lanes,
+                            com: &com,
+                            method: Method::VE,
+                            unwrap: true,
+                        }),
+                    )
+                    .unwrap();
                     for (i, qi) in q.iter().enumerate() {
                         let t = q2tuv(qi);
                         assert_eq!(
@@ -757,6 +808,48 @@ mod tests {
                     ),
                     "{err:?}"
                 );
+            });
+        }
+    }
+
+    #[test]
+    fn lane_angles_are_unwrapped_as_the_series_bit_for_bit() {
+        for portable in [false, true] {
+            crate::lanes::with_portable(portable, || {
+                for n in [1, 2, 5, 8, 13, 40] {
+                    // fast enough to wrap φ and ψ several times
+                    let q = turning(n, 1.3);
+                    let com = Vector3::zeros();
+                    for unwrap in [false, true] {
+                        let (mut r, mut rp, mut c) = (Vec::new(), Vec::new(), Columns::default());
+                        let columns = ColumnsFor {
+                            columns: &mut c,
+                            com: &com,
+                            method: Method::VE,
+                            unwrap,
+                        };
+                        tuv_frames(&q, 1, &mut r, &mut rp, Some(columns)).unwrap();
+                        let mut expected: [Vec<f64>; 3] = Default::default();
+                        for ri in &r {
+                            let e = ve::fixed_zyx_angles(ri);
+                            for k in 0..3 {
+                                expected[k].push(e[k]);
+                            }
+                        }
+                        if unwrap {
+                            expected.iter_mut().for_each(|a| ve::unwrap(a));
+                        }
+                        let bits = |v: &[f64]| v.iter().map(|x| x.to_bits()).collect::<Vec<_>>();
+                        for (k, (got, want)) in c.angles.iter().zip(&expected).enumerate() {
+                            assert_eq!(bits(got), bits(want), "n {n} angle {k}");
+                        }
+                        if n == 40 && unwrap {
+                            let raw: Vec<f64> =
+                                r.iter().map(|ri| ve::fixed_zyx_angles(ri)[0]).collect();
+                            assert_ne!(c.angles[0], raw, "the test series wraps");
+                        }
+                    }
+                }
             });
         }
     }

@@ -45,6 +45,7 @@ pub mod kinematics;
 mod lanes;
 pub mod options;
 pub mod pipeline;
+mod quat_series;
 pub mod synthetic;
 mod trig;
 pub mod ve;

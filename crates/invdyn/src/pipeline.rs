@@ -5,7 +5,7 @@ use rayon::prelude::*;
 
 use kid3d_natcoord::Trial;
 
-use crate::dynamics::{JointWrench, dynamics_into};
+use crate::dynamics::{JointWrench, dynamics_jcs_into};
 use crate::jcs::{Expression, express, project_pair_into};
 use crate::kinematics::{
     Kinematics, PARALLEL_MIN_FRAMES, Scratch, SegmentKinematics, segment_kinematics_into,
@@ -146,7 +146,12 @@ fn run(
     joints: &mut Vec<JointWrench>,
 ) -> Result<(), InvDynError> {
     segment_kinematics_into(trial, method, options, kin)?;
-    dynamics_into(trial, kin, joints)?;
+    // the recursion and the JCS projections tile by tile; joint by joint only when some
+    // JCS is degenerate (to report its first frame in joint order) or for the direct GC
+    // solver
+    if dynamics_jcs_into(trial, kin, joints, true)? {
+        return Ok(());
+    }
     let project = |(j, w): (usize, &mut JointWrench)| {
         let JointWrench {
             force,
@@ -175,4 +180,99 @@ fn run(
         joints.iter_mut().enumerate().skip(1).map(project).collect()
     };
     results.into_iter().collect()
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::dynamics::dynamics;
+    use crate::synthetic::{ChainSpec, SyntheticTrial};
+
+    const METHODS: [Method; 4] = [Method::VE, Method::HM, Method::WQ, Method::GC];
+
+    /// The JCS components computed tile by tile after the recursion are bitwise those of
+    /// the joint-by-joint projection of the whole wrench series, on one tile, several
+    /// tiles and (from `PARALLEL_MIN_FRAMES` on) tiles in parallel.
+    #[test]
+    fn tiles_project_as_the_joint_by_joint_path() {
+        for n in [40, 1300, PARALLEL_MIN_FRAMES + 77] {
+            let s = SyntheticTrial::new(&ChainSpec::default(), n, 200.0);
+            for method in METHODS {
+                let opts = Options::default();
+                let id = inverse_dynamics(&s.trial, method, &opts).unwrap();
+                let kin = crate::segment_kinematics(&s.trial, method, &opts).unwrap();
+                let joints = dynamics(&s.trial, &kin).unwrap();
+                for (j, w) in joints.iter().enumerate() {
+                    assert_eq!(w.force, id.joints[j].force, "{method:?} joint {j} force");
+                    assert_eq!(w.moment, id.joints[j].moment, "{method:?} joint {j}");
+                    if j == 0 {
+                        continue;
+                    }
+                    let (mut f, mut m) = (Vec::new(), Vec::new());
+                    project_pair_into(
+                        j,
+                        [&w.force, &w.moment],
+                        &s.trial.segments[j + 1].q,
+                        &kin.segments[j].r,
+                        [&mut f, &mut m],
+                    )
+                    .unwrap();
+                    let bits = |v: &[Vector3<f64>]| -> Vec<u64> {
+                        v.iter()
+                            .flat_map(|x| x.iter().map(|c| c.to_bits()))
+                            .collect()
+                    };
+                    assert_eq!(
+                        bits(&f),
+                        bits(&id.joints[j].force_jcs),
+                        "{method:?} {n} {j}"
+                    );
+                    assert_eq!(
+                        bits(&m),
+                        bits(&id.joints[j].moment_jcs),
+                        "{method:?} {n} {j}"
+                    );
+                }
+            }
+        }
+    }
+
+    /// A degenerate JCS found in a late tile of joint 1 is reported before one in an
+    /// early tile of joint 2 (joint order, then frame order), with the outputs of joint 1
+    /// holding the frames before it, as the joint-by-joint path does.
+    #[test]
+    fn a_degenerate_jcs_is_reported_in_joint_order() {
+        let n = 1500;
+        let s = SyntheticTrial::new(&ChainSpec::default(), n, 200.0);
+        let opts = Options::default();
+        let kin = crate::segment_kinematics(&s.trial, Method::VE, &opts).unwrap();
+        let mut trial = s.trial.clone();
+        // joint 2 (knee): e1 = w of the thigh (segment 3) along e3 = Y of the shank at
+        // frame 300; joint 1 (ankle): w of the shank (segment 2) along X = u of the foot at
+        // frame 1100
+        let (k2, k1) = (300, 1100);
+        trial.segments[3].q[k2].w = kin.segments[2].r[k2].column(1).into_owned();
+        let e = inverse_dynamics(&trial, Method::VE, &opts).unwrap_err();
+        assert_eq!(
+            e,
+            InvDynError::DegenerateJcs {
+                joint: 2,
+                frame: k2
+            }
+        );
+        trial.segments[2].q[k1].w = trial.segments[1].q[k1].u;
+        for method in [Method::VE, Method::WQ, Method::HM] {
+            let mut out = InverseDynamics::default();
+            let e = inverse_dynamics_into(&trial, method, &opts, &mut out).unwrap_err();
+            assert_eq!(
+                e,
+                InvDynError::DegenerateJcs {
+                    joint: 1,
+                    frame: k1
+                },
+                "{method:?}"
+            );
+            assert_eq!(out.joints[1].force_jcs.len(), k1, "{method:?}");
+        }
+    }
 }

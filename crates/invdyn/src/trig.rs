@@ -1,4 +1,5 @@
-//! A fast two-argument arctangent for the per-frame Euler angles of the VE kinematics.
+//! Fast inverse trigonometric functions of the kernels: a two-argument arctangent for the
+//! per-frame Euler angles of the VE kinematics, an arccosine for the GC model.
 //!
 //! `atan2` from the C library costs ~90 instructions a call; the VE kinematics needs three
 //! a segment a frame. This one reduces `t = min(|x|,|y|)/max(|x|,|y|) ∈ [0, 1]` to
@@ -7,6 +8,9 @@
 //! left out is below `(1/16)¹⁵/15 ≈ 6e-20`); the octant is restored with `π/2 − a`,
 //! `π − a` and the sign of `y`, the constants split in two parts to keep their rounding
 //! out of the result. Absolute error a few units of 1e-16 (tested against the C library).
+//!
+//! With it, [`acos`] for the mean geometry of the GC model (three a segment a frame), by
+//! a polynomial of `asin` and no division.
 
 use crate::lanes::Lanes;
 #[cfg(test)]
@@ -61,20 +65,74 @@ pub(crate) fn atan2(y: f64, x: f64) -> f64 {
     if y < 0.0 { -a } else { a }
 }
 
-/// `acos x` for `x ∈ [−1, 1]` as `atan2(√((1 − x)(1 + x)), x)` with [`atan2`]: within a
-/// few units of 1e-16 of [`f64::acos`] (tested). NaN for NaN. The kernels use
-/// [`acos_lanes`].
+/// The polynomial `p(z)` of [`acos`], highest degree first: `asin s = s + s z p(z)` with
+/// `z = s²`, `s ∈ [0, ½]` (a degree-12 Chebyshev fit of `(asin √z / √z − 1)/z` on
+/// `[0, ¼]`, error below 2e-17; `p(0) = 1/6`).
+const ASIN_POLY: [f64; 13] = [
+    0.028_757_851_367_421_566,
+    -0.014_851_887_071_247_204,
+    0.017_400_879_442_694_02,
+    0.005_457_506_718_640_358,
+    0.010_322_814_350_185_78,
+    0.011_479_177_415_184_906,
+    0.013_971_212_973_552_933,
+    0.017_352_392_720_869_973,
+    0.022_372_172_942_149_89,
+    0.030_381_944_138_531_247,
+    0.044_642_857_146_355_43,
+    0.074_999_999_999_984_33,
+    0.166_666_666_666_666_69,
+];
+
+/// `acos x` for `x ∈ [−1, 1]` (NaN for NaN), within 1e-15 of [`f64::acos`] (tested; about
+/// 5e-16), without division: for `|x| ≤ ½`, `π/2 − asin x`; above, with `z = (1 − |x|)/2`
+/// (exact), `2 asin √z` for `x > 0` and `π − 2 asin √z` for `x < 0`; `asin s` from
+/// [`ASIN_POLY`], `π` and `π/2` in two parts. The definition [`acos_lanes`] computes on
+/// four lanes (bitwise its result in each lane, tested).
 #[cfg_attr(not(test), allow(dead_code))]
 #[inline]
 pub(crate) fn acos(x: f64) -> f64 {
-    atan2(((1.0 - x) * (1.0 + x)).sqrt(), x)
+    let a = x.abs();
+    let big = 0.5 < a;
+    let z = if big { (1.0 - a) * 0.5 } else { a * a };
+    let s = if big { z.sqrt() } else { a };
+    let mut p = ASIN_POLY[0];
+    for &c in &ASIN_POLY[1..] {
+        p = p * z + c;
+    }
+    let r = s + s * (z * p);
+    if big {
+        let t = r + r;
+        if x < 0.0 {
+            (std::f64::consts::PI - t) + PI_LO
+        } else {
+            t
+        }
+    } else {
+        let y = if x < 0.0 { -r } else { r };
+        (std::f64::consts::FRAC_PI_2 - y) + FRAC_PI_2_LO
+    }
 }
 
-/// [`acos`] on four lanes (bitwise its result in each lane).
+/// [`acos`] on four lanes: the same operations lane by lane, the branches as selects.
 #[inline(always)]
 pub(crate) fn acos_lanes<L: Lanes>(x: L) -> L {
     let one = L::splat(1.0);
-    atan2_lanes(((one - x) * (one + x)).sqrt(), x)
+    let a = x.abs();
+    let big = L::splat(0.5).lt(a);
+    let z = L::select(big, (one - a) * 0.5, a * a);
+    let s = L::select(big, z.sqrt(), a);
+    let mut p = L::splat(ASIN_POLY[0]);
+    for &c in &ASIN_POLY[1..] {
+        p = p * z + c;
+    }
+    let r = s + s * (z * p);
+    let negative = x.lt(L::splat(0.0));
+    let t = r + r;
+    let above = L::select(negative, (L::splat(std::f64::consts::PI) - t) + PI_LO, t);
+    let y = L::select(negative, -r, r);
+    let below = (L::splat(std::f64::consts::FRAC_PI_2) - y) + FRAC_PI_2_LO;
+    L::select(big, above, below)
 }
 
 /// [`atan2`] on four lanes: the same operations lane by lane, the branches as selects, so
@@ -126,8 +184,16 @@ pub(crate) fn atan2_lanes<L: Lanes>(y: L, x: L) -> L {
 
 #[cfg(test)]
 mod tests {
-    use super::{WIDTH, atan2, atan2_lanes};
+    use super::{WIDTH, acos, acos_lanes, atan2, atan2_lanes};
     use crate::lanes::{Arr4, lane_kernel};
+
+    /// A deterministic pseudo-random number in `[−1, 1)` (a linear congruential generator).
+    fn random(state: &mut u64) -> f64 {
+        *state = state
+            .wrapping_mul(6_364_136_223_846_793_005)
+            .wrapping_add(1_442_695_040_888_963_407);
+        (*state >> 11) as f64 / (1u64 << 52) as f64 - 1.0
+    }
 
     lane_kernel! {
         /// `atan2_lanes`, dispatched.
@@ -136,25 +202,68 @@ mod tests {
         }
     }
 
+    lane_kernel! {
+        /// [`acos_lanes`] of four values, dispatched.
+        fn acos_dispatched<L>(x: [f64; 4]) -> [f64; 4] {
+            acos_lanes(L::from_array(x)).to_array()
+        }
+    }
+
+    /// Values of `[−1, 1]` to test `acos` on: a dense grid, points crowding at `±1` and
+    /// `±½` (where the formula switches), zeros, and random values.
+    fn acos_arguments() -> Vec<f64> {
+        let mut x: Vec<f64> = (0..=200_000).map(|i| -1.0 + i as f64 / 100_000.0).collect();
+        for k in 1..=60 {
+            let d = 2f64.powi(-k);
+            x.extend([
+                1.0 - d,
+                -1.0 + d,
+                0.5 + d,
+                0.5 - d,
+                -0.5 + d,
+                -0.5 - d,
+                d,
+                -d,
+            ]);
+        }
+        x.extend([-1.0, 1.0, 0.5, -0.5, 0.0, -0.0, f64::MIN_POSITIVE, 5e-324]);
+        let mut state = 3;
+        x.extend((0..100_000).map(|_| random(&mut state)));
+        x
+    }
+
     #[test]
-    fn acos_agrees_with_the_c_library() {
-        let mut worst = 0.0_f64;
-        for i in 0..=200_000 {
-            let x = -1.0 + 2.0 * (i as f64 / 200_000.0).powf(1.0 + (i % 3) as f64);
-            worst = worst.max((super::acos(x) - x.acos()).abs());
+    fn acos_is_within_1e_15_of_the_c_library() {
+        let mut worst = (0.0_f64, 0.0);
+        for x in acos_arguments() {
+            let e = (acos(x) - x.acos()).abs();
+            if e > worst.0 {
+                worst = (e, x);
+            }
         }
-        for x in [
-            -1.0,
-            1.0,
-            0.0,
-            -0.0,
-            1.0 - f64::EPSILON,
-            -1.0 + f64::EPSILON,
-        ] {
-            worst = worst.max((super::acos(x) - x.acos()).abs());
+        assert!(worst.0 <= 1e-15, "{worst:?}");
+        assert!(acos(f64::NAN).is_nan());
+        assert_eq!(acos(1.0), 0.0);
+        assert_eq!(acos(-1.0), std::f64::consts::PI);
+        assert_eq!(acos(0.0), std::f64::consts::FRAC_PI_2);
+    }
+
+    #[test]
+    fn lane_acos_is_the_scalar_acos_bit_for_bit() {
+        let mut x = acos_arguments();
+        x.extend([f64::NAN, -f64::NAN, 0.3, f64::NAN]);
+        for portable in [false, true] {
+            for chunk in x.chunks(4) {
+                let mut a = [chunk[0]; 4];
+                a[..chunk.len()].copy_from_slice(chunk);
+                let got = crate::lanes::with_portable(portable, || acos_dispatched(a));
+                for (g, v) in got.iter().zip(a) {
+                    // NaN for NaN (its sign and payload left to the operations)
+                    let same = g.to_bits() == acos(v).to_bits() || (g.is_nan() && v.is_nan());
+                    assert!(same, "acos({v}) = {g}, portable {portable}");
+                }
+            }
         }
-        assert!(worst <= 6.7e-16, "worst absolute error {worst:e}");
-        assert!(super::acos(f64::NAN).is_nan());
     }
 
     #[test]

@@ -46,14 +46,45 @@ use crate::trig::{atan2, atan2_lanes};
 /// approx::assert_relative_eq!(a[2], -2.9 + 2.0 * std::f64::consts::PI, epsilon = 1e-15);
 /// ```
 pub fn unwrap(x: &mut [f64]) {
-    let mut correction = 0.0;
-    let Some(&first) = x.first() else { return };
-    let mut prev = first;
-    for xi in x.iter_mut().skip(1) {
-        let raw = *xi;
-        correction += unwrap_step(raw - prev);
-        prev = raw;
-        *xi = raw + correction;
+    let mut u = Unwrapping::default();
+    for xi in x.iter_mut() {
+        *xi = u.next(*xi);
+    }
+}
+
+/// [`unwrap`] one value at a time, for kernels that produce the angles frame by frame: the
+/// first value is kept, each later one gets the correction accumulated so far.
+#[derive(Clone, Copy, Debug, Default)]
+pub(crate) struct Unwrapping {
+    /// The previous raw value (`None` before the first).
+    prev: Option<f64>,
+    /// The sum of the corrections so far.
+    correction: f64,
+}
+
+impl Unwrapping {
+    /// The unwrapped value of the next raw value `raw`.
+    #[inline(always)]
+    pub(crate) fn next(&mut self, raw: f64) -> f64 {
+        let out = match self.prev {
+            None => raw,
+            Some(prev) => {
+                self.correction += unwrap_step(raw - prev);
+                raw + self.correction
+            }
+        };
+        self.prev = Some(raw);
+        out
+    }
+
+    /// The first `count` values of `raw` unwrapped in order (the others kept as they are).
+    #[inline(always)]
+    pub(crate) fn block(&mut self, raw: [f64; WIDTH], count: usize) -> [f64; WIDTH] {
+        let mut out = raw;
+        for o in out.iter_mut().take(count) {
+            *o = self.next(*o);
+        }
+        out
     }
 }
 
@@ -223,7 +254,7 @@ impl<L: Lanes> TrigLanes<L> {
 /// The reference of [`fixed_zyx_angles_lanes`] in the tests.
 #[cfg_attr(not(test), allow(dead_code))]
 #[inline]
-fn fixed_zyx_angles(r: &Matrix3<f64>) -> Vector3<f64> {
+pub(crate) fn fixed_zyx_angles(r: &Matrix3<f64>) -> Vector3<f64> {
     let e = |i: usize, j: usize| r[(i - 1, j - 1)];
     let ct = (e(2, 3) * e(2, 3) + e(3, 3) * e(3, 3)).sqrt();
     Vector3::new(
@@ -255,13 +286,9 @@ pub(crate) fn kinematics(
     scratch: &mut SegmentScratch,
 ) -> Result<(), InvDynError> {
     let n = k.r.len();
-    // the angles of each R, computed with it (`kinematics::tuv_frames`)
+    // the angles of each R, computed with it, unwrapped with `Compat::Correct`
+    // (`kinematics::tuv_frames`)
     let correct = ctx.compat == Compat::Correct;
-    if correct {
-        for a in &mut scratch.columns.angles {
-            unwrap(a);
-        }
-    }
     let [phi, theta, psi] = &scratch.columns.angles;
     assert!(phi.len() == n && theta.len() == n && psi.len() == n);
     for s in [&mut k.omega, &mut k.alpha] {

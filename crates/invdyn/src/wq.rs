@@ -26,9 +26,9 @@
 use nalgebra::{Matrix3, Vector3, Vector4};
 
 use crate::lanes::{self, Lanes, M3, V3, WIDTH, block, lane_kernel};
-#[cfg(doc)]
-use kid3d_rigid::quaternion::qinv;
-use kid3d_rigid::quaternion::{Quat, q2r, qprod, r2q_series_into};
+use kid3d_rigid::quaternion::{Quat, q2r, qprod};
+
+use crate::quat_series::quaternion_columns_kernel;
 
 use crate::InvDynError;
 use crate::kinematics::{Ctx, SegmentKinematics, SegmentScratch, grad, grad2};
@@ -48,14 +48,21 @@ pub(crate) fn kinematics(
     scratch: &mut SegmentScratch,
 ) -> Result<(), InvDynError> {
     let n = k.r.len();
-    r2q_series_into(&k.r, ctx.compat, &mut k.q);
-    // q and q⁻¹ as series of components (the differences read each frame several times)
+    // the quaternions of R (`r2q_series`), and q and q⁻¹ as series of components (the
+    // differences read each frame several times)
+    k.q.resize(n, Quat::zeros());
     for c in &mut scratch.quat {
         c.resize(n, 0.0);
     }
     {
         let [q0, q1, q2, q3, i0, i1, i2, i3] = &mut scratch.quat;
-        columns_kernel(&k.q, [q0, q1, q2, q3], [i0, i1, i2, i3]);
+        quaternion_columns_kernel(
+            &k.r,
+            ctx.compat,
+            &mut k.q,
+            [q0, q1, q2, q3],
+            [i0, i1, i2, i3],
+        );
     }
     let [q0, q1, q2, q3, i0, i1, i2, i3] = &scratch.quat;
     let [p0, p1, p2] = &scratch.columns.rp;
@@ -133,18 +140,6 @@ impl<L: Lanes> QuatLanes<L> {
         }
     }
 
-    /// [`qinv`] lane by lane.
-    #[inline(always)]
-    fn inverse(&self) -> Self {
-        // nalgebra's order for a 4-vector: (s² + y²) + (x² + z²)
-        let n2 =
-            (self.s * self.s + self.v.y * self.v.y) + (self.v.x * self.v.x + self.v.z * self.v.z);
-        Self {
-            s: self.s / n2,
-            v: V3::new(-self.v.x, -self.v.y, -self.v.z).div(n2),
-        }
-    }
-
     /// Component-wise sum.
     #[inline(always)]
     fn add(&self, q: &Self) -> Self {
@@ -170,31 +165,6 @@ impl<L: Lanes> QuatLanes<L> {
         Self {
             s: self.s * k,
             v: self.v.scale(k),
-        }
-    }
-}
-
-lane_kernel! {
-    /// The components of each `q` and of `q⁻¹` ([`qinv`]) into series.
-    fn columns_kernel<L>(q: &[Quat], out_q: [&mut [f64]; 4], out_inv: [&mut [f64]; 4]) {
-        let (mut out_q, mut out_inv) = (out_q, out_inv);
-        for first in (0..q.len()).step_by(WIDTH) {
-            let b = block(q, first);
-            let ql = QuatLanes {
-                s: L::from_fn(|l| b[l][0]),
-                v: V3::new(
-                    L::from_fn(|l| b[l][1]),
-                    L::from_fn(|l| b[l][2]),
-                    L::from_fn(|l| b[l][3]),
-                ),
-            };
-            let inv = ql.inverse();
-            for (x, out) in [(ql, &mut out_q), (inv, &mut out_inv)] {
-                x.s.store(out[0], first);
-                x.v.x.store(out[1], first);
-                x.v.y.store(out[2], first);
-                x.v.z.store(out[3], first);
-            }
         }
     }
 }
@@ -369,18 +339,11 @@ mod tests {
                                 .normalize()
                         })
                         .collect();
-                    let mut cols: [Vec<f64>; 8] = std::array::from_fn(|_| vec![0.0; n]);
-                    {
-                        let [q0, q1, q2, q3, i0, i1, i2, i3] = &mut cols;
-                        columns_kernel(&q, [q0, q1, q2, q3], [i0, i1, i2, i3]);
-                    }
-                    for (i, qq) in q.iter().enumerate() {
-                        let inv = qinv(qq);
-                        for c in 0..4 {
-                            assert_eq!(cols[c][i], qq[c]);
-                            assert_eq!(cols[4 + c][i], inv[c], "n {n}, frame {i}, component {c}");
-                        }
-                    }
+                    let cols: [Vec<f64>; 8] = std::array::from_fn(|c| {
+                        q.iter()
+                            .map(|qq| if c < 4 { qq[c] } else { qinv(qq)[c - 4] })
+                            .collect()
+                    });
                     let rp: [Vec<f64>; 3] = std::array::from_fn(|c| {
                         (0..n).map(|i| (0.1 * (i * (c + 1)) as f64).sin()).collect()
                     });

@@ -150,7 +150,7 @@ impl Butterworth {
     /// caller-owned work buffer (no allocation once it has grown; its size depends on
     /// `N·R·C` only, not on the length of the series).
     ///
-    /// The values are checked first (all finite). The series are then grouped into planes
+    /// The series are grouped into planes
     /// of at most 12 lanes (whole series side by side, 4 Vector3 or one 3×4 matrix a plane,
     /// lanes padded to a multiple of 4); a plane is filtered forward, then backward, all its
     /// lanes side by side in the same loop iteration: independent recursions whose latencies
@@ -163,7 +163,9 @@ impl Butterworth {
     /// algorithm (transposed direct form II, `y = b₀x + z₁, z_i = b_i x + z_{i+1} − a_i y`,
     /// in this order), hence bitwise the same result as [`Butterworth::filtfilt`].
     ///
-    /// On error the series are unchanged.
+    /// The values are checked for NaN and infinity tile by tile as the forward pass reaches
+    /// them (no separate pass over the series). On [`RigidError::NonFinite`] the series hold
+    /// partly filtered values; on the other errors they are unchanged.
     ///
     /// # Errors
     /// [`RigidError::InvalidParameter`] when the series differ in length;
@@ -380,73 +382,76 @@ fn filtfilt_portable<const R: usize, const C: usize, const N: usize>(
     }
 }
 
-/// The first frame of `x` holding NaN or infinity (checked a chunk of values at a time,
-/// without early exit inside a chunk, so that the check is vectorised).
+/// The first of `rows` holding NaN or infinity (all values checked without early exit, so
+/// that the check is vectorised; then the row found).
 #[inline(always)]
-fn first_non_finite<const R: usize, const C: usize>(x: &[SMatrix<f64, R, C>]) -> Option<usize> {
-    const CHUNK: usize = 64;
-    let flat: &[f64] = bytemuck::cast_slice(x);
-    for (c, chunk) in flat.chunks(CHUNK).enumerate() {
-        let mut bad = false;
-        for v in chunk {
-            bad |= !v.is_finite();
-        }
-        if bad {
-            let at = chunk.iter().position(|v| !v.is_finite()).unwrap_or(0);
-            return Some((c * CHUNK + at) / (R * C));
-        }
+fn first_bad_row<const G: usize>(rows: &[[[f64; LANES]; G]]) -> Option<usize> {
+    let mut bad = false;
+    for v in rows.as_flattened().as_flattened() {
+        bad |= !v.is_finite();
     }
-    None
+    if !bad {
+        return None;
+    }
+    rows.iter()
+        .position(|r| r.as_flattened().iter().any(|v| !v.is_finite()))
 }
 
 /// [`Butterworth::filtfilt_in_place_with`] on `N ≥ 1` series of equal length
-/// `n > FILTFILT_PAD`, `work` of exactly the planes' size: the finite check, then the
-/// forward pass of every plane, then the backward pass of every plane (last plane first,
-/// whose last frames are still in the cache).
+/// `n > FILTFILT_PAD`, `work` of exactly the planes' size: the forward pass of every plane
+/// (each stopping at its first tile holding a non-finite value), then, when every value was
+/// finite, the backward pass of every plane (last plane first, whose last frames are still
+/// in the cache).
 #[inline(always)]
 fn filtfilt_lanes<V: Vector, const SYM: bool, const R: usize, const C: usize, const N: usize>(
     taps: &Taps,
     mut series: [&mut [SMatrix<f64, R, C>]; N],
     work: &mut [f64],
 ) -> Result<(), RigidError> {
-    let mut first_bad = None;
-    for x in &series {
-        if let Some(frame) = first_non_finite(x) {
-            first_bad = Some(first_bad.map_or(frame, |f: usize| f.min(frame)));
-        }
-    }
-    if let Some(frame) = first_bad {
-        return Err(RigidError::NonFinite {
-            what: "filter input",
-            frame,
-        });
-    }
     let k = &Coefs::<V>::new(taps);
     let planes = Planes::new(R * C, N);
+    // the first non-finite frame of any series, found by the forward passes (`usize::MAX`
+    // for none: `min` keeps the earliest)
+    let mut first_bad = usize::MAX;
+    let non_finite = |frame| {
+        Err(RigidError::NonFinite {
+            what: "filter input",
+            frame,
+        })
+    };
     if (R * C).is_multiple_of(LANES) && planes.per_plane == 1 {
         // one series a plane, whole blocks: the frames are the rows, filtered in place
         for (x, plane) in series
             .iter_mut()
             .zip(work.chunks_exact_mut(planes.full() * Planes::ROWS))
         {
-            match R * C / LANES {
+            let bad = match R * C / LANES {
                 1 => direct::<V, SYM, R, C, 1>(k, x, plane),
                 2 => direct::<V, SYM, R, C, 2>(k, x, plane),
                 3 => direct::<V, SYM, R, C, 3>(k, x, plane),
                 _ => direct::<V, SYM, R, C, 4>(k, x, plane),
-            }
+            };
+            first_bad = first_bad.min(bad);
         }
-        return Ok(());
+        return if first_bad == usize::MAX {
+            Ok(())
+        } else {
+            non_finite(first_bad)
+        };
     }
     for g in 0..planes.count() {
         let part = &mut series[planes.part(g)];
         let plane = &mut work[planes.range(g)];
-        match planes.lanes(g) / LANES {
+        let bad = match planes.lanes(g) / LANES {
             1 => forward::<V, SYM, R, C, 1>(k, part, plane),
             2 => forward::<V, SYM, R, C, 2>(k, part, plane),
             3 => forward::<V, SYM, R, C, 3>(k, part, plane),
             _ => forward::<V, SYM, R, C, 4>(k, part, plane),
-        }
+        };
+        first_bad = first_bad.min(bad);
+    }
+    if first_bad != usize::MAX {
+        return non_finite(first_bad);
     }
     for g in (0..planes.count()).rev() {
         let part = &mut series[planes.part(g)];
@@ -533,14 +538,15 @@ fn scatter<const R: usize, const C: usize, const G: usize>(
 /// writes the [`FILTFILT_PAD`] samples of odd reflection at each end of the plane
 /// (`2 x₀ − x_{P−j}` before, `2 x_{n−1} − x_{n−2−j}` after), then filters the leading
 /// padding from the steady state `zi · x_first`, the frames tile by tile (gathered into the
-/// plane, filtered, scattered back into the series in place), and the trailing padding
-/// (whose outputs stay in the plane for [`backward`]).
+/// plane, checked, filtered, scattered back into the series in place), and the trailing
+/// padding (whose outputs stay in the plane for [`backward`]). Returns the first frame
+/// holding NaN or infinity (the pass stops at its tile), else `usize::MAX`.
 #[inline(always)]
 fn forward<V: Vector, const SYM: bool, const R: usize, const C: usize, const G: usize>(
     k: &Coefs<V>,
     part: &mut [&mut [SMatrix<f64, R, C>]],
     plane: &mut [f64],
-) {
+) -> usize {
     const P: usize = FILTFILT_PAD;
     let n = part[0].len();
     let [head, tail, tile] = split_plane::<G>(plane, part.len() * R * C);
@@ -558,6 +564,9 @@ fn forward<V: Vector, const SYM: bool, const R: usize, const C: usize, const G: 
     for t0 in (0..n).step_by(TILE) {
         let tile = &mut tile[..TILE.min(n - t0)];
         gather(part, t0, tile);
+        if let Some(row) = first_bad_row(tile) {
+            return t0 + row;
+        }
         for row in tile.iter_mut() {
             step::<V, G, SYM>(row, &mut z, k);
         }
@@ -566,17 +575,19 @@ fn forward<V: Vector, const SYM: bool, const R: usize, const C: usize, const G: 
     for row in tail.iter_mut() {
         step::<V, G, SYM>(row, &mut z, k);
     }
+    usize::MAX
 }
 
 /// Both passes over one series whose frames are whole blocks of [`LANES`] values (`G`
 /// blocks a frame), in place: the padding is written into the plane as in [`forward`],
-/// the frames are the rows.
+/// the frames are the rows. Returns the first frame holding NaN or infinity (found by the
+/// forward pass, which stops there; no backward pass), else `usize::MAX`.
 #[inline(always)]
 fn direct<V: Vector, const SYM: bool, const R: usize, const C: usize, const G: usize>(
     k: &Coefs<V>,
     x: &mut [SMatrix<f64, R, C>],
     plane: &mut [f64],
-) {
+) -> usize {
     const P: usize = FILTFILT_PAD;
     let n = x.len();
     let [head, tail, _] = split_plane::<G>(plane, G * LANES);
@@ -591,17 +602,26 @@ fn direct<V: Vector, const SYM: bool, const R: usize, const C: usize, const G: u
         unreachable!("frames of G blocks")
     };
     let mut z = steady(k, &head[0]);
-    for row in head
-        .iter_mut()
-        .chain(frames.iter_mut())
-        .chain(tail.iter_mut())
-    {
+    for row in head.iter_mut() {
+        step::<V, G, SYM>(row, &mut z, k);
+    }
+    // the frames checked a tile at a time, just before they are filtered
+    for (t, tile) in frames.chunks_mut(TILE).enumerate() {
+        if let Some(row) = first_bad_row(tile) {
+            return t * TILE + row;
+        }
+        for row in tile.iter_mut() {
+            step::<V, G, SYM>(row, &mut z, k);
+        }
+    }
+    for row in tail.iter_mut() {
         step::<V, G, SYM>(row, &mut z, k);
     }
     let mut z = steady(k, &tail[P - 1]);
     for row in frames.iter_mut().chain(tail.iter_mut()).rev() {
         step::<V, G, SYM>(row, &mut z, k);
     }
+    usize::MAX
 }
 
 /// The backward pass over the series `part` of one plane after [`forward`]: filters from

@@ -363,8 +363,9 @@ fn filtfilt_in_place_is_the_plain_algorithm_bit_for_bit() {
     );
     assert_eq!(a[30].x.to_bits(), f64::NAN.to_bits());
     assert_eq!(b[21].y, f64::INFINITY);
-    assert_eq!(a[29], series(0.0, 40)[29], "unchanged on error");
-    // the first bad frame over all series, at either end, any width; inputs untouched
+    // the first bad frame over all series (planes of four), at either end, in any tile
+    // (of 128 frames), any width; the values are checked as the forward pass reaches them,
+    // so the series hold partly filtered values after the error
     let clean: [Vec<Vector3<f64>>; 8] = std::array::from_fn(|k| series(0.3 * k as f64, 300));
     for (bad, expected) in [
         (vec![(0, 0, f64::NAN)], 0),
@@ -375,7 +376,6 @@ fn filtfilt_in_place_is_the_plain_algorithm_bit_for_bit() {
         for &(s, i, v) in &bad {
             xs[s][i].z = v;
         }
-        let before = xs.clone();
         assert_eq!(
             bw.filtfilt_in_place_with(xs.each_mut().map(|x| x.as_mut_slice()), &mut work),
             Err(RigidError::NonFinite {
@@ -383,16 +383,12 @@ fn filtfilt_in_place_is_the_plain_algorithm_bit_for_bit() {
                 frame: expected
             })
         );
-        for (x, y) in xs.iter().flatten().zip(before.iter().flatten()) {
-            assert_eq!(x.map(f64::to_bits), y.map(f64::to_bits));
-        }
     }
     let mut m = [
         vec![Matrix3x4::repeat(1.0); 50],
         vec![Matrix3x4::repeat(2.0); 50],
     ];
     m[1][17][(2, 3)] = f64::INFINITY;
-    let before = m.clone();
     assert_eq!(
         bw.filtfilt_in_place_with(m.each_mut().map(|x| x.as_mut_slice()), &mut work),
         Err(RigidError::NonFinite {
@@ -400,7 +396,6 @@ fn filtfilt_in_place_is_the_plain_algorithm_bit_for_bit() {
             frame: 17
         })
     );
-    assert_eq!(m, before);
 }
 
 #[test]
