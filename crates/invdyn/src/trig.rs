@@ -84,6 +84,35 @@ const ASIN_POLY: [f64; 13] = [
     0.166_666_666_666_666_69,
 ];
 
+/// [`ASIN_POLY`] at `z` by Estrin's scheme (`aₖ` the coefficient of `zᵏ`): pairs
+/// `aₖ + aₖ₊₁ z`, then pairs of those with `z²`, `z⁴` and `z⁸`: four dependent steps where
+/// Horner's rule takes twelve, so that the three `acos` of a frame overlap better.
+#[inline(always)]
+fn asin_poly(z: f64) -> f64 {
+    let a = |k: usize| ASIN_POLY[12 - k];
+    let (z2, z4) = (z * z, (z * z) * (z * z));
+    let z8 = z4 * z4;
+    let q = |k: usize| a(k) + a(k + 1) * z;
+    let (r0, r1, r2) = (q(0) + q(2) * z2, q(4) + q(6) * z2, q(8) + q(10) * z2);
+    (r0 + r1 * z4) + (r2 + a(12) * z4) * z8
+}
+
+/// [`asin_poly`] on four lanes (the same operations).
+#[inline(always)]
+fn asin_poly_lanes<L: Lanes>(z: L) -> L {
+    // aₖ by index (no closure: lane operations stay in the caller's AVX code)
+    let mut a = [L::splat(0.0); 13];
+    for (ak, &c) in a.iter_mut().zip(ASIN_POLY.iter().rev()) {
+        *ak = L::splat(c);
+    }
+    let (z2, z4) = (z * z, (z * z) * (z * z));
+    let z8 = z4 * z4;
+    let (q0, q2, q4) = (a[0] + a[1] * z, a[2] + a[3] * z, a[4] + a[5] * z);
+    let (q6, q8, q10) = (a[6] + a[7] * z, a[8] + a[9] * z, a[10] + a[11] * z);
+    let (r0, r1, r2) = (q0 + q2 * z2, q4 + q6 * z2, q8 + q10 * z2);
+    (r0 + r1 * z4) + (r2 + a[12] * z4) * z8
+}
+
 /// `acos x` for `x ∈ [−1, 1]` (NaN for NaN), within 1e-15 of [`f64::acos`] (tested; about
 /// 5e-16), without division: for `|x| ≤ ½`, `π/2 − asin x`; above, with `z = (1 − |x|)/2`
 /// (exact), `2 asin √z` for `x > 0` and `π − 2 asin √z` for `x < 0`; `asin s` from
@@ -96,11 +125,7 @@ pub(crate) fn acos(x: f64) -> f64 {
     let big = 0.5 < a;
     let z = if big { (1.0 - a) * 0.5 } else { a * a };
     let s = if big { z.sqrt() } else { a };
-    let mut p = ASIN_POLY[0];
-    for &c in &ASIN_POLY[1..] {
-        p = p * z + c;
-    }
-    let r = s + s * (z * p);
+    let r = s + s * (z * asin_poly(z));
     if big {
         let t = r + r;
         if x < 0.0 {
@@ -122,11 +147,7 @@ pub(crate) fn acos_lanes<L: Lanes>(x: L) -> L {
     let big = L::splat(0.5).lt(a);
     let z = L::select(big, (one - a) * 0.5, a * a);
     let s = L::select(big, z.sqrt(), a);
-    let mut p = L::splat(ASIN_POLY[0]);
-    for &c in &ASIN_POLY[1..] {
-        p = p * z + c;
-    }
-    let r = s + s * (z * p);
+    let r = s + s * (z * asin_poly_lanes(z));
     let negative = x.lt(L::splat(0.0));
     let t = r + r;
     let above = L::select(negative, (L::splat(std::f64::consts::PI) - t) + PI_LO, t);
