@@ -159,9 +159,12 @@ impl Butterworth {
     /// samples of the plane's padding and over the frames, 128 frames at a time: gathered
     /// from the series into the plane, filtered, scattered back in place. A plane of one
     /// series whose frames are whole blocks of 4 lanes (3×4, 4×4 matrices, 12×1 vectors)
-    /// is filtered in place without copies. Each component gets exactly the arithmetic of the one-series
-    /// algorithm (transposed direct form II, `y = b₀x + z₁, z_i = b_i x + z_{i+1} − a_i y`,
-    /// in this order), hence bitwise the same result as [`Butterworth::filtfilt`].
+    /// is filtered in place without copies. Series of 3 components (`Vector3`) are filtered
+    /// in place too, up to four side by side, each frame read as a window of four values
+    /// (its three and a neighbour's, whose lane is discarded) and its three values written
+    /// back. Each component gets exactly the arithmetic of the one-series algorithm
+    /// (transposed direct form II, `y = b₀x + z₁, z_i = b_i x + z_{i+1} − a_i y`, in this
+    /// order), hence bitwise the same result as [`Butterworth::filtfilt`].
     ///
     /// The values are checked for NaN and infinity tile by tile as the forward pass reaches
     /// them (no separate pass over the series). On [`RigidError::NonFinite`] the series hold
@@ -419,6 +422,23 @@ fn filtfilt_lanes<V: Vector, const SYM: bool, const R: usize, const C: usize, co
             frame,
         })
     };
+    if R * C == 3 {
+        // 3-vectors: each series filtered in place through windows of four values
+        for part in series.chunks_mut(LANES) {
+            let bad = match part.len() {
+                1 => strided::<V, SYM, R, C, 1>(k, part, work),
+                2 => strided::<V, SYM, R, C, 2>(k, part, work),
+                3 => strided::<V, SYM, R, C, 3>(k, part, work),
+                _ => strided::<V, SYM, R, C, 4>(k, part, work),
+            };
+            first_bad = first_bad.min(bad);
+        }
+        return if first_bad == usize::MAX {
+            Ok(())
+        } else {
+            non_finite(first_bad)
+        };
+    }
     if (R * C).is_multiple_of(LANES) && planes.per_plane == 1 {
         // one series a plane, whole blocks: the frames are the rows, filtered in place
         for (x, plane) in series
@@ -620,6 +640,126 @@ fn direct<V: Vector, const SYM: bool, const R: usize, const C: usize, const G: u
     let mut z = steady(k, &tail[P - 1]);
     for row in frames.iter_mut().chain(tail.iter_mut()).rev() {
         step::<V, G, SYM>(row, &mut z, k);
+    }
+    usize::MAX
+}
+
+/// The first of `values` (components of frames, three a frame) that is NaN or infinite,
+/// as a frame index (all values checked without early exit, so that the check is
+/// vectorised).
+#[inline(always)]
+fn first_bad_frame(values: &[f64]) -> Option<usize> {
+    let mut bad = false;
+    for v in values {
+        bad |= !v.is_finite();
+    }
+    if !bad {
+        return None;
+    }
+    values.iter().position(|v| !v.is_finite()).map(|i| i / 3)
+}
+
+/// Both passes over `G ≤ 4` series of 3-vectors, in place, without copies: a frame's three
+/// components and one neighbouring value are loaded as one vector of [`LANES`] lanes (a
+/// window `[x, y, z, next x]` going forward, `[previous z, x, y, z]` going backward, so
+/// that a window never overlaps the values stored just before it), the three components
+/// are stored back, and the fourth lane computes nothing that is used. The first frame
+/// going backward and the last going forward, whose windows would leave the series, are
+/// copied. The padding rows (`2 x₀ − x_{P−j}`, `2 x_{n−1} − x_{n−2−j}`) are in `work`.
+/// Each component gets the arithmetic of [`forward`] and [`backward`] (hence of the plain
+/// algorithm). Returns the first frame holding NaN or infinity (the forward pass stops at
+/// its tile; no backward pass), else `usize::MAX`.
+#[inline(always)]
+fn strided<V: Vector, const SYM: bool, const R: usize, const C: usize, const G: usize>(
+    k: &Coefs<V>,
+    part: &mut [&mut [SMatrix<f64, R, C>]],
+    work: &mut [f64],
+) -> usize {
+    const P: usize = FILTFILT_PAD;
+    let n = part[0].len();
+    let mut series = part.iter_mut();
+    let mut flat: [&mut [f64]; G] = std::array::from_fn(|_| {
+        let x = series.next().expect("G series");
+        bytemuck::cast_slice_mut::<_, f64>(x)
+    });
+    let (blocks, _) = work[..2 * P * G * LANES].as_chunks_mut::<LANES>();
+    let (rows, _) = blocks.as_chunks_mut::<G>();
+    let (head, tail) = rows.split_at_mut(P);
+    let frame = |f: &[f64], t: usize| [f[3 * t], f[3 * t + 1], f[3 * t + 2]];
+    let reflect =
+        |a: [f64; 3], b: [f64; 3]| [a[0] * 2.0 - b[0], a[1] * 2.0 - b[1], a[2] * 2.0 - b[2], 0.0];
+    for j in 0..P {
+        for (g, f) in flat.iter().enumerate() {
+            head[j][g] = reflect(frame(f, 0), frame(f, P - j));
+            tail[j][g] = reflect(frame(f, n - 1), frame(f, n - 2 - j));
+        }
+    }
+    let mut z = steady(k, &head[0]);
+    for row in head.iter_mut() {
+        step::<V, G, SYM>(row, &mut z, k);
+    }
+    let mut row = [[0.0; LANES]; G];
+    for t0 in (0..n).step_by(TILE) {
+        let t1 = (t0 + TILE).min(n);
+        let bad = flat
+            .iter()
+            .filter_map(|f| first_bad_frame(&f[3 * t0..3 * t1]))
+            .min();
+        if let Some(b) = bad {
+            return t0 + b;
+        }
+        for t in t0..t1.min(n - 1) {
+            for (r, f) in row.iter_mut().zip(flat.iter()) {
+                *r = f[3 * t..3 * t + 4].try_into().expect("a window of four");
+            }
+            step::<V, G, SYM>(&mut row, &mut z, k);
+            for (r, f) in row.iter().zip(flat.iter_mut()) {
+                f[3 * t..3 * t + 3].copy_from_slice(&r[..3]);
+            }
+        }
+    }
+    // the last frame, whose window would end past the series
+    let t = n - 1;
+    for (r, f) in row.iter_mut().zip(flat.iter()) {
+        let [x, y, zc] = frame(f, t);
+        *r = [x, y, zc, 0.0];
+    }
+    step::<V, G, SYM>(&mut row, &mut z, k);
+    for (r, f) in row.iter().zip(flat.iter_mut()) {
+        f[3 * t..3 * t + 3].copy_from_slice(&r[..3]);
+    }
+    for row in tail.iter_mut() {
+        step::<V, G, SYM>(row, &mut z, k);
+    }
+    // backward: the trailing padding's forward outputs in the backward windows' lanes
+    for row in tail.iter_mut() {
+        for b in row.iter_mut() {
+            *b = [0.0, b[0], b[1], b[2]];
+        }
+    }
+    let mut z = steady(k, &tail[P - 1]);
+    for row in tail.iter_mut().rev() {
+        step::<V, G, SYM>(row, &mut z, k);
+    }
+    for t in (1..n).rev() {
+        for (r, f) in row.iter_mut().zip(flat.iter()) {
+            *r = f[3 * t - 1..3 * t + 3]
+                .try_into()
+                .expect("a window of four");
+        }
+        step::<V, G, SYM>(&mut row, &mut z, k);
+        for (r, f) in row.iter().zip(flat.iter_mut()) {
+            f[3 * t..3 * t + 3].copy_from_slice(&r[1..]);
+        }
+    }
+    // the first frame, whose window would start before the series
+    for (r, f) in row.iter_mut().zip(flat.iter()) {
+        let [x, y, zc] = frame(f, 0);
+        *r = [0.0, x, y, zc];
+    }
+    step::<V, G, SYM>(&mut row, &mut z, k);
+    for (r, f) in row.iter().zip(flat.iter_mut()) {
+        f[..3].copy_from_slice(&r[1..]);
     }
     usize::MAX
 }
