@@ -701,12 +701,16 @@ fn strided<V: Vector, const SYM: bool, const R: usize, const C: usize, const G: 
     let mut row = [[0.0; LANES]; G];
     for t0 in (0..n).step_by(TILE) {
         let t1 = (t0 + TILE).min(n);
-        let bad = flat
-            .iter()
-            .filter_map(|f| first_bad_frame(&f[3 * t0..3 * t1]))
-            .min();
-        if let Some(b) = bad {
-            return t0 + b;
+        // a plain loop: adapters with closures would be compiled without the caller's
+        // vector instructions
+        let mut bad = usize::MAX;
+        for f in flat.iter() {
+            if let Some(b) = first_bad_frame(&f[3 * t0..3 * t1]) {
+                bad = bad.min(t0 + b);
+            }
+        }
+        if bad != usize::MAX {
+            return bad;
         }
         for t in t0..t1.min(n - 1) {
             for (r, f) in row.iter_mut().zip(flat.iter()) {
