@@ -20,8 +20,11 @@ use kid3d_rigid::vector::vnop;
 use crate::InvDynError;
 use crate::lanes::{self, Lanes, V3, WIDTH, lane_kernel};
 
-/// Below this norm of `e1 × e3` (unit vectors) the floating axis is undefined.
+/// Below this norm of `e1 × e3` (unit vectors; `|e1 × e3| ≤ 1e-9 |e1| |e3|`, tested on the
+/// squares) the floating axis is undefined.
 pub const FLOATING_AXIS_TOLERANCE: f64 = 1e-9;
+/// [`FLOATING_AXIS_TOLERANCE`]², the test as the code applies it (on squared norms).
+const TOLERANCE_SQUARED: f64 = FLOATING_AXIS_TOLERANCE * FLOATING_AXIS_TOLERANCE;
 
 /// The JCS axes `(e1, e2, e3)` of a joint at one frame, in ICS.
 pub type Axes = (Vector3<f64>, Vector3<f64>, Vector3<f64>);
@@ -74,11 +77,12 @@ pub fn axes(
         let e3 = distal_r.column(1).into_owned();
         (e3, e3.cross(&e1))
     };
-    let n = e2.norm();
-    if n.is_nan() || n <= FLOATING_AXIS_TOLERANCE * e1.norm() * e3.norm() {
+    // |e1 × e3| ≤ tol |e1| |e3|, squared (no square roots but the one of the result)
+    let n2 = e2.norm_squared();
+    if n2.is_nan() || n2 <= TOLERANCE_SQUARED * (e1.norm_squared() * e3.norm_squared()) {
         return Err(InvDynError::DegenerateJcs { joint, frame });
     }
-    Ok((e1, e2 / n, e3))
+    Ok((e1, e2 * (1.0 / n2.sqrt()), e3))
 }
 
 /// `[Z, Y, X]` (ankle/wrist) or `[Z, X, Y]` (other joints) of the components `c`.
@@ -219,8 +223,8 @@ fn project_frame(
     ))
 }
 
-/// Whether some lane may fail [`axes`]' test (`norm` NaN or `norm ≤ bound`): `true` unless
-/// `bound < norm` in every lane. It also holds where `bound` is NaN and `norm` is not, which
+/// Whether some lane may fail [`axes`]' test (`norm` NaN or `norm ≤ bound`, both squared):
+/// `true` unless `bound < norm` in every lane. It also holds where `bound` is NaN and `norm` is not, which
 /// [`axes`] accepts: such a block only takes the per-frame path, with the same result.
 #[inline(always)]
 fn any_degenerate<L: Lanes>(norm: L, bound: L) -> bool {
@@ -246,13 +250,12 @@ fn project_lanes<L: Lanes, const ANKLE: bool>(
         L::from_array([r[0][(2, c)], r[1][(2, c)], r[2][(2, c)], r[3][(2, c)]]),
     );
     let e2 = if ANKLE { e1.cross(&e3) } else { e3.cross(&e1) };
-    let norm = e2.norm_squared().sqrt();
-    let bound =
-        L::splat(FLOATING_AXIS_TOLERANCE) * e1.norm_squared().sqrt() * e3.norm_squared().sqrt();
-    if any_degenerate(norm, bound) {
+    let n2 = e2.norm_squared();
+    let bound = L::splat(TOLERANCE_SQUARED) * (e1.norm_squared() * e3.norm_squared());
+    if any_degenerate(n2, bound) {
         return None;
     }
-    let e2 = e2.div(norm);
+    let e2 = e2.scale(L::splat(1.0) / n2.sqrt());
     let c3 = e1.cross(&e2);
     let inv_d = L::splat(1.0) / c3.dot(&e3);
     let (c1, c2, c3) = (
