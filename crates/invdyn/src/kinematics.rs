@@ -504,12 +504,13 @@ lane_kernel! {
             if with_angles {
                 let e = ve::fixed_zyx_angles_lanes(&rot);
                 if unwrap {
-                    // frame by frame: each value's correction depends on the previous one
+                    // each value's correction depends on the previous one (in lanes when
+                    // the block has no jump of π)
                     let count = (q.len() - first).min(WIDTH);
-                    let raw = [e.x.to_array(), e.y.to_array(), e.z.to_array()];
-                    for ((u, raw), out) in unwrapping.iter_mut().zip(raw).zip(angles.iter_mut()) {
-                        L::from_array(u.block(raw, count)).store(out, first);
-                    }
+                    let [u0, u1, u2] = &mut unwrapping;
+                    u0.lanes(e.x, count).store(angles[0], first);
+                    u1.lanes(e.y, count).store(angles[1], first);
+                    u2.lanes(e.z, count).store(angles[2], first);
                 } else {
                     e.store_columns(&mut angles, first);
                 }
@@ -816,9 +817,13 @@ mod tests {
     fn lane_angles_are_unwrapped_as_the_series_bit_for_bit() {
         for portable in [false, true] {
             crate::lanes::with_portable(portable, || {
-                for n in [1, 2, 5, 8, 13, 40] {
-                    // fast enough to wrap φ and ψ several times
-                    let q = turning(n, 1.3);
+                // fast enough to wrap φ and ψ in most blocks of four frames, and slow
+                // enough for most blocks to have no wrap (unwrapped in lanes)
+                for (n, rate) in [1, 2, 5, 8, 13, 40, 200]
+                    .into_iter()
+                    .flat_map(|n| [(n, 1.3), (n, 0.4)])
+                {
+                    let q = turning(n, rate);
                     let com = Vector3::zeros();
                     for unwrap in [false, true] {
                         let (mut r, mut rp, mut c) = (Vec::new(), Vec::new(), Columns::default());

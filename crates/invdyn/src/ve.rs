@@ -86,6 +86,25 @@ impl Unwrapping {
         }
         out
     }
+
+    /// [`Unwrapping::block`] of four lanes. When the block follows a first value and every
+    /// step in it (from the previous value) is below π in magnitude, no correction changes
+    /// (`unwrap_step` is 0, and adding 0 keeps the sum's bits: it is never −0), so each
+    /// value is `raw + correction`, computed in lanes; otherwise one value at a time.
+    #[inline(always)]
+    pub(crate) fn lanes<L: Lanes>(&mut self, raw: L, count: usize) -> L {
+        let a = raw.to_array();
+        if let Some(prev) = self.prev
+            && count == WIDTH
+        {
+            let before = L::from_array([prev, a[0], a[1], a[2]]);
+            if L::all((raw - before).abs().lt(L::splat(std::f64::consts::PI))) {
+                self.prev = Some(a[3]);
+                return raw + self.correction;
+            }
+        }
+        L::from_array(self.block(a, count))
+    }
 }
 
 /// The correction MATLAB's `unwrap` adds for a step `d`: `0` when `|d| < π`, else
