@@ -239,8 +239,8 @@ fn any_degenerate<L: Lanes>(norm: L, bound: L) -> bool {
 fn project_lanes<L: Lanes, const ANKLE: bool>(
     q: [&NaturalCoordinates; WIDTH],
     r: [&Matrix3<f64>; WIDTH],
-    a: [&Vector3<f64>; WIDTH],
-    b: [&Vector3<f64>; WIDTH],
+    a: V3<L>,
+    b: V3<L>,
 ) -> Option<[V3<L>; 2]> {
     let c = if ANKLE { 0 } else { 1 };
     let e1 = V3::<L>::of_block(q, |q| &q.w);
@@ -263,7 +263,6 @@ fn project_lanes<L: Lanes, const ANKLE: bool>(
         e3.cross(&e1).scale(inv_d),
         c3.scale(inv_d),
     );
-    let (a, b) = (V3::<L>::of_block(a, |v| v), V3::<L>::of_block(b, |v| v));
     Some([
         V3::new(c1.dot(&a), c2.dot(&a), c3.dot(&a)),
         V3::new(c1.dot(&b), c2.dot(&b), c3.dot(&b)),
@@ -313,8 +312,8 @@ fn project_blocks_of<L: Lanes, const ANKLE: bool>(
         let result = project_lanes::<L, ANKLE>(
             lanes::block(proximal_q, first),
             lanes::block(distal_r, first),
-            lanes::block(a, first),
-            lanes::block(b, first),
+            V3::load(a, first),
+            V3::load(b, first),
         );
         match result {
             Some([va, vb]) => {

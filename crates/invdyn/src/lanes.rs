@@ -67,6 +67,11 @@ pub(crate) trait Lanes:
     fn all(mask: Self::Mask) -> bool;
     /// The lanes of `mask`.
     fn mask_array(mask: Self::Mask) -> [bool; WIDTH];
+    /// Four 3-vectors stored side by side (`x₀ y₀ z₀ x₁ … z₃`) as the lanes of their `x`,
+    /// `y` and `z`.
+    fn load_xyz(s: &[f64; 3 * WIDTH]) -> [Self; 3];
+    /// The inverse of [`Lanes::load_xyz`].
+    fn store_xyz(v: [Self; 3], out: &mut [f64; 3 * WIDTH]);
 
     /// Lanes `first..` of `out`, as many as exist.
     #[inline(always)]
@@ -183,6 +188,22 @@ impl Lanes for Arr4 {
     #[inline(always)]
     fn mask_array(mask: [bool; WIDTH]) -> [bool; WIDTH] {
         mask
+    }
+    #[inline(always)]
+    fn load_xyz(s: &[f64; 3 * WIDTH]) -> [Self; 3] {
+        [
+            Self([s[0], s[3], s[6], s[9]]),
+            Self([s[1], s[4], s[7], s[10]]),
+            Self([s[2], s[5], s[8], s[11]]),
+        ]
+    }
+    #[inline(always)]
+    fn store_xyz(v: [Self; 3], out: &mut [f64; 3 * WIDTH]) {
+        for l in 0..WIDTH {
+            out[3 * l] = v[0].0[l];
+            out[3 * l + 1] = v[1].0[l];
+            out[3 * l + 2] = v[2].0[l];
+        }
     }
 }
 
@@ -313,6 +334,44 @@ mod avx {
             let bits = unsafe { _mm256_movemask_pd(mask) };
             std::array::from_fn(|l| bits & (1 << l) != 0)
         }
+        /// Three loads and six shuffles: `[x₀ y₀ x₂ y₂]`, `[z₀ x₁ z₂ x₃]`, `[y₁ z₁ y₃ z₃]`
+        /// by blends and a swap of halves, then pairs of those.
+        #[inline(always)]
+        fn load_xyz(s: &[f64; 3 * WIDTH]) -> [Self; 3] {
+            debug_check();
+            // SAFETY: AVX (the type's invariant); `s` holds the twelve values read
+            unsafe {
+                let p = s.as_ptr();
+                let (a, b, c) = (
+                    _mm256_loadu_pd(p),
+                    _mm256_loadu_pd(p.add(4)),
+                    _mm256_loadu_pd(p.add(8)),
+                );
+                let m1 = _mm256_blend_pd::<0b1100>(a, b);
+                let m2 = _mm256_permute2f128_pd::<0x21>(a, c);
+                let m3 = _mm256_blend_pd::<0b1100>(b, c);
+                [
+                    Ymm(_mm256_shuffle_pd::<0b1010>(m1, m2)),
+                    Ymm(_mm256_shuffle_pd::<0b0101>(m1, m3)),
+                    Ymm(_mm256_shuffle_pd::<0b1010>(m2, m3)),
+                ]
+            }
+        }
+        /// The shuffles of [`Lanes::load_xyz`] undone, then three stores.
+        #[inline(always)]
+        fn store_xyz(v: [Self; 3], out: &mut [f64; 3 * WIDTH]) {
+            let [x, y, z] = v;
+            // SAFETY: AVX (the type's invariant); `out` has room for the twelve values
+            unsafe {
+                let m1 = _mm256_shuffle_pd::<0b0000>(x.0, y.0);
+                let m2 = _mm256_shuffle_pd::<0b1010>(z.0, x.0);
+                let m3 = _mm256_shuffle_pd::<0b1111>(y.0, z.0);
+                let p = out.as_mut_ptr();
+                _mm256_storeu_pd(p, _mm256_permute2f128_pd::<0x20>(m1, m2));
+                _mm256_storeu_pd(p.add(4), _mm256_blend_pd::<0b1100>(m3, m1));
+                _mm256_storeu_pd(p.add(8), _mm256_permute2f128_pd::<0x31>(m2, m3));
+            }
+        }
     }
 }
 
@@ -380,7 +439,14 @@ impl<L: Lanes> V3<L> {
     /// Frames `first..first + 4` of `s` (the last frame repeated past the end).
     #[inline(always)]
     pub fn load(s: &[Vector3<f64>], first: usize) -> Self {
-        Self::of_block(block(s, first), |v| v)
+        match s.get(first..first + WIDTH) {
+            Some(b) => {
+                let flat: &[f64; 3 * WIDTH] = bytemuck::cast_slice(b).try_into().expect("12");
+                let [x, y, z] = L::load_xyz(flat);
+                Self::new(x, y, z)
+            }
+            None => Self::of_block(block(s, first), |v| v),
+        }
     }
 
     /// Frames `i..i + 4` of three component series.
@@ -417,14 +483,11 @@ impl<L: Lanes> V3<L> {
     /// Writes the lanes to frames `first..` of `s`, as many as exist.
     #[inline(always)]
     pub fn store(&self, s: &mut [Vector3<f64>], first: usize) {
-        let (x, y, z) = (self.x.to_array(), self.y.to_array(), self.z.to_array());
         if let Some(b) = s.get_mut(first..first + WIDTH) {
-            let b: &mut [Vector3<f64>; WIDTH] = b.try_into().expect("four frames");
-            b[0] = Vector3::new(x[0], y[0], z[0]);
-            b[1] = Vector3::new(x[1], y[1], z[1]);
-            b[2] = Vector3::new(x[2], y[2], z[2]);
-            b[3] = Vector3::new(x[3], y[3], z[3]);
+            let flat: &mut [f64; 3 * WIDTH] = bytemuck::cast_slice_mut(b).try_into().expect("12");
+            L::store_xyz([self.x, self.y, self.z], flat);
         } else {
+            let (x, y, z) = (self.x.to_array(), self.y.to_array(), self.z.to_array());
             for (l, v) in s[first..].iter_mut().take(WIDTH).enumerate() {
                 *v = Vector3::new(x[l], y[l], z[l]);
             }
@@ -717,6 +780,44 @@ mod tests {
                 &out[first..(first + 4).min(6)],
                 &ms[first..(first + 4).min(6)]
             );
+        }
+    }
+
+    lane_kernel! {
+        /// `V3::load` of every block of `s` stored into a copy (frames in their lanes,
+        /// through the shuffles of `load_xyz` / `store_xyz` for whole blocks), and each
+        /// frame's lanes back as arrays.
+        fn load_store_vectors<L>(s: &[Vector3<f64>], out: &mut [Vector3<f64>]) -> Vec<[[f64; WIDTH]; 3]> {
+            let mut lanes = Vec::new();
+            for first in (0..s.len()).step_by(WIDTH) {
+                let v = V3::<L>::load(s, first);
+                v.store(out, first);
+                lanes.push([v.x.to_array(), v.y.to_array(), v.z.to_array()]);
+            }
+            lanes
+        }
+    }
+
+    #[test]
+    fn vectors_load_and_store_by_shuffles_as_by_frames() {
+        for portable in [false, true] {
+            with_portable(portable, || {
+                for n in 1..=13 {
+                    let s: Vec<Vector3<f64>> = (0..n)
+                        .map(|i| Vector3::new(i as f64, 100.0 + i as f64, -(i as f64) - 0.5))
+                        .collect();
+                    let mut out = vec![Vector3::repeat(f64::NAN); n];
+                    let lanes = load_store_vectors(&s, &mut out);
+                    assert_eq!(out, s, "n {n}, portable {portable}");
+                    for (b, [x, y, z]) in lanes.iter().enumerate() {
+                        for (lane, got) in x.iter().zip(y).zip(z).enumerate() {
+                            // a partial block repeats its last frame
+                            let k = (b * WIDTH + lane).min(n - 1);
+                            assert_eq!(got, ((&s[k].x, &s[k].y), &s[k].z));
+                        }
+                    }
+                }
+            });
         }
     }
 }
