@@ -154,18 +154,12 @@ lane_kernel! {
             let (dp, ddp) = V3::<L>::differences(&pc, i, h2);
             let wl = times_tinv_lanes(&[d0, d1, d2], &dp, &rot, &origin);
             let hl = times_tinv_lanes(&[dd0, dd1, dd2], &ddp, &rot, &origin);
-            for (out, m) in [(&mut *w, wl), (&mut *hh, hl)] {
-                let mut cols = [[[0.0; WIDTH]; 3]; 4];
-                for (c, v) in cols.iter_mut().zip(m) {
-                    *c = [v.x.to_array(), v.y.to_array(), v.z.to_array()];
-                }
-                for (l, o) in out[i..i + WIDTH].iter_mut().enumerate() {
-                    *o = Matrix3x4::new(
-                        cols[0][0][l], cols[1][0][l], cols[2][0][l], cols[3][0][l], //
-                        cols[0][1][l], cols[1][1][l], cols[2][1][l], cols[3][1][l], //
-                        cols[0][2][l], cols[1][2][l], cols[2][2][l], cols[3][2][l],
-                    );
-                }
+            for (out, [c0, c1, c2, c3]) in [(&mut *w, wl), (&mut *hh, hl)] {
+                // components by columns (`lanes::store_m34`)
+                let m = [
+                    c0.x, c0.y, c0.z, c1.x, c1.y, c1.z, c2.x, c2.y, c2.z, c3.x, c3.y, c3.z,
+                ];
+                lanes::store_m34(&m, out, i);
             }
         }
     }
@@ -426,21 +420,16 @@ impl<L: Lanes> OriginWrenchLanes<L> {
 /// fourth column (the last frame repeated past the end).
 #[inline(always)]
 pub(crate) fn load_h<L: Lanes>(h: &[Matrix3x4<f64>], first: usize) -> (M3<L>, V3<L>) {
-    let [b0, b1, b2, b3] = lanes::block(h, first);
-    macro_rules! at {
-        ($r:expr, $c:expr) => {
-            L::from_array([b0[($r, $c)], b1[($r, $c)], b2[($r, $c)], b3[($r, $c)]])
-        };
-    }
+    let m = lanes::load_m34::<L>(h, first);
     (
         M3 {
             cols: [
-                V3::new(at!(0, 0), at!(1, 0), at!(2, 0)),
-                V3::new(at!(0, 1), at!(1, 1), at!(2, 1)),
-                V3::new(at!(0, 2), at!(1, 2), at!(2, 2)),
+                V3::new(m[0], m[1], m[2]),
+                V3::new(m[3], m[4], m[5]),
+                V3::new(m[6], m[7], m[8]),
             ],
         },
-        V3::new(at!(0, 3), at!(1, 3), at!(2, 3)),
+        V3::new(m[9], m[10], m[11]),
     )
 }
 

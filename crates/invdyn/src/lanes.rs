@@ -20,7 +20,7 @@
 
 use std::ops::{Add, Div, Mul, Neg, Sub};
 
-use nalgebra::{Matrix3, Vector3};
+use nalgebra::{Matrix3, Matrix3x4, Vector3};
 
 /// Frames a kernel handles at a time.
 pub(crate) const WIDTH: usize = 4;
@@ -72,6 +72,8 @@ pub(crate) trait Lanes:
     fn load_xyz(s: &[f64; 3 * WIDTH]) -> [Self; 3];
     /// The inverse of [`Lanes::load_xyz`].
     fn store_xyz(v: [Self; 3], out: &mut [f64; 3 * WIDTH]);
+    /// The 4×4 transpose: lane `j` of vector `i` becomes lane `i` of vector `j`.
+    fn transpose4(v: [Self; WIDTH]) -> [Self; WIDTH];
 
     /// Lanes `first..` of `out`, as many as exist.
     #[inline(always)]
@@ -204,6 +206,16 @@ impl Lanes for Arr4 {
             out[3 * l + 1] = v[1].0[l];
             out[3 * l + 2] = v[2].0[l];
         }
+    }
+    #[inline(always)]
+    fn transpose4(v: [Self; WIDTH]) -> [Self; WIDTH] {
+        let [a, b, c, d] = v.map(|x| x.0);
+        [
+            Self([a[0], b[0], c[0], d[0]]),
+            Self([a[1], b[1], c[1], d[1]]),
+            Self([a[2], b[2], c[2], d[2]]),
+            Self([a[3], b[3], c[3], d[3]]),
+        ]
     }
 }
 
@@ -372,6 +384,22 @@ mod avx {
                 _mm256_storeu_pd(p.add(8), _mm256_permute2f128_pd::<0x31>(m2, m3));
             }
         }
+        /// Pairs interleaved within halves, then halves exchanged (eight shuffles).
+        #[inline(always)]
+        fn transpose4(v: [Self; WIDTH]) -> [Self; WIDTH] {
+            let [a, b, c, d] = v;
+            // SAFETY: the processor has AVX (the type's invariant)
+            unsafe {
+                let (t0, t1) = (_mm256_unpacklo_pd(a.0, b.0), _mm256_unpackhi_pd(a.0, b.0));
+                let (t2, t3) = (_mm256_unpacklo_pd(c.0, d.0), _mm256_unpackhi_pd(c.0, d.0));
+                [
+                    Ymm(_mm256_permute2f128_pd::<0x20>(t0, t2)),
+                    Ymm(_mm256_permute2f128_pd::<0x20>(t1, t3)),
+                    Ymm(_mm256_permute2f128_pd::<0x31>(t0, t2)),
+                    Ymm(_mm256_permute2f128_pd::<0x31>(t1, t3)),
+                ]
+            }
+        }
     }
 }
 
@@ -411,6 +439,63 @@ pub(crate) struct V3<L> {
     pub x: L,
     pub y: L,
     pub z: L,
+}
+
+/// Frames `first..first + 4` of a series of 3×4 matrices in lanes, component `k` the
+/// column-major index `3c + r` of element `(r, c)` (the last frame repeated past the end):
+/// for a whole block, each frame's three rows of four values loaded and transposed.
+#[inline(always)]
+pub(crate) fn load_m34<L: Lanes>(s: &[Matrix3x4<f64>], first: usize) -> [L; 12] {
+    let mut out = [L::splat(0.0); 12];
+    match s.get(first..first + WIDTH) {
+        Some(b) => {
+            let flat: &[f64] = bytemuck::cast_slice(b);
+            for q in 0..3 {
+                let rows = [
+                    L::load(flat, 4 * q),
+                    L::load(flat, 12 + 4 * q),
+                    L::load(flat, 24 + 4 * q),
+                    L::load(flat, 36 + 4 * q),
+                ];
+                let [c0, c1, c2, c3] = L::transpose4(rows);
+                out[4 * q..4 * q + 4].copy_from_slice(&[c0, c1, c2, c3]);
+            }
+        }
+        None => {
+            let b = block(s, first);
+            for (k, o) in out.iter_mut().enumerate() {
+                *o = L::from_array([b[0][k], b[1][k], b[2][k], b[3][k]]);
+            }
+        }
+    }
+    out
+}
+
+/// Writes lanes as [`load_m34`] gives them to frames `first..` of `s`, as many as exist.
+#[inline(always)]
+pub(crate) fn store_m34<L: Lanes>(v: &[L; 12], s: &mut [Matrix3x4<f64>], first: usize) {
+    match s.get_mut(first..first + WIDTH) {
+        Some(b) => {
+            let flat: &mut [f64] = bytemuck::cast_slice_mut(b);
+            for q in 0..3 {
+                let rows = L::transpose4([v[4 * q], v[4 * q + 1], v[4 * q + 2], v[4 * q + 3]]);
+                for (f, r) in rows.into_iter().enumerate() {
+                    r.store(flat, 12 * f + 4 * q);
+                }
+            }
+        }
+        None => {
+            let mut a = [[0.0; WIDTH]; 12];
+            for (ak, vk) in a.iter_mut().zip(v) {
+                *ak = vk.to_array();
+            }
+            for (l, m) in s[first..].iter_mut().take(WIDTH).enumerate() {
+                for (k, x) in m.iter_mut().enumerate() {
+                    *x = a[k][l];
+                }
+            }
+        }
+    }
 }
 
 impl<L: Lanes> V3<L> {
@@ -814,6 +899,50 @@ mod tests {
                             // a partial block repeats its last frame
                             let k = (b * WIDTH + lane).min(n - 1);
                             assert_eq!(got, ((&s[k].x, &s[k].y), &s[k].z));
+                        }
+                    }
+                }
+            });
+        }
+    }
+
+    lane_kernel! {
+        /// `load_m34` of every block of `s` stored into a copy by `store_m34`, and each
+        /// block's lanes back as arrays.
+        fn load_store_matrices<L>(s: &[Matrix3x4<f64>], out: &mut [Matrix3x4<f64>]) -> Vec<[[f64; WIDTH]; 12]> {
+            let mut lanes = Vec::new();
+            for first in (0..s.len()).step_by(WIDTH) {
+                let m = load_m34::<L>(s, first);
+                store_m34(&m, out, first);
+                let mut a = [[0.0; WIDTH]; 12];
+                for (ak, mk) in a.iter_mut().zip(&m) {
+                    *ak = mk.to_array();
+                }
+                lanes.push(a);
+            }
+            lanes
+        }
+    }
+
+    #[test]
+    fn matrices_load_and_store_by_transposes_as_by_frames() {
+        for portable in [false, true] {
+            with_portable(portable, || {
+                for n in 1..=13 {
+                    let s: Vec<Matrix3x4<f64>> = (0..n)
+                        .map(|i| Matrix3x4::from_fn(|r, c| (100 * i + 10 * r + c) as f64))
+                        .collect();
+                    let mut out = vec![Matrix3x4::repeat(f64::NAN); n];
+                    let lanes = load_store_matrices(&s, &mut out);
+                    assert_eq!(out, s, "n {n}, portable {portable}");
+                    for (b, a) in lanes.iter().enumerate() {
+                        for (k, lane_values) in a.iter().enumerate() {
+                            for (lane, x) in lane_values.iter().enumerate() {
+                                // column-major component k; a partial block repeats its
+                                // last frame
+                                let f = (b * WIDTH + lane).min(n - 1);
+                                assert_eq!(*x, s[f][k], "n {n}, block {b}, component {k}");
+                            }
                         }
                     }
                 }
