@@ -643,9 +643,34 @@ pub(crate) struct M3<L> {
 }
 
 impl<L: Lanes> M3<L> {
-    /// Frames `first..first + 4` of `s` (the last frame repeated past the end).
+    /// Frames `first..first + 4` of `s` (the last frame repeated past the end): for a whole
+    /// block, elements 0–3 and 4–7 of each frame (column-major) by 4×4 transposes, the
+    /// ninth gathered.
     #[inline(always)]
     pub fn load(s: &[Matrix3<f64>], first: usize) -> Self {
+        if let Some(b) = s.get(first..first + WIDTH) {
+            let flat: &[f64] = bytemuck::cast_slice(b);
+            let [e0, e1, e2, e3] = L::transpose4([
+                L::load(flat, 0),
+                L::load(flat, 9),
+                L::load(flat, 18),
+                L::load(flat, 27),
+            ]);
+            let [e4, e5, e6, e7] = L::transpose4([
+                L::load(flat, 4),
+                L::load(flat, 13),
+                L::load(flat, 22),
+                L::load(flat, 31),
+            ]);
+            let e8 = L::from_array([flat[8], flat[17], flat[26], flat[35]]);
+            return Self {
+                cols: [
+                    V3::new(e0, e1, e2),
+                    V3::new(e3, e4, e5),
+                    V3::new(e6, e7, e8),
+                ],
+            };
+        }
         let b = block(s, first);
         let [b0, b1, b2, b3] = b;
         macro_rules! at {
@@ -662,9 +687,23 @@ impl<L: Lanes> M3<L> {
         }
     }
 
-    /// Writes the lanes to frames `first..` of `s`, as many as exist.
+    /// Writes the lanes to frames `first..` of `s`, as many as exist (a whole block by the
+    /// transposes of [`M3::load`]).
     #[inline(always)]
     pub fn store(&self, s: &mut [Matrix3<f64>], first: usize) {
+        if let Some(b) = s.get_mut(first..first + WIDTH) {
+            let flat: &mut [f64] = bytemuck::cast_slice_mut(b);
+            let [c0, c1, c2] = &self.cols;
+            let low = L::transpose4([c0.x, c0.y, c0.z, c1.x]);
+            let high = L::transpose4([c1.y, c1.z, c2.x, c2.y]);
+            let last = c2.z.to_array();
+            for f in 0..WIDTH {
+                low[f].store(flat, 9 * f);
+                high[f].store(flat, 9 * f + 4);
+                flat[9 * f + 8] = last[f];
+            }
+            return;
+        }
         let mut a = [[[0.0; WIDTH]; 3]; 3];
         for (a, c) in a.iter_mut().zip(&self.cols) {
             *a = [c.x.to_array(), c.y.to_array(), c.z.to_array()];
@@ -942,6 +981,50 @@ mod tests {
                                 // last frame
                                 let f = (b * WIDTH + lane).min(n - 1);
                                 assert_eq!(*x, s[f][k], "n {n}, block {b}, component {k}");
+                            }
+                        }
+                    }
+                }
+            });
+        }
+    }
+
+    lane_kernel! {
+        /// `M3::load` of every block of `s` stored into a copy by `M3::store`, and each
+        /// block's lanes back as arrays (column-major elements).
+        fn load_store_rotations<L>(s: &[Matrix3<f64>], out: &mut [Matrix3<f64>]) -> Vec<[[f64; WIDTH]; 9]> {
+            let mut lanes = Vec::new();
+            for first in (0..s.len()).step_by(WIDTH) {
+                let m = M3::<L>::load(s, first);
+                m.store(out, first);
+                let mut a = [[0.0; WIDTH]; 9];
+                for (c, col) in m.cols.iter().enumerate() {
+                    a[3 * c] = col.x.to_array();
+                    a[3 * c + 1] = col.y.to_array();
+                    a[3 * c + 2] = col.z.to_array();
+                }
+                lanes.push(a);
+            }
+            lanes
+        }
+    }
+
+    #[test]
+    fn rotations_load_and_store_by_transposes_as_by_frames() {
+        for portable in [false, true] {
+            with_portable(portable, || {
+                for n in 1..=13 {
+                    let s: Vec<Matrix3<f64>> = (0..n)
+                        .map(|i| Matrix3::from_fn(|r, c| (100 * i + 10 * r + c) as f64))
+                        .collect();
+                    let mut out = vec![Matrix3::repeat(f64::NAN); n];
+                    let lanes = load_store_rotations(&s, &mut out);
+                    assert_eq!(out, s, "n {n}, portable {portable}");
+                    for (b, a) in lanes.iter().enumerate() {
+                        for (k, lane_values) in a.iter().enumerate() {
+                            for (lane, x) in lane_values.iter().enumerate() {
+                                let f = (b * WIDTH + lane).min(n - 1);
+                                assert_eq!(*x, s[f][k], "n {n}, block {b}, element {k}");
                             }
                         }
                     }
