@@ -117,6 +117,18 @@ fn times_tinv_lanes<L: Lanes>(
     [a[0], a[1], a[2], *xt - arp]
 }
 
+/// The central first and second differences at the middle one of five consecutive values
+/// (`gradient` and `gradient(gradient)` inside a series, `k = f/2`):
+/// `(x₊₁ − x₋₁) k` and `((x₊₂ − x₀) k − (x₀ − x₋₂) k) k`.
+#[inline(always)]
+fn differences<L: Lanes>(x: [&V3<L>; 5], k: L) -> (V3<L>, V3<L>) {
+    let [m2, m1, x0, p1, p2] = x;
+    (
+        (*p1 - *m1).scale(k),
+        ((*p2 - *x0).scale(k) - (*x0 - *m2).scale(k)).scale(k),
+    )
+}
+
 lane_kernel! {
     /// `W = Ṫ T⁻¹` and `H = T̈ T⁻¹` (their top rows) of every frame from `R` and `rP`
     /// ([`velocity_frame`]): four frames at a time inside, from the component series of
@@ -124,8 +136,6 @@ lane_kernel! {
     fn velocity_kernel<L>(
         r: &[Matrix3<f64>],
         rp: &[Vector3<f64>],
-        rc: [&[f64]; 9],
-        pc: [&[f64]; 3],
         h: f64,
         w: &mut [Matrix3x4<f64>],
         hh: &mut [Matrix3x4<f64>],
@@ -135,23 +145,29 @@ lane_kernel! {
         for i in edges {
             (w[i], hh[i]) = velocity_frame(n, i, h, r, rp);
         }
-        let h2 = 0.5 * h;
+        let k = L::splat(0.5 * h);
         for i in (2..inner_end).step_by(WIDTH) {
-            let (c0, c1, c2) = (
-                [rc[0], rc[1], rc[2]],
-                [rc[3], rc[4], rc[5]],
-                [rc[6], rc[7], rc[8]],
-            );
-            let rot = [
-                V3::<L>::load_columns(&c0, i),
-                V3::load_columns(&c1, i),
-                V3::load_columns(&c2, i),
+            // T at frames i − 2 ..= i + 2 (four frames each), straight from the series
+            let m = [
+                M3::<L>::load(r, i - 2),
+                M3::load(r, i - 1),
+                M3::load(r, i),
+                M3::load(r, i + 1),
+                M3::load(r, i + 2),
             ];
-            let origin = V3::<L>::load_columns(&pc, i);
-            let (d0, dd0) = V3::<L>::differences(&c0, i, h2);
-            let (d1, dd1) = V3::<L>::differences(&c1, i, h2);
-            let (d2, dd2) = V3::<L>::differences(&c2, i, h2);
-            let (dp, ddp) = V3::<L>::differences(&pc, i, h2);
+            let p = [
+                V3::<L>::load(rp, i - 2),
+                V3::load(rp, i - 1),
+                V3::load(rp, i),
+                V3::load(rp, i + 1),
+                V3::load(rp, i + 2),
+            ];
+            // `gradient` and `gradient(gradient)` inside the series, column by column
+            let (d0, dd0) = differences([&m[0].cols[0], &m[1].cols[0], &m[2].cols[0], &m[3].cols[0], &m[4].cols[0]], k);
+            let (d1, dd1) = differences([&m[0].cols[1], &m[1].cols[1], &m[2].cols[1], &m[3].cols[1], &m[4].cols[1]], k);
+            let (d2, dd2) = differences([&m[0].cols[2], &m[1].cols[2], &m[2].cols[2], &m[3].cols[2], &m[4].cols[2]], k);
+            let (dp, ddp) = differences([&p[0], &p[1], &p[2], &p[3], &p[4]], k);
+            let (rot, origin) = (m[2].cols, p[2]);
             let wl = times_tinv_lanes(&[d0, d1, d2], &dp, &rot, &origin);
             let hl = times_tinv_lanes(&[dd0, dd1, dd2], &ddp, &rot, &origin);
             for (out, [c0, c1, c2, c3]) in [(&mut *w, wl), (&mut *hh, hl)] {
@@ -177,18 +193,7 @@ pub(crate) fn kinematics(
     let n = k.r.len();
     k.w.resize(n, Matrix3x4::zeros());
     k.h.resize(n, Matrix3x4::zeros());
-    let c = &scratch.columns;
-    let [r0, r1, r2, r3, r4, r5, r6, r7, r8] = &c.rot;
-    let [p0, p1, p2] = &c.rp;
-    velocity_kernel(
-        &k.r,
-        &k.rp,
-        [r0, r1, r2, r3, r4, r5, r6, r7, r8],
-        [p0, p1, p2],
-        ctx.inv_dt,
-        &mut k.w,
-        &mut k.h,
-    );
+    velocity_kernel(&k.r, &k.rp, ctx.inv_dt, &mut k.w, &mut k.h);
     let (wr, hr) = (&mut k.w, &mut k.h);
     ctx.smooth(
         [wr, hr],
@@ -584,22 +589,9 @@ mod lane_tests {
                     let rp: Vec<Vector3<f64>> = (0..n)
                         .map(|i| Vector3::new((0.1 * i as f64).sin(), 0.02 * i as f64, 0.4))
                         .collect();
-                    let rc: [Vec<f64>; 9] =
-                        std::array::from_fn(|k| r.iter().map(|m| m[(k % 3, k / 3)]).collect());
-                    let pc: [Vec<f64>; 3] =
-                        std::array::from_fn(|k| rp.iter().map(|p| p[k]).collect());
                     let (mut w, mut hh) =
                         (vec![Matrix3x4::zeros(); n], vec![Matrix3x4::zeros(); n]);
-                    let [r0, r1, r2, r3, r4, r5, r6, r7, r8] = &rc;
-                    velocity_kernel(
-                        &r,
-                        &rp,
-                        [r0, r1, r2, r3, r4, r5, r6, r7, r8],
-                        [&pc[0], &pc[1], &pc[2]],
-                        100.0,
-                        &mut w,
-                        &mut hh,
-                    );
+                    velocity_kernel(&r, &rp, 100.0, &mut w, &mut hh);
                     for i in 0..n {
                         assert_eq!(
                             (w[i], hh[i]),

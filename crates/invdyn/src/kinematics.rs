@@ -110,8 +110,6 @@ pub(crate) struct Columns {
     /// VE, HM: `R rCˢ`, the centre of mass from `rP` in ICS (zero without inertial
     /// parameters); WQ: unused.
     pub rc: [Vec<f64>; 3],
-    /// HM: `R` by columns (`R₁₁, R₂₁, R₃₁, R₁₂, …`); VE, WQ: unused.
-    pub rot: [Vec<f64>; 9],
 }
 
 /// Reusable work buffers of one segment's kinematics.
@@ -347,16 +345,12 @@ pub(crate) fn tuv_frames(
                 angles,
                 rp: rps,
                 rc,
-                rot,
             } = columns;
-            let (with_angles, with_rotation) = (method == Method::VE, method == Method::HM);
-            let with_rc = with_angles || with_rotation;
+            let with_angles = method == Method::VE;
+            let with_rc = with_angles || method == Method::HM;
             let lengths = |on: bool| if on { n } else { 0 };
             for a in angles.iter_mut() {
                 a.resize(lengths(with_angles), 0.0);
-            }
-            for a in rot.iter_mut() {
-                a.resize(lengths(with_rotation), 0.0);
             }
             for a in rc.iter_mut() {
                 a.resize(lengths(with_rc), 0.0);
@@ -367,7 +361,6 @@ pub(crate) fn tuv_frames(
             let [a0, a1, a2] = angles;
             let [p0, p1, p2] = rps;
             let [c0, c1, c2] = rc;
-            let [r0, r1, r2, r3, r4, r5, r6, r7, r8] = rot;
             tuv_columns_kernel(
                 q,
                 r,
@@ -375,11 +368,9 @@ pub(crate) fn tuv_frames(
                 [a0, a1, a2],
                 [p0, p1, p2],
                 [c0, c1, c2],
-                [r0, r1, r2, r3, r4, r5, r6, r7, r8],
                 com,
                 with_angles,
                 with_angles && unwrap,
-                with_rotation,
                 with_rc,
             )
         }
@@ -474,8 +465,7 @@ lane_kernel! {
 lane_kernel! {
     /// [`tuv_kernel`], and `rP`, (`with_rc`, VE and HM) `R rCˢ`, (`with_angles`, VE) the
     /// fixed-ZYX Euler angles of each rotation ([`ve::fixed_zyx_angles_lanes`]; unwrapped
-    /// over frames with `unwrap`, [`ve::unwrap`]) and (`with_rotation`, HM) `R` into
-    /// series of components.
+    /// over frames with `unwrap`, [`ve::unwrap`]) into series of components.
     fn tuv_columns_kernel<L>(
         q: &[NaturalCoordinates],
         r: &mut [Matrix3<f64>],
@@ -483,14 +473,12 @@ lane_kernel! {
         angles: [&mut [f64]; 3],
         rps: [&mut [f64]; 3],
         rcs: [&mut [f64]; 3],
-        rot: [&mut [f64]; 9],
         com: &Vector3<f64>,
         with_angles: bool,
         unwrap: bool,
-        with_rotation: bool,
         with_rc: bool,
     ) -> usize {
-        let (mut angles, mut rps, mut rcs, rot_columns) = (angles, rps, rcs, rot);
+        let (mut angles, mut rps, mut rcs) = (angles, rps, rcs);
         let c = V3::splat(com);
         let mut unwrapping = [ve::Unwrapping::default(); 3];
         for first in (0..q.len()).step_by(WIDTH) {
@@ -513,13 +501,6 @@ lane_kernel! {
                     u2.lanes(e.z, count).store(angles[2], first);
                 } else {
                     e.store_columns(&mut angles, first);
-                }
-            }
-            if with_rotation {
-                for (c, col) in rot.cols.iter().enumerate() {
-                    col.x.store(rot_columns[3 * c], first);
-                    col.y.store(rot_columns[3 * c + 1], first);
-                    col.z.store(rot_columns[3 * c + 2], first);
                 }
             }
         }
