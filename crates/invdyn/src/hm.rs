@@ -210,12 +210,11 @@ pub(crate) fn kinematics(
     ] {
         x.resize(len, Vector3::zeros());
     }
-    let c = &scratch.columns;
-    let ([p0, p1, p2], [c0, c1, c2]) = (&c.rp, &c.rc);
+    let [c0, c1, c2] = &scratch.columns.rc;
     rates_kernel(
         &k.w,
         &k.h,
-        [p0, p1, p2],
+        &k.rp,
         [c0, c1, c2],
         com.is_some(),
         &mut k.omega,
@@ -257,7 +256,7 @@ lane_kernel! {
     fn rates_kernel<L>(
         w: &[Matrix3x4<f64>],
         h: &[Matrix3x4<f64>],
-        rp: [&[f64]; 3],
+        rp: &[Vector3<f64>],
         rc: [&[f64]; 3],
         with_com: bool,
         omega: &mut [Vector3<f64>],
@@ -274,18 +273,15 @@ lane_kernel! {
             if with_com {
                 // R rCˢ + rP; a last, partial block repeats its last frame
                 let centre = if first + WIDTH <= n {
-                    V3::<L>::load_columns(&rc, first) + V3::load_columns(&rp, first)
+                    V3::<L>::load_columns(&rc, first) + V3::load(rp, first)
                 } else {
                     let at = |c: &[f64], l: usize| c[(first + l).min(n - 1)];
                     let gather = |s: &[&[f64]; 3], c: usize| {
                         [at(s[c], 0), at(s[c], 1), at(s[c], 2), at(s[c], 3)]
                     };
-                    let (q, p) = (
-                        [gather(&rc, 0), gather(&rc, 1), gather(&rc, 2)],
-                        [gather(&rp, 0), gather(&rp, 1), gather(&rp, 2)],
-                    );
+                    let q = [gather(&rc, 0), gather(&rc, 1), gather(&rc, 2)];
                     V3::new(L::from_array(q[0]), L::from_array(q[1]), L::from_array(q[2]))
-                        + V3::new(L::from_array(p[0]), L::from_array(p[1]), L::from_array(p[2]))
+                        + V3::load(rp, first)
                 };
                 (w3.mul_vec(&centre) + w4).store(v, first);
                 (h3.mul_vec(&centre) + h4).store(a, first);
@@ -541,27 +537,19 @@ mod lane_tests {
                 std::array::from_fn(|c| (0..n).map(|i| (s * (i + c) as f64).cos()).collect())
             };
             let (rp, rc) = (col(0.2), col(1.3));
+            let rp: Vec<Vector3<f64>> = (0..n)
+                .map(|i| Vector3::new(rp[0][i], rp[1][i], rp[2][i]))
+                .collect();
             for portable in [false, true] {
                 let zeros = vec![Vector3::zeros(); n];
                 let mut out = [zeros.clone(), zeros.clone(), zeros.clone(), zeros];
                 let [o0, o1, o2, o3] = &mut out;
                 crate::lanes::with_portable(portable, || {
-                    rates_kernel(
-                        &w,
-                        &h,
-                        [&rp[0], &rp[1], &rp[2]],
-                        [&rc[0], &rc[1], &rc[2]],
-                        true,
-                        o0,
-                        o1,
-                        o2,
-                        o3,
-                    )
+                    rates_kernel(&w, &h, &rp, [&rc[0], &rc[1], &rc[2]], true, o0, o1, o2, o3)
                 });
                 for i in 0..n {
                     // rC = R rCˢ + rP, in that order
-                    let centre = Vector3::new(rc[0][i], rc[1][i], rc[2][i])
-                        + Vector3::new(rp[0][i], rp[1][i], rp[2][i]);
+                    let centre = Vector3::new(rc[0][i], rc[1][i], rc[2][i]) + rp[i];
                     let expected = rates_frame(&w[i], &h[i], &centre);
                     assert_eq!(
                         (out[0][i], out[1][i], out[2][i], out[3][i]),

@@ -99,23 +99,21 @@ impl SegmentKinematics {
     }
 }
 
-/// Series of components (four frames load as one register) written with `R` for the VE, WQ
-/// and HM kernels.
+/// Series of components (four frames load as one register) written with `R` for the VE and
+/// HM kernels.
 #[derive(Clone, Debug, Default)]
 pub(crate) struct Columns {
-    /// VE: the Euler angles `φ, θ, ψ` (unwrapped with [`Compat::Correct`]); WQ: unused.
+    /// VE: the Euler angles `φ, θ, ψ` (unwrapped with [`Compat::Correct`]); HM: unused.
     pub angles: [Vec<f64>; 3],
-    /// `rP`.
-    pub rp: [Vec<f64>; 3],
     /// VE, HM: `R rCˢ`, the centre of mass from `rP` in ICS (zero without inertial
-    /// parameters); WQ: unused.
+    /// parameters).
     pub rc: [Vec<f64>; 3],
 }
 
 /// Reusable work buffers of one segment's kinematics.
 #[derive(Clone, Debug, Default)]
 pub(crate) struct SegmentScratch {
-    /// VE, WQ, HM: series of components.
+    /// VE, HM: series of components.
     pub columns: Columns,
     /// GC: `Q̇`.
     pub v12: Vec<gc::Vector12>,
@@ -313,7 +311,7 @@ pub(crate) struct ColumnsFor<'a> {
     pub columns: &'a mut Columns,
     /// The segment's centre of mass `rCˢ` (zero without inertial parameters).
     pub com: &'a Vector3<f64>,
-    /// The method: VE, WQ or HM.
+    /// The method: VE or HM.
     pub method: Method,
     /// VE: the angles unwrapped over frames as they are computed ([`ve::unwrap`], for
     /// [`Compat::Correct`]).
@@ -341,11 +339,7 @@ pub(crate) fn tuv_frames(
             method,
             unwrap,
         }) => {
-            let Columns {
-                angles,
-                rp: rps,
-                rc,
-            } = columns;
+            let Columns { angles, rc } = columns;
             let with_angles = method == Method::VE;
             let with_rc = with_angles || method == Method::HM;
             let lengths = |on: bool| if on { n } else { 0 };
@@ -355,18 +349,13 @@ pub(crate) fn tuv_frames(
             for a in rc.iter_mut() {
                 a.resize(lengths(with_rc), 0.0);
             }
-            for a in rps.iter_mut() {
-                a.resize(n, 0.0);
-            }
             let [a0, a1, a2] = angles;
-            let [p0, p1, p2] = rps;
             let [c0, c1, c2] = rc;
             tuv_columns_kernel(
                 q,
                 r,
                 rp,
                 [a0, a1, a2],
-                [p0, p1, p2],
                 [c0, c1, c2],
                 com,
                 with_angles,
@@ -463,7 +452,7 @@ lane_kernel! {
 }
 
 lane_kernel! {
-    /// [`tuv_kernel`], and `rP`, (`with_rc`, VE and HM) `R rCˢ`, (`with_angles`, VE) the
+    /// [`tuv_kernel`], and (`with_rc`, VE and HM) `R rCˢ` and (`with_angles`, VE) the
     /// fixed-ZYX Euler angles of each rotation ([`ve::fixed_zyx_angles_lanes`]; unwrapped
     /// over frames with `unwrap`, [`ve::unwrap`]) into series of components.
     fn tuv_columns_kernel<L>(
@@ -471,21 +460,19 @@ lane_kernel! {
         r: &mut [Matrix3<f64>],
         rp: &mut [Vector3<f64>],
         angles: [&mut [f64]; 3],
-        rps: [&mut [f64]; 3],
         rcs: [&mut [f64]; 3],
         com: &Vector3<f64>,
         with_angles: bool,
         unwrap: bool,
         with_rc: bool,
     ) -> usize {
-        let (mut angles, mut rps, mut rcs) = (angles, rps, rcs);
+        let (mut angles, mut rcs) = (angles, rcs);
         let c = V3::splat(com);
         let mut unwrapping = [ve::Unwrapping::default(); 3];
         for first in (0..q.len()).step_by(WIDTH) {
-            let Some((rot, origin)) = tuv_block::<L>(q, first, r, rp) else {
+            let Some((rot, _)) = tuv_block::<L>(q, first, r, rp) else {
                 return first;
             };
-            origin.store_columns(&mut rps, first);
             if with_rc {
                 rot.mul_vec(&c).store_columns(&mut rcs, first);
             }
@@ -660,7 +647,7 @@ fn segment_job(
         }
         None => None,
     };
-    let columns = matches!(method, Method::VE | Method::WQ | Method::HM).then(|| ColumnsFor {
+    let columns = matches!(method, Method::VE | Method::HM).then(|| ColumnsFor {
         columns: &mut scratch.columns,
         com: com.as_ref().unwrap_or(&ZERO),
         method,
@@ -755,7 +742,6 @@ mod tests {
                         let rc = r[i] * com;
                         for c in 0..3 {
                             assert_eq!(lanes.rc[c][i], rc[c]);
-                            assert_eq!(lanes.rp[c][i], qi.rp[c]);
                         }
                     }
                     let (mut r2, mut rp2) = (Vec::new(), Vec::new());

@@ -557,6 +557,17 @@ impl<L: Lanes> V3<L> {
         (d1, d2)
     }
 
+    /// [`V3::differences`] of a series of vectors (frames `i − 2 ..= i + 2` loaded from it).
+    #[inline(always)]
+    pub fn differences_of(s: &[Vector3<f64>], i: usize, h2: f64) -> (Self, Self) {
+        let (m2, m1, x0) = (Self::load(s, i - 2), Self::load(s, i - 1), Self::load(s, i));
+        let (p1, p2) = (Self::load(s, i + 1), Self::load(s, i + 2));
+        let k = L::splat(h2);
+        let d1 = (p1 - m1).scale(k);
+        let d2 = ((p2 - x0).scale(k) - (x0 - m2).scale(k)).scale(k);
+        (d1, d2)
+    }
+
     /// Writes the lanes to frames `first..` of three component series.
     #[inline(always)]
     pub fn store_columns(&self, c: &mut [&mut [f64]; 3], first: usize) {

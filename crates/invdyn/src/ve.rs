@@ -334,10 +334,9 @@ pub(crate) fn kinematics(
         for s in [&mut k.v, &mut k.a] {
             s.resize(n, Vector3::zeros());
         }
-        let [p0, p1, p2] = &scratch.columns.rp;
         let [c0, c1, c2] = &scratch.columns.rc;
         com_kernel(
-            [p0, p1, p2],
+            &k.rp,
             [c0, c1, c2],
             &k.omega,
             &k.alpha,
@@ -448,7 +447,7 @@ lane_kernel! {
     /// `v = ṙP + ω × R rCˢ` and `a = r̈P + α × R rCˢ + ω × (ω × R rCˢ)` of every frame
     /// (module docs), four frames at a time inside, frame by frame at the ends.
     fn com_kernel<L>(
-        rp: [&[f64]; 3],
+        rp: &[Vector3<f64>],
         rc: [&[f64]; 3],
         omega: &[Vector3<f64>],
         alpha: &[Vector3<f64>],
@@ -457,7 +456,7 @@ lane_kernel! {
         a: &mut [Vector3<f64>],
     ) {
         let n = omega.len();
-        let at = |j: usize| Vector3::new(rp[0][j], rp[1][j], rp[2][j]);
+        let at = |j: usize| rp[j];
         let (inner_end, edges) = lanes::interior_blocks(n);
         for i in edges {
             let rc = Vector3::new(rc[0][i], rc[1][i], rc[2][i]);
@@ -466,7 +465,7 @@ lane_kernel! {
             a[i] = grad2(n, i, h, at) + al.cross(&rc) + w.cross(&w.cross(&rc));
         }
         for i in (2..inner_end).step_by(WIDTH) {
-            let (d1, d2) = V3::<L>::differences(&rp, i, 0.5 * h);
+            let (d1, d2) = V3::<L>::differences_of(rp, i, 0.5 * h);
             let rc = V3::load_columns(&rc, i);
             let (w, al) = (V3::load(omega, i), V3::load(alpha, i));
             (d1 + w.cross(&rc)).store(v, i);
@@ -616,12 +615,10 @@ mod tests {
                         }
                         let (mut v, mut acc) =
                             (vec![Vector3::zeros(); n], vec![Vector3::zeros(); n]);
-                        let rps: [Vec<f64>; 3] =
-                            std::array::from_fn(|c| rp.iter().map(|p| p[c]).collect());
                         let rcs: [Vec<f64>; 3] =
                             std::array::from_fn(|c| r.iter().map(|m| (m * com)[c]).collect());
                         com_kernel(
-                            [&rps[0], &rps[1], &rps[2]],
+                            &rp,
                             [&rcs[0], &rcs[1], &rcs[2]],
                             &w,
                             &a,

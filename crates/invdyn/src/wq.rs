@@ -65,7 +65,6 @@ pub(crate) fn kinematics(
         );
     }
     let [q0, q1, q2, q3, i0, i1, i2, i3] = &scratch.quat;
-    let [p0, p1, p2] = &scratch.columns.rp;
     for x in [&mut k.omega, &mut k.alpha] {
         x.resize(n, Vector3::zeros());
     }
@@ -76,7 +75,7 @@ pub(crate) fn kinematics(
     rates_kernel(
         [q0, q1, q2, q3],
         [i0, i1, i2, i3],
-        [p0, p1, p2],
+        &k.rp,
         com,
         ctx.inv_dt,
         &mut k.omega,
@@ -214,7 +213,7 @@ lane_kernel! {
     fn rates_kernel<L>(
         q: [&[f64]; 4],
         qi: [&[f64]; 4],
-        rp: [&[f64]; 3],
+        rp: &[Vector3<f64>],
         com: Option<&Vector3<f64>>,
         h: f64,
         omega: &mut [Vector3<f64>],
@@ -225,7 +224,7 @@ lane_kernel! {
         let n = omega.len();
         let aq = |j: usize| Vector4::new(q[0][j], q[1][j], q[2][j], q[3][j]);
         let aqi = |j: usize| Vector4::new(qi[0][j], qi[1][j], qi[2][j], qi[3][j]);
-        let ap = |j: usize| Vector3::new(rp[0][j], rp[1][j], rp[2][j]);
+        let ap = |j: usize| rp[j];
         let (inner_end, edges) = lanes::interior_blocks(n);
         for i in edges {
             let (w, al, lin) = rates_frame(n, i, h, aq, aqi, ap, com);
@@ -252,7 +251,7 @@ lane_kernel! {
                     .prod(&c_qi)
                     .add(&dq.prod(&c_dqi).scale(2.0))
                     .add(&qq.prod(&qc.prod(&ddqi)));
-                let (d1, d2) = V3::<L>::differences(&rp, i, h2);
+                let (d1, d2) = V3::<L>::differences_of(rp, i, h2);
                 (d1 + vq.v).store(v, i);
                 (d2 + aq.v).store(a, i);
             }
@@ -344,9 +343,9 @@ mod tests {
                             .map(|qq| if c < 4 { qq[c] } else { qinv(qq)[c - 4] })
                             .collect()
                     });
-                    let rp: [Vec<f64>; 3] = std::array::from_fn(|c| {
-                        (0..n).map(|i| (0.1 * (i * (c + 1)) as f64).sin()).collect()
-                    });
+                    let rp: Vec<Vector3<f64>> = (0..n)
+                        .map(|i| Vector3::from_fn(|c, _| (0.1 * (i * (c + 1)) as f64).sin()))
+                        .collect();
                     let com = Vector3::new(0.02, -0.25, 0.01);
                     for com in [Some(&com), None] {
                         let zeros = vec![Vector3::zeros(); n];
@@ -356,7 +355,7 @@ mod tests {
                         rates_kernel(
                             [q0, q1, q2, q3],
                             [i0, i1, i2, i3],
-                            [&rp[0], &rp[1], &rp[2]],
+                            &rp,
                             com,
                             100.0,
                             &mut w,
@@ -368,7 +367,7 @@ mod tests {
                             |j: usize| Vector4::new(cols[0][j], cols[1][j], cols[2][j], cols[3][j]);
                         let aqi =
                             |j: usize| Vector4::new(cols[4][j], cols[5][j], cols[6][j], cols[7][j]);
-                        let ap = |j: usize| Vector3::new(rp[0][j], rp[1][j], rp[2][j]);
+                        let ap = |j: usize| rp[j];
                         for i in 0..n {
                             let (ws, als, lin) = rates_frame(n, i, 100.0, aq, aqi, ap, com);
                             assert_eq!((w[i], a[i]), (ws, als), "n {n}, frame {i}");
