@@ -118,8 +118,8 @@ pub(crate) struct SegmentScratch {
     /// GC: `Q̇`.
     pub v12: Vec<gc::Vector12>,
     pub filter: Vec<f64>,
-    /// WQ: the components of `q` then of `q⁻¹`, a series each.
-    pub quat: [Vec<f64>; 8],
+    /// WQ: the components of `q⁻¹`, a series each.
+    pub quat: [Vec<f64>; 4],
 }
 
 /// Reusable work buffers, one set a segment (segments run in parallel on long trials);

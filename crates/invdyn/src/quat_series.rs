@@ -1,6 +1,6 @@
 //! The quaternion series of WQ in one pass, four frames at a time: Shepperd's quaternion of
 //! each rotation matrix, its sign made continuous from frame to frame
-//! ([`r2q_series_into`]), and the components of `q` and of `q⁻¹` ([`qinv`]) as series.
+//! ([`r2q_series_into`]), and the components of `q⁻¹` ([`qinv`]) as series.
 //!
 //! Per frame (`R = [rᵢⱼ]`, terms `M = [tr R, r₁₁, r₂₂, r₃₃]`, `k` the index of the
 //! largest, the first one on ties):
@@ -126,7 +126,6 @@ fn signed_block<L: Lanes>(
     prev: &mut [f64; 4],
     prev_flipped: &mut bool,
     q: &mut [Quat],
-    out_q: &mut [&mut [f64]; 4],
     out_inv: &mut [&mut [f64]; 4],
 ) {
     // q⁻¹ = [s, −x, −y, −z] / (0 + q·q) (0 + x is x for x ≥ 0), of the unsigned
@@ -163,23 +162,30 @@ fn signed_block<L: Lanes>(
     for c in 0..4 {
         s[c] = L::select(flip, -raw[c], raw[c]);
         inv[c] = L::select(flip, -inv_raw[c], inv_raw[c]);
-        s[c].store(out_q[c], first);
         inv[c].store(out_inv[c], first);
     }
-    let v = [
-        s[0].to_array(),
-        s[1].to_array(),
-        s[2].to_array(),
-        s[3].to_array(),
-    ];
-    for (l, x) in q[first..].iter_mut().take(WIDTH).enumerate() {
-        *x = Vector4::new(v[0][l], v[1][l], v[2][l], v[3][l]);
+    if let Some(b) = q.get_mut(first..first + WIDTH) {
+        // frame by frame: a 4×4 transpose
+        let flat: &mut [f64] = bytemuck::cast_slice_mut(b);
+        for (l, row) in L::transpose4(s).into_iter().enumerate() {
+            row.store(flat, 4 * l);
+        }
+    } else {
+        let v = [
+            s[0].to_array(),
+            s[1].to_array(),
+            s[2].to_array(),
+            s[3].to_array(),
+        ];
+        for (l, x) in q[first..].iter_mut().take(WIDTH).enumerate() {
+            *x = Vector4::new(v[0][l], v[1][l], v[2][l], v[3][l]);
+        }
     }
 }
 
 lane_kernel! {
     /// [`r2q_series_into`] of `r` under `compat` into `q`, and the components `s, x, y, z`
-    /// of each `q` into `out_q` and of each `q⁻¹` into `out_inv` (module docs), four frames
+    /// of each `q⁻¹` into `out_inv` (module docs), four frames
     /// at a time: Shepperd's quaternions in lanes ([`shepperd_lanes`], two blocks of four
     /// frames before the rest of the work on them), then [`signed_block`]: `q⁻¹` of the
     /// unsigned quaternions, the dot products of consecutive unsigned quaternions in lanes,
@@ -194,15 +200,13 @@ lane_kernel! {
         r: &[Matrix3<f64>],
         compat: Compat,
         q: &mut [Quat],
-        out_q: [&mut [f64]; 4],
         out_inv: [&mut [f64]; 4],
     ) {
-        let (mut out_q, mut out_inv) = (out_q, out_inv);
+        let mut out_inv = out_inv;
         let n = r.len();
         assert_eq!(q.len(), n, "quaternions");
-        for c in 0..4 {
-            assert_eq!(out_q[c].len(), n, "component {c} of q");
-            assert_eq!(out_inv[c].len(), n, "component {c} of q⁻¹");
+        for (c, o) in out_inv.iter().enumerate() {
+            assert_eq!(o.len(), n, "component {c} of q⁻¹");
         }
         let m0 = match (compat, r.first()) {
             (Compat::Toolbox2016, Some(r0)) => {
@@ -227,7 +231,7 @@ lane_kernel! {
                 let first = group + b * WIDTH;
                 if first < n {
                     let (p, f) = (&mut prev, &mut prev_flipped);
-                    signed_block(first, raw, p, f, q, &mut out_q, &mut out_inv);
+                    signed_block(first, raw, p, f, q, &mut out_inv);
                 }
             }
         }
@@ -261,8 +265,14 @@ mod tests {
         let n = r.len();
         let mut q = vec![Quat::zeros(); n];
         let mut cols: [Vec<f64>; 8] = std::array::from_fn(|_| vec![f64::NAN; n]);
-        let [q0, q1, q2, q3, i0, i1, i2, i3] = &mut cols;
-        quaternion_columns_kernel(r, compat, &mut q, [q0, q1, q2, q3], [i0, i1, i2, i3]);
+        {
+            let [_, _, _, _, i0, i1, i2, i3] = &mut cols;
+            quaternion_columns_kernel(r, compat, &mut q, [i0, i1, i2, i3]);
+        }
+        // the components of q, from the quaternions written
+        for (c, col) in cols.iter_mut().take(4).enumerate() {
+            *col = q.iter().map(|x| x[c]).collect();
+        }
         (q, cols)
     }
 

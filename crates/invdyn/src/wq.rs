@@ -55,16 +55,10 @@ pub(crate) fn kinematics(
         c.resize(n, 0.0);
     }
     {
-        let [q0, q1, q2, q3, i0, i1, i2, i3] = &mut scratch.quat;
-        quaternion_columns_kernel(
-            &k.r,
-            ctx.compat,
-            &mut k.q,
-            [q0, q1, q2, q3],
-            [i0, i1, i2, i3],
-        );
+        let [i0, i1, i2, i3] = &mut scratch.quat;
+        quaternion_columns_kernel(&k.r, ctx.compat, &mut k.q, [i0, i1, i2, i3]);
     }
-    let [q0, q1, q2, q3, i0, i1, i2, i3] = &scratch.quat;
+    let [i0, i1, i2, i3] = &scratch.quat;
     for x in [&mut k.omega, &mut k.alpha] {
         x.resize(n, Vector3::zeros());
     }
@@ -73,7 +67,7 @@ pub(crate) fn kinematics(
         x.resize(com_frames, Vector3::zeros());
     }
     rates_kernel(
-        [q0, q1, q2, q3],
+        &k.q,
         [i0, i1, i2, i3],
         &k.rp,
         com,
@@ -119,15 +113,58 @@ impl<L: Lanes> QuatLanes<L> {
         }
     }
 
-    /// The series `c` at frames `i..i + 4` and its central first and second differences
-    /// there ([`grad`], [`grad2`] inside the series, `h2 = f/2`).
+    /// Frames `i..i + 4` of the quaternions `q` (all four present), by a 4×4 transpose.
     #[inline(always)]
-    fn differences(c: &[&[f64]; 4], i: usize, h2: f64) -> (Self, Self, Self) {
-        let (m2, m1, x0) = (Self::load(c, i - 2), Self::load(c, i - 1), Self::load(c, i));
-        let (p1, p2) = (Self::load(c, i + 1), Self::load(c, i + 2));
+    fn load_frames(q: &[Quat], i: usize) -> Self {
+        let flat: &[f64] = bytemuck::cast_slice(&q[i..i + WIDTH]);
+        let [s, x, y, z] = L::transpose4([
+            L::load(flat, 0),
+            L::load(flat, 4),
+            L::load(flat, 8),
+            L::load(flat, 12),
+        ]);
+        Self {
+            s,
+            v: V3::new(x, y, z),
+        }
+    }
+
+    /// The middle one of five consecutive values and its central first and second
+    /// differences ([`grad`], [`grad2`] inside the series, `h2 = f/2`).
+    #[inline(always)]
+    fn differences_of(x: [Self; 5], h2: f64) -> (Self, Self, Self) {
+        let [m2, m1, x0, p1, p2] = x;
         let d1 = p1.sub(&m1).scale(h2);
         let d2 = p2.sub(&x0).scale(h2).sub(&x0.sub(&m2).scale(h2)).scale(h2);
         (x0, d1, d2)
+    }
+
+    /// The series `c` at frames `i..i + 4` and its central first and second differences
+    /// there.
+    #[inline(always)]
+    fn differences(c: &[&[f64]; 4], i: usize, h2: f64) -> (Self, Self, Self) {
+        // no closure: lane operations stay in the kernel's AVX code
+        let x = [
+            Self::load(c, i - 2),
+            Self::load(c, i - 1),
+            Self::load(c, i),
+            Self::load(c, i + 1),
+            Self::load(c, i + 2),
+        ];
+        Self::differences_of(x, h2)
+    }
+
+    /// [`QuatLanes::differences`] of a series of quaternions.
+    #[inline(always)]
+    fn differences_frames(q: &[Quat], i: usize, h2: f64) -> (Self, Self, Self) {
+        let x = [
+            Self::load_frames(q, i - 2),
+            Self::load_frames(q, i - 1),
+            Self::load_frames(q, i),
+            Self::load_frames(q, i + 1),
+            Self::load_frames(q, i + 2),
+        ];
+        Self::differences_of(x, h2)
     }
 
     /// [`qprod`] lane by lane, its operations in its order.
@@ -211,7 +248,7 @@ lane_kernel! {
     /// differences apply (its arithmetic in lanes), frame by frame at the ends. `v`, `a`
     /// are written only with `com`.
     fn rates_kernel<L>(
-        q: [&[f64]; 4],
+        q: &[Quat],
         qi: [&[f64]; 4],
         rp: &[Vector3<f64>],
         com: Option<&Vector3<f64>>,
@@ -222,7 +259,7 @@ lane_kernel! {
         a: &mut [Vector3<f64>],
     ) {
         let n = omega.len();
-        let aq = |j: usize| Vector4::new(q[0][j], q[1][j], q[2][j], q[3][j]);
+        let aq = |j: usize| q[j];
         let aqi = |j: usize| Vector4::new(qi[0][j], qi[1][j], qi[2][j], qi[3][j]);
         let ap = |j: usize| rp[j];
         let (inner_end, edges) = lanes::interior_blocks(n);
@@ -239,7 +276,7 @@ lane_kernel! {
             v: V3::splat(c),
         });
         for i in (2..inner_end).step_by(WIDTH) {
-            let (qq, dq, ddq) = QuatLanes::<L>::differences(&q, i, h2);
+            let (qq, dq, ddq) = QuatLanes::<L>::differences_frames(q, i, h2);
             let (qinv, dqi, ddqi) = QuatLanes::<L>::differences(&qi, i, h2);
             let two = L::splat(2.0);
             dq.prod(&qinv).v.scale(two).store(omega, i);
@@ -351,9 +388,9 @@ mod tests {
                         let zeros = vec![Vector3::zeros(); n];
                         let (mut w, mut a, mut v, mut acc) =
                             (zeros.clone(), zeros.clone(), zeros.clone(), zeros);
-                        let [q0, q1, q2, q3, i0, i1, i2, i3] = &cols;
+                        let [_, _, _, _, i0, i1, i2, i3] = &cols;
                         rates_kernel(
-                            [q0, q1, q2, q3],
+                            &q,
                             [i0, i1, i2, i3],
                             &rp,
                             com,
