@@ -117,18 +117,6 @@ fn times_tinv_lanes<L: Lanes>(
     [a[0], a[1], a[2], *xt - arp]
 }
 
-/// The central first and second differences at the middle one of five consecutive values
-/// (`gradient` and `gradient(gradient)` inside a series, `k = f/2`):
-/// `(x₊₁ − x₋₁) k` and `((x₊₂ − x₀) k − (x₀ − x₋₂) k) k`.
-#[inline(always)]
-fn differences<L: Lanes>(x: [&V3<L>; 5], k: L) -> (V3<L>, V3<L>) {
-    let [m2, m1, x0, p1, p2] = x;
-    (
-        (*p1 - *m1).scale(k),
-        ((*p2 - *x0).scale(k) - (*x0 - *m2).scale(k)).scale(k),
-    )
-}
-
 lane_kernel! {
     /// `W = Ṫ T⁻¹` and `H = T̈ T⁻¹` (their top rows) of every frame from `R` and `rP`
     /// ([`velocity_frame`]): four frames at a time inside, from the component series of
@@ -163,10 +151,10 @@ lane_kernel! {
                 V3::load(rp, i + 2),
             ];
             // `gradient` and `gradient(gradient)` inside the series, column by column
-            let (d0, dd0) = differences([&m[0].cols[0], &m[1].cols[0], &m[2].cols[0], &m[3].cols[0], &m[4].cols[0]], k);
-            let (d1, dd1) = differences([&m[0].cols[1], &m[1].cols[1], &m[2].cols[1], &m[3].cols[1], &m[4].cols[1]], k);
-            let (d2, dd2) = differences([&m[0].cols[2], &m[1].cols[2], &m[2].cols[2], &m[3].cols[2], &m[4].cols[2]], k);
-            let (dp, ddp) = differences([&p[0], &p[1], &p[2], &p[3], &p[4]], k);
+            let (d0, dd0) = V3::central_differences([&m[0].cols[0], &m[1].cols[0], &m[2].cols[0], &m[3].cols[0], &m[4].cols[0]], k);
+            let (d1, dd1) = V3::central_differences([&m[0].cols[1], &m[1].cols[1], &m[2].cols[1], &m[3].cols[1], &m[4].cols[1]], k);
+            let (d2, dd2) = V3::central_differences([&m[0].cols[2], &m[1].cols[2], &m[2].cols[2], &m[3].cols[2], &m[4].cols[2]], k);
+            let (dp, ddp) = V3::central_differences([&p[0], &p[1], &p[2], &p[3], &p[4]], k);
             let (rot, origin) = (m[2].cols, p[2]);
             let wl = times_tinv_lanes(&[d0, d1, d2], &dp, &rot, &origin);
             let hl = times_tinv_lanes(&[dd0, dd1, dd2], &ddp, &rot, &origin);

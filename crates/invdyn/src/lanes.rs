@@ -540,32 +540,42 @@ impl<L: Lanes> V3<L> {
         Self::new(L::load(c[0], i), L::load(c[1], i), L::load(c[2], i))
     }
 
-    /// The central first and second differences of three component series at frames
-    /// `i..i + 4` (`gradient` and `gradient(gradient)` inside a series, `h2 = f/2`):
-    /// `(x₊₁ − x₋₁) h2` and `((x₊₂ − x₀) h2 − (x₀ − x₋₂) h2) h2`.
+    /// The central first and second differences at the middle one of five consecutive
+    /// values `x₋₂ … x₊₂` (`gradient` and `gradient(gradient)` inside a series, `k = f/2`):
+    /// `(x₊₁ − x₋₁) k` and `((x₊₂ − x₀) k − (x₀ − x₋₂) k) k`.
     #[inline(always)]
-    pub fn differences(c: &[&[f64]; 3], i: usize, h2: f64) -> (Self, Self) {
-        let (m2, m1, x0) = (
-            Self::load_columns(c, i - 2),
-            Self::load_columns(c, i - 1),
-            Self::load_columns(c, i),
-        );
-        let (p1, p2) = (Self::load_columns(c, i + 1), Self::load_columns(c, i + 2));
-        let k = L::splat(h2);
-        let d1 = (p1 - m1).scale(k);
-        let d2 = ((p2 - x0).scale(k) - (x0 - m2).scale(k)).scale(k);
+    pub fn central_differences(x: [&Self; 5], k: L) -> (Self, Self) {
+        let [m2, m1, x0, p1, p2] = x;
+        let d1 = (*p1 - *m1).scale(k);
+        let d2 = ((*p2 - *x0).scale(k) - (*x0 - *m2).scale(k)).scale(k);
         (d1, d2)
     }
 
-    /// [`V3::differences`] of a series of vectors (frames `i − 2 ..= i + 2` loaded from it).
+    /// [`V3::central_differences`] of three component series at frames `i..i + 4`
+    /// (`h2 = f/2`).
+    #[inline(always)]
+    pub fn differences(c: &[&[f64]; 3], i: usize, h2: f64) -> (Self, Self) {
+        let x = [
+            Self::load_columns(c, i - 2),
+            Self::load_columns(c, i - 1),
+            Self::load_columns(c, i),
+            Self::load_columns(c, i + 1),
+            Self::load_columns(c, i + 2),
+        ];
+        Self::central_differences([&x[0], &x[1], &x[2], &x[3], &x[4]], L::splat(h2))
+    }
+
+    /// [`V3::central_differences`] of a series of vectors at frames `i..i + 4`.
     #[inline(always)]
     pub fn differences_of(s: &[Vector3<f64>], i: usize, h2: f64) -> (Self, Self) {
-        let (m2, m1, x0) = (Self::load(s, i - 2), Self::load(s, i - 1), Self::load(s, i));
-        let (p1, p2) = (Self::load(s, i + 1), Self::load(s, i + 2));
-        let k = L::splat(h2);
-        let d1 = (p1 - m1).scale(k);
-        let d2 = ((p2 - x0).scale(k) - (x0 - m2).scale(k)).scale(k);
-        (d1, d2)
+        let x = [
+            Self::load(s, i - 2),
+            Self::load(s, i - 1),
+            Self::load(s, i),
+            Self::load(s, i + 1),
+            Self::load(s, i + 2),
+        ];
+        Self::central_differences([&x[0], &x[1], &x[2], &x[3], &x[4]], L::splat(h2))
     }
 
     /// Writes the lanes to frames `first..` of three component series.

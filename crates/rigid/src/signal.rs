@@ -385,19 +385,24 @@ fn filtfilt_portable<const R: usize, const C: usize, const N: usize>(
     }
 }
 
-/// The first of `rows` holding NaN or infinity (all values checked without early exit, so
-/// that the check is vectorised; then the row found).
+/// The index of the first of `values` that is NaN or infinite (all values checked without
+/// early exit, so that the check is vectorised; then the one found).
 #[inline(always)]
-fn first_bad_row<const G: usize>(rows: &[[[f64; LANES]; G]]) -> Option<usize> {
+fn first_bad(values: &[f64]) -> Option<usize> {
     let mut bad = false;
-    for v in rows.as_flattened().as_flattened() {
+    for v in values {
         bad |= !v.is_finite();
     }
     if !bad {
         return None;
     }
-    rows.iter()
-        .position(|r| r.as_flattened().iter().any(|v| !v.is_finite()))
+    values.iter().position(|v| !v.is_finite())
+}
+
+/// The first of `rows` holding NaN or infinity ([`first_bad`]).
+#[inline(always)]
+fn first_bad_row<const G: usize>(rows: &[[[f64; LANES]; G]]) -> Option<usize> {
+    first_bad(rows.as_flattened().as_flattened()).map(|i| i / (G * LANES))
 }
 
 /// [`Butterworth::filtfilt_in_place_with`] on `N ≥ 1` series of equal length
@@ -644,21 +649,6 @@ fn direct<V: Vector, const SYM: bool, const R: usize, const C: usize, const G: u
     usize::MAX
 }
 
-/// The first of `values` (components of frames, three a frame) that is NaN or infinite,
-/// as a frame index (all values checked without early exit, so that the check is
-/// vectorised).
-#[inline(always)]
-fn first_bad_frame(values: &[f64]) -> Option<usize> {
-    let mut bad = false;
-    for v in values {
-        bad |= !v.is_finite();
-    }
-    if !bad {
-        return None;
-    }
-    values.iter().position(|v| !v.is_finite()).map(|i| i / 3)
-}
-
 /// Both passes over `G ≤ 4` series of 3-vectors, in place, without copies: a frame's three
 /// components and one neighbouring value are loaded as one vector of [`LANES`] lanes (a
 /// window `[x, y, z, next x]` going forward, `[previous z, x, y, z]` going backward, so
@@ -705,7 +695,7 @@ fn strided<V: Vector, const SYM: bool, const R: usize, const C: usize, const G: 
         // vector instructions
         let mut bad = usize::MAX;
         for f in flat.iter() {
-            if let Some(b) = first_bad_frame(&f[3 * t0..3 * t1]) {
+            if let Some(b) = first_bad(&f[3 * t0..3 * t1]).map(|i| i / 3) {
                 bad = bad.min(t0 + b);
             }
         }
