@@ -738,14 +738,14 @@ mod lane_tests {
     fn gradient_kernel_is_grad_bit_for_bit() {
         use crate::kinematics::grad;
         let mut state = 7;
-        for portable in [false, true] {
+        for level in crate::lanes::LEVELS {
             for n in [2, 3, 4, 5, 6, 9, 17] {
                 let x: Vec<Vector12> = (0..n)
                     .map(|_| Vector12::from_fn(|_, _| random(&mut state) * 3.0))
                     .collect();
                 let mut out = vec![Vector12::repeat(f64::NAN); n];
                 let h = 100.0 + random(&mut state);
-                crate::lanes::with_portable(portable, || {
+                crate::lanes::with_level(level, || {
                     gradient_kernel(
                         bytemuck::cast_slice(&x),
                         bytemuck::cast_slice_mut(&mut out),
@@ -753,7 +753,7 @@ mod lane_tests {
                     )
                 });
                 let expected: Vec<Vector12> = (0..n).map(|i| grad(n, i, h, |j| x[j])).collect();
-                assert!(same_series(&out, &expected), "n {n}, portable {portable}");
+                assert!(same_series(&out, &expected), "n {n}, {level:?}");
             }
         }
     }
@@ -765,11 +765,11 @@ mod lane_tests {
         let unfiltered = Ctx::new(&crate::Options::default().with_fc(None)).unwrap();
         let trial = SyntheticTrial::new(&ChainSpec::default(), 101, 100.0).trial;
         let mut state = 11;
-        for portable in [false, true] {
-            crate::lanes::with_portable(portable, || {
+        for level in crate::lanes::LEVELS {
+            crate::lanes::with_level(level, || {
                 for (c, ctx) in [&filtered, &unfiltered].into_iter().enumerate() {
                     for (i, s) in trial.segments.iter().enumerate().take(4).skip(1) {
-                        let what = format!("synthetic segment {i}, ctx {c}, portable {portable}");
+                        let what = format!("synthetic segment {i}, ctx {c}, {level:?}");
                         check_against_reference(&s.q, ctx, i == 2, &what).unwrap();
                     }
                     for n in [13, 14, 15, 16, 30, 57] {
@@ -784,7 +784,7 @@ mod lane_tests {
                                 NaturalCoordinates::from_array(a)
                             })
                             .collect();
-                        let what = format!("random, {n} frames, ctx {c}, portable {portable}");
+                        let what = format!("random, {n} frames, ctx {c}, {level:?}");
                         check_against_reference(&q, ctx, n == 30, &what).unwrap();
                         // a NaN: the same error at the same frame
                         let mut bad = q.clone();
@@ -825,8 +825,8 @@ mod lane_tests {
             100.0,
         )
         .trial;
-        for portable in [false, true] {
-            crate::lanes::with_portable(portable, || {
+        for level in crate::lanes::LEVELS {
+            crate::lanes::with_level(level, || {
                 let mut q = trial.segments[2].q.clone();
                 // `u = w = 0` at frame 9: the first column of `R` is zero, its determinant
                 // exactly zero (`Buv⁻¹` is upper triangular)
@@ -971,8 +971,8 @@ mod lane_tests {
                 })
                 .collect();
             let expected = geometry_sums_reference(&q);
-            for portable in [false, true] {
-                let sums = crate::lanes::with_portable(portable, || geometry_sums(&q));
+            for level in crate::lanes::LEVELS {
+                let sums = crate::lanes::with_level(level, || geometry_sums(&q));
                 for (s, e) in sums.iter().zip(expected) {
                     assert_eq!(s.to_bits(), e.to_bits(), "n {n}: {s} vs {e}");
                 }
@@ -1006,8 +1006,8 @@ mod lane_tests {
                 expected[2] += qi.w.dot(&qi.u).clamp(-1.0, 1.0).acos();
                 expected[3] += qi.u.dot(&vn).clamp(-1.0, 1.0).acos();
             }
-            for portable in [false, true] {
-                let sums = crate::lanes::with_portable(portable, || geometry_sums(&q));
+            for level in crate::lanes::LEVELS {
+                let sums = crate::lanes::with_level(level, || geometry_sums(&q));
                 for (s, e) in sums.iter().zip(expected) {
                     assert!(
                         (s - e).abs() <= 1e-14 * e.abs().max(1.0),
@@ -1020,9 +1020,9 @@ mod lane_tests {
 
     #[test]
     fn lane_alpha_is_the_frame_formula_bit_for_bit() {
-        // the AVX kernels, then the portable ones
-        for portable in [false, true] {
-            crate::lanes::with_portable(portable, || {
+        // the AVX-512, AVX and portable kernels
+        for level in crate::lanes::LEVELS {
+            crate::lanes::with_level(level, || {
                 for n in [1, 3, 4, 5, 9, 14] {
                     let q: Vec<NaturalCoordinates> = (0..n)
                         .map(|i| {

@@ -528,11 +528,11 @@ mod lane_tests {
             let rp: Vec<Vector3<f64>> = (0..n)
                 .map(|i| Vector3::new(rp[0][i], rp[1][i], rp[2][i]))
                 .collect();
-            for portable in [false, true] {
+            for level in crate::lanes::LEVELS {
                 let zeros = vec![Vector3::zeros(); n];
                 let mut out = [zeros.clone(), zeros.clone(), zeros.clone(), zeros];
                 let [o0, o1, o2, o3] = &mut out;
-                crate::lanes::with_portable(portable, || {
+                crate::lanes::with_level(level, || {
                     rates_kernel(&w, &h, &rp, [&rc[0], &rc[1], &rc[2]], true, o0, o1, o2, o3)
                 });
                 for i in 0..n {
@@ -551,9 +551,9 @@ mod lane_tests {
 
     #[test]
     fn lane_kernel_is_the_frame_formula_bit_for_bit() {
-        // the AVX kernels, then the portable ones
-        for portable in [false, true] {
-            crate::lanes::with_portable(portable, || {
+        // the AVX-512, AVX and portable kernels
+        for level in crate::lanes::LEVELS {
+            crate::lanes::with_level(level, || {
                 for n in [2, 3, 4, 5, 8, 9, 13, 30] {
                     let r: Vec<Matrix3<f64>> = (0..n)
                         .map(|i| {

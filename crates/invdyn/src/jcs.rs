@@ -421,9 +421,9 @@ mod tests {
 
     #[test]
     fn blocks_match_frames_bitwise() {
-        // the AVX kernels, then the portable ones
-        for portable in [false, true] {
-            crate::lanes::with_portable(portable, || {
+        // the AVX-512, AVX and portable kernels
+        for level in crate::lanes::LEVELS {
+            crate::lanes::with_level(level, || {
                 for n in [1, 3, 4, 5, 17] {
                     for joint in 1..=3 {
                         let (f, m, q, r) =
@@ -448,9 +448,9 @@ mod tests {
 
     #[test]
     fn degenerate_frame_reported_as_per_frame() {
-        // the AVX kernels, then the portable ones
-        for portable in [false, true] {
-            crate::lanes::with_portable(portable, || {
+        // the AVX-512, AVX and portable kernels
+        for level in crate::lanes::LEVELS {
+            crate::lanes::with_level(level, || {
                 for joint in 1..=3 {
                     for bad in [5, 6, 16] {
                         let (f, m, mut q, r) = inputs(17, 42 + joint as u64);

@@ -710,9 +710,9 @@ mod tests {
 
     #[test]
     fn lane_tuv_is_q2tuv_bit_for_bit_and_reports_the_first_bad_frame() {
-        // the AVX kernels, then the portable ones
-        for portable in [false, true] {
-            crate::lanes::with_portable(portable, || {
+        // the AVX-512, AVX and portable kernels
+        for level in crate::lanes::LEVELS {
+            crate::lanes::with_level(level, || {
                 for n in [1, 3, 4, 5, 9, 14] {
                     let q = coordinates(n);
                     let (mut r, mut rp) = (Vec::new(), Vec::new());
@@ -782,8 +782,8 @@ mod tests {
 
     #[test]
     fn lane_angles_are_unwrapped_as_the_series_bit_for_bit() {
-        for portable in [false, true] {
-            crate::lanes::with_portable(portable, || {
+        for level in crate::lanes::LEVELS {
+            crate::lanes::with_level(level, || {
                 // fast enough to wrap φ and ψ in most blocks of four frames, and slow
                 // enough for most blocks to have no wrap (unwrapped in lanes)
                 for (n, rate) in [1, 2, 5, 8, 13, 40, 200]

@@ -1,7 +1,7 @@
 //! Four frames at a time: the lane types of the kinematics kernels, which run the same
 //! per-frame arithmetic on four consecutive frames side by side, and [`lane_kernel!`], which
-//! compiles a kernel for AVX (256-bit registers) and for the baseline target and picks one
-//! at run time.
+//! compiles a kernel for AVX-512 and for AVX (256-bit operations either way) and for the
+//! baseline target and picks one at run time.
 //!
 //! A kernel is generic over [`Lanes`], four `f64` in one value with lane-wise IEEE
 //! operations (`+ − × ÷ √`, comparisons, selects; never a fused multiply-add). Two types
@@ -780,37 +780,91 @@ impl<L: Lanes> M3<L> {
     }
 }
 
+/// The copies of a kernel a test may pick ([`with_level`]): the best one the processor
+/// runs, the AVX copy, or the portable one.
 #[cfg(test)]
-thread_local! {
-    /// Tests: run the portable copy of every kernel on this thread.
-    static PORTABLE: std::cell::Cell<bool> = const { std::cell::Cell::new(false) };
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub(crate) enum Level {
+    /// The AVX-512 copy where the processor has AVX-512F and AVX-512VL, else as `Avx`.
+    Best,
+    /// The AVX copy where the processor has AVX, else the portable one.
+    Avx,
+    /// The portable copy.
+    Portable,
 }
 
-/// Whether the AVX copy of a kernel may run (always, except in tests run through
-/// [`with_portable`]).
+/// Tests: every [`Level`], to run a kernel test with each copy.
+#[cfg(test)]
+pub(crate) const LEVELS: [Level; 3] = [Level::Best, Level::Avx, Level::Portable];
+
+#[cfg(test)]
+thread_local! {
+    /// Tests: the copy of every kernel run on this thread.
+    static LEVEL: std::cell::Cell<Level> = const { std::cell::Cell::new(Level::Best) };
+    /// Tests: the copy the last kernel run on this thread was (`"avx512"`, `"avx"`,
+    /// `"portable"`).
+    pub(crate) static LAST_COPY: std::cell::Cell<&'static str> = const { std::cell::Cell::new("") };
+}
+
+/// Whether the AVX-512 copy of a kernel may run (always, except in tests run through
+/// [`with_level`]).
 #[inline(always)]
-pub(crate) fn avx_allowed() -> bool {
+pub(crate) fn avx512_allowed() -> bool {
     #[cfg(test)]
-    if PORTABLE.with(std::cell::Cell::get) {
+    if LEVEL.with(std::cell::Cell::get) != Level::Best {
         return false;
     }
     true
 }
 
-/// Tests: runs `f` with the portable copies of the kernels when `portable`.
+/// Whether the AVX copy of a kernel may run (always, except in tests run through
+/// [`with_level`]).
+#[inline(always)]
+pub(crate) fn avx_allowed() -> bool {
+    #[cfg(test)]
+    if LEVEL.with(std::cell::Cell::get) == Level::Portable {
+        return false;
+    }
+    true
+}
+
+/// Whether the processor has AVX-512F and AVX-512VL (detected at run time, cached by the
+/// standard library).
+#[cfg(target_arch = "x86_64")]
+#[inline(always)]
+pub(crate) fn has_avx512() -> bool {
+    std::arch::is_x86_feature_detected!("avx512f")
+        && std::arch::is_x86_feature_detected!("avx512vl")
+}
+
+/// Tests: runs `f` with the copies of the kernels that `level` picks.
 #[cfg(test)]
-pub(crate) fn with_portable<T>(portable: bool, f: impl FnOnce() -> T) -> T {
-    PORTABLE.with(|p| p.set(portable));
+pub(crate) fn with_level<T>(level: Level, f: impl FnOnce() -> T) -> T {
+    LEVEL.with(|p| p.set(level));
     let out = f();
-    PORTABLE.with(|p| p.set(false));
+    LEVEL.with(|p| p.set(Level::Best));
     out
 }
 
+/// Tests: runs `f` with the portable copies of the kernels when `portable`.
+#[cfg(test)]
+pub(crate) fn with_portable<T>(portable: bool, f: impl FnOnce() -> T) -> T {
+    with_level(
+        if portable {
+            Level::Portable
+        } else {
+            Level::Best
+        },
+        f,
+    )
+}
+
 /// Defines `fn $name(args) -> ret` from a body generic over `L: Lanes`: the body is
-/// compiled with `L = Ymm` for AVX and with `L = Arr4` for the baseline target, and the AVX
-/// copy runs when the processor has AVX (detected at run time, cached by the standard
-/// library). The results are the same either way (module docs). The function's arguments
-/// are plain `name: Type` pairs.
+/// compiled with `L = Ymm` twice, for AVX-512 (F and VL: the same 256-bit operations, with
+/// 32 vector registers instead of 16, so that fewer values are spilled to the stack) and
+/// for AVX, and with `L = Arr4` for the baseline target; the best copy the processor runs
+/// is picked at run time (detected, cached by the standard library). The results are the
+/// same either way (module docs). The function's arguments are plain `name: Type` pairs.
 macro_rules! lane_kernel {
     ($(#[$meta:meta])* $vis:vis fn $name:ident<$l:ident>($($arg:ident : $ty:ty),* $(,)?) $(-> $ret:ty)? $body:block) => {
         $(#[$meta])*
@@ -821,6 +875,13 @@ macro_rules! lane_kernel {
             fn generic<$l: $crate::lanes::Lanes>($($arg: $ty),*) $(-> $ret)? $body
 
             #[cfg(target_arch = "x86_64")]
+            #[target_feature(enable = "avx512f,avx512vl")]
+            #[allow(clippy::too_many_arguments)]
+            fn avx512($($arg: $ty),*) $(-> $ret)? {
+                generic::<$crate::lanes::Ymm>($($arg),*)
+            }
+
+            #[cfg(target_arch = "x86_64")]
             #[target_feature(enable = "avx")]
             #[allow(clippy::too_many_arguments)]
             fn avx($($arg: $ty),*) $(-> $ret)? {
@@ -828,12 +889,26 @@ macro_rules! lane_kernel {
             }
 
             #[cfg(target_arch = "x86_64")]
+            if $crate::lanes::avx512_allowed() && $crate::lanes::has_avx512() {
+                // SAFETY: the processor has AVX-512F and AVX-512VL (checked just above),
+                // the requirement of a function compiled with these target features, which
+                // imply AVX, the requirement of `Ymm`.
+                #[cfg(test)]
+                $crate::lanes::LAST_COPY.with(|c| c.set("avx512"));
+                #[allow(unsafe_code)]
+                return unsafe { avx512($($arg),*) };
+            }
+            #[cfg(target_arch = "x86_64")]
             if $crate::lanes::avx_allowed() && std::arch::is_x86_feature_detected!("avx") {
                 // SAFETY: the processor has AVX (checked just above), the requirement of a
                 // function compiled with `target_feature(enable = "avx")` and of `Ymm`.
+                #[cfg(test)]
+                $crate::lanes::LAST_COPY.with(|c| c.set("avx"));
                 #[allow(unsafe_code)]
                 return unsafe { avx($($arg),*) };
             }
+            #[cfg(test)]
+            $crate::lanes::LAST_COPY.with(|c| c.set("portable"));
             generic::<$crate::lanes::Arr4>($($arg),*)
         }
     };
@@ -866,7 +941,32 @@ mod tests {
         #[cfg(target_arch = "x86_64")]
         if std::arch::is_x86_feature_detected!("avx") {
             assert!(picked().ends_with("Ymm"));
+            assert!(with_level(Level::Avx, picked).ends_with("Ymm"));
         }
+    }
+
+    #[test]
+    #[cfg(target_arch = "x86_64")]
+    fn the_levels_pick_the_copies() {
+        let copy = |level| {
+            with_level(level, || {
+                expression([1.0; 4], [2.0; 4]);
+                LAST_COPY.with(std::cell::Cell::get)
+            })
+        };
+        assert_eq!(copy(Level::Portable), "portable");
+        let avx = std::arch::is_x86_feature_detected!("avx");
+        assert_eq!(copy(Level::Avx), if avx { "avx" } else { "portable" });
+        assert_eq!(
+            copy(Level::Best),
+            if has_avx512() {
+                "avx512"
+            } else if avx {
+                "avx"
+            } else {
+                "portable"
+            }
+        );
     }
 
     fn scalar(x: f64, y: f64) -> f64 {
@@ -945,15 +1045,15 @@ mod tests {
 
     #[test]
     fn vectors_load_and_store_by_shuffles_as_by_frames() {
-        for portable in [false, true] {
-            with_portable(portable, || {
+        for level in crate::lanes::LEVELS {
+            with_level(level, || {
                 for n in 1..=13 {
                     let s: Vec<Vector3<f64>> = (0..n)
                         .map(|i| Vector3::new(i as f64, 100.0 + i as f64, -(i as f64) - 0.5))
                         .collect();
                     let mut out = vec![Vector3::repeat(f64::NAN); n];
                     let lanes = load_store_vectors(&s, &mut out);
-                    assert_eq!(out, s, "n {n}, portable {portable}");
+                    assert_eq!(out, s, "n {n}, {level:?}");
                     for (b, [x, y, z]) in lanes.iter().enumerate() {
                         for (lane, got) in x.iter().zip(y).zip(z).enumerate() {
                             // a partial block repeats its last frame
@@ -986,15 +1086,15 @@ mod tests {
 
     #[test]
     fn matrices_load_and_store_by_transposes_as_by_frames() {
-        for portable in [false, true] {
-            with_portable(portable, || {
+        for level in crate::lanes::LEVELS {
+            with_level(level, || {
                 for n in 1..=13 {
                     let s: Vec<Matrix3x4<f64>> = (0..n)
                         .map(|i| Matrix3x4::from_fn(|r, c| (100 * i + 10 * r + c) as f64))
                         .collect();
                     let mut out = vec![Matrix3x4::repeat(f64::NAN); n];
                     let lanes = load_store_matrices(&s, &mut out);
-                    assert_eq!(out, s, "n {n}, portable {portable}");
+                    assert_eq!(out, s, "n {n}, {level:?}");
                     for (b, a) in lanes.iter().enumerate() {
                         for (k, lane_values) in a.iter().enumerate() {
                             for (lane, x) in lane_values.iter().enumerate() {
@@ -1032,15 +1132,15 @@ mod tests {
 
     #[test]
     fn rotations_load_and_store_by_transposes_as_by_frames() {
-        for portable in [false, true] {
-            with_portable(portable, || {
+        for level in crate::lanes::LEVELS {
+            with_level(level, || {
                 for n in 1..=13 {
                     let s: Vec<Matrix3<f64>> = (0..n)
                         .map(|i| Matrix3::from_fn(|r, c| (100 * i + 10 * r + c) as f64))
                         .collect();
                     let mut out = vec![Matrix3::repeat(f64::NAN); n];
                     let lanes = load_store_rotations(&s, &mut out);
-                    assert_eq!(out, s, "n {n}, portable {portable}");
+                    assert_eq!(out, s, "n {n}, {level:?}");
                     for (b, a) in lanes.iter().enumerate() {
                         for (k, lane_values) in a.iter().enumerate() {
                             for (lane, x) in lane_values.iter().enumerate() {

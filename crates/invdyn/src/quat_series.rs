@@ -357,9 +357,9 @@ mod tests {
     fn assert_bitwise(r: &[Matrix3<f64>], what: &str) {
         for compat in [Compat::Correct, Compat::Toolbox2016] {
             let (qr, cr) = reference(r, compat);
-            for portable in [false, true] {
-                let (qk, ck) = crate::lanes::with_portable(portable, || kernel(r, compat));
-                let ctx = format!("{what}, n {}, {compat:?}, portable {portable}", r.len());
+            for level in crate::lanes::LEVELS {
+                let (qk, ck) = crate::lanes::with_level(level, || kernel(r, compat));
+                let ctx = format!("{what}, n {}, {compat:?}, {level:?}", r.len());
                 for i in 0..r.len() {
                     for c in 0..4 {
                         assert_eq!(qk[i][c].to_bits(), qr[i][c].to_bits(), "{ctx}: q[{i}][{c}]");
@@ -441,8 +441,8 @@ mod tests {
         for compat in [Compat::Correct, Compat::Toolbox2016] {
             let (qr, cr) = reference(&r, compat);
             assert!(qr.iter().any(|q| q.iter().any(|x| x.is_nan())));
-            for portable in [false, true] {
-                let (qk, ck) = crate::lanes::with_portable(portable, || kernel(&r, compat));
+            for level in crate::lanes::LEVELS {
+                let (qk, ck) = crate::lanes::with_level(level, || kernel(&r, compat));
                 let same = |a: f64, b: f64| a.to_bits() == b.to_bits() || a.is_nan() && b.is_nan();
                 for i in 0..r.len() {
                     for c in 0..4 {

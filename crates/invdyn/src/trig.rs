@@ -273,15 +273,15 @@ mod tests {
     fn lane_acos_is_the_scalar_acos_bit_for_bit() {
         let mut x = acos_arguments();
         x.extend([f64::NAN, -f64::NAN, 0.3, f64::NAN]);
-        for portable in [false, true] {
+        for level in crate::lanes::LEVELS {
             for chunk in x.chunks(4) {
                 let mut a = [chunk[0]; 4];
                 a[..chunk.len()].copy_from_slice(chunk);
-                let got = crate::lanes::with_portable(portable, || acos_dispatched(a));
+                let got = crate::lanes::with_level(level, || acos_dispatched(a));
                 for (g, v) in got.iter().zip(a) {
                     // NaN for NaN (its sign and payload left to the operations)
                     let same = g.to_bits() == acos(v).to_bits() || (g.is_nan() && v.is_nan());
-                    assert!(same, "acos({v}) = {g}, portable {portable}");
+                    assert!(same, "acos({v}) = {g}, {level:?}");
                 }
             }
         }

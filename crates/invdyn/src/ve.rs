@@ -584,9 +584,9 @@ mod tests {
 
     #[test]
     fn lane_kernels_are_the_frame_formulas_bit_for_bit() {
-        // the AVX kernels, then the portable ones
-        for portable in [false, true] {
-            crate::lanes::with_portable(portable, || {
+        // the AVX-512, AVX and portable kernels
+        for level in crate::lanes::LEVELS {
+            crate::lanes::with_level(level, || {
                 for n in [2, 3, 4, 5, 7, 8, 9, 10, 13, 40] {
                     let r = rotations(n);
                     let e: [Vec<f64>; 3] =

@@ -364,9 +364,9 @@ mod tests {
 
     #[test]
     fn lane_kernels_are_the_frame_formulas_bit_for_bit() {
-        // the AVX kernels, then the portable ones
-        for portable in [false, true] {
-            crate::lanes::with_portable(portable, || {
+        // the AVX-512, AVX and portable kernels
+        for level in crate::lanes::LEVELS {
+            crate::lanes::with_level(level, || {
                 for n in [2, 3, 4, 5, 8, 9, 13, 30] {
                     let q: Vec<Quat> = (0..n)
                         .map(|i| {
