@@ -13,6 +13,7 @@ use crate::kinematics::{Kinematics, PARALLEL_MIN_FRAMES, check_shape};
 #[cfg(target_arch = "x86_64")]
 use crate::lanes::Ymm;
 use crate::lanes::{self, Arr4, Lanes, M3, V3, WIDTH};
+use crate::memory::FrameBuffer;
 use crate::{InvDynError, Method, gc, hm, ve, wq};
 
 /// The wrench at one joint over frames: the action of the proximal segment on the distal
@@ -287,11 +288,11 @@ pub(crate) fn dynamics_jcs_into(
     let zero = Vector3::zeros();
     for (j, w) in out.iter_mut().enumerate() {
         w.lagrange.clear();
-        w.force.resize(n, zero);
-        w.moment.resize(n, zero);
+        w.force.resize_frames(n, zero);
+        w.moment.resize_frames(n, zero);
         let projected = if jcs && j > 0 { n } else { 0 };
-        w.force_jcs.resize(projected, zero);
-        w.moment_jcs.resize(projected, zero);
+        w.force_jcs.resize_frames(projected, zero);
+        w.moment_jcs.resize_frames(projected, zero);
     }
     out[0].force.copy_from_slice(&trial.grf_force);
     out[0].moment.copy_from_slice(&trial.grf_moment);

@@ -39,6 +39,7 @@ use kid3d_rigid::vector::skew;
 
 use crate::kinematics::{Ctx, SegmentKinematics, SegmentScratch, axial};
 use crate::lanes::{self, Lanes, M3, V3, WIDTH, lane_kernel};
+use crate::memory::FrameBuffer;
 use crate::trig::acos_lanes;
 use crate::{GcSolver, InvDynError};
 
@@ -277,14 +278,14 @@ pub(crate) fn kinematics(
     let work = &mut scratch.filter;
     // every value is written by the gradient: resizing a reused buffer of the same length
     // fills nothing
-    dq.resize(n, Vector12::zeros());
+    dq.resize_frames(n, Vector12::zeros());
     gradient_kernel(
         NaturalCoordinates::as_flat(q),
         bytemuck::cast_slice_mut(dq.as_mut_slice()),
         h,
     );
     ctx.smooth([dq.as_mut_slice()], work, segment, "first derivative of Q")?;
-    k.qdd.resize(n, bytemuck::Zeroable::zeroed());
+    k.qdd.resize_frames(n, bytemuck::Zeroable::zeroed());
     let qdd: &mut [Vector12] = bytemuck::cast_slice_mut(k.qdd.as_mut_slice());
     gradient_kernel(
         bytemuck::cast_slice(dq.as_slice()),
@@ -292,8 +293,8 @@ pub(crate) fn kinematics(
         h,
     );
     ctx.smooth([&mut *qdd], work, segment, "second derivative of Q")?;
-    k.alpha.resize(n, Vector3::zeros());
-    k.a.resize(n, Vector3::zeros());
+    k.alpha.resize_frames(n, Vector3::zeros());
+    k.a.resize_frames(n, Vector3::zeros());
     let nc = model.nc_coefficients();
     let singular = alpha_kernel(q, qdd, &model.buv_inv, &nc, &mut k.alpha, &mut k.a);
     if singular != usize::MAX {

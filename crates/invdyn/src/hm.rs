@@ -26,6 +26,7 @@ use kid3d_rigid::vector::skew;
 use crate::InvDynError;
 use crate::kinematics::{Ctx, SegmentKinematics, SegmentScratch, axial, grad, grad2};
 use crate::lanes::{self, Lanes, M3, V3, WIDTH, lane_kernel};
+use crate::memory::FrameBuffer;
 
 /// Pseudo-inertia matrix about `rP` in SCS:
 ///
@@ -179,8 +180,8 @@ pub(crate) fn kinematics(
     scratch: &mut SegmentScratch,
 ) -> Result<(), InvDynError> {
     let n = k.r.len();
-    k.w.resize(n, Matrix3x4::zeros());
-    k.h.resize(n, Matrix3x4::zeros());
+    k.w.resize_frames(n, Matrix3x4::zeros());
+    k.h.resize_frames(n, Matrix3x4::zeros());
     velocity_kernel(&k.r, &k.rp, ctx.inv_dt, &mut k.w, &mut k.h);
     let (wr, hr) = (&mut k.w, &mut k.h);
     ctx.smooth(
@@ -196,7 +197,7 @@ pub(crate) fn kinematics(
         (&mut k.v, com_frames),
         (&mut k.a, com_frames),
     ] {
-        x.resize(len, Vector3::zeros());
+        x.resize_frames(len, Vector3::zeros());
     }
     let [c0, c1, c2] = &scratch.columns.rc;
     rates_kernel(

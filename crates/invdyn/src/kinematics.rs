@@ -26,6 +26,7 @@ use kid3d_rigid::quaternion::Quat;
 use kid3d_rigid::signal::{Butterworth, FILTFILT_PAD};
 use kid3d_rigid::{Compat, RigidError};
 
+use crate::memory::FrameBuffer;
 use crate::{InvDynError, Method, Options, gc, hm, ve, wq};
 
 /// The kinematics of one segment over frames, in ICS. Series a method does not compute are
@@ -330,8 +331,8 @@ pub(crate) fn tuv_frames(
     columns: Option<ColumnsFor<'_>>,
 ) -> Result<(), InvDynError> {
     let n = q.len();
-    r.resize(n, Matrix3::zeros());
-    rp.resize(n, Vector3::zeros());
+    r.resize_frames(n, Matrix3::zeros());
+    rp.resize_frames(n, Vector3::zeros());
     let bad = match columns {
         Some(ColumnsFor {
             columns,
@@ -344,10 +345,10 @@ pub(crate) fn tuv_frames(
             let with_rc = with_angles || method == Method::HM;
             let lengths = |on: bool| if on { n } else { 0 };
             for a in angles.iter_mut() {
-                a.resize(lengths(with_angles), 0.0);
+                a.resize_frames(lengths(with_angles), 0.0);
             }
             for a in rc.iter_mut() {
-                a.resize(lengths(with_rc), 0.0);
+                a.resize_frames(lengths(with_rc), 0.0);
             }
             let [a0, a1, a2] = angles;
             let [c0, c1, c2] = rc;
@@ -589,17 +590,18 @@ pub fn segment_kinematics_into(
         s.clear((1..=last_kinematic).contains(&i).then_some(method));
     }
     let plate = &mut out.segments[0];
-    plate.rp.clear();
     plate.r.clear();
-    for (frame, q) in trial.segments[0].q.iter().enumerate() {
+    plate.rp.resize_frames(n, Vector3::zeros());
+    for (frame, (q, rp)) in trial.segments[0].q.iter().zip(&mut plate.rp).enumerate() {
         if !q.rp.iter().all(|x| x.is_finite()) {
+            plate.rp.truncate(frame);
             return Err(InvDynError::NonFinite {
                 segment: 0,
                 frame,
                 field: "rP",
             });
         }
-        plate.rp.push(q.rp);
+        *rp = q.rp;
     }
     let jobs = out
         .segments

@@ -30,11 +30,17 @@
 //! * [`synthetic`] — trials with exact answers.
 //!
 //! The per-frame work runs four frames at a time: each kernel is written once on a lane
-//! type of four `f64` and compiled twice, for AVX (one 256-bit register a lane set) and for
-//! the baseline target, the AVX copy chosen at run time. Both use the same IEEE operations
-//! in the same order as the per-frame formulas the modules document (no fused
+//! type of four `f64` and compiled three times, for AVX-512 (F and VL: the AVX operations
+//! with 32 registers), for AVX (one 256-bit register a lane set) and for the baseline
+//! target, the best copy the processor runs chosen at run time. All use the same IEEE
+//! operations in the same order as the per-frame formulas the modules document (no fused
 //! multiply-add), so the results are bitwise those of the scalar definitions, whichever
-//! copy runs; the unit tests check each kernel against its scalar definition on both.
+//! copy runs; the unit tests check each kernel against its scalar definition on each.
+//!
+//! The per-frame buffers of long trials are allocated once and reused by the `*_into`
+//! functions; on Linux those of several MiB are backed by transparent huge pages where the
+//! system allows it (`madvise`), which spares the address translations of the passes over
+//! them.
 
 pub mod dynamics;
 pub mod error;
@@ -43,6 +49,7 @@ pub mod hm;
 pub mod jcs;
 pub mod kinematics;
 mod lanes;
+mod memory;
 pub mod options;
 pub mod pipeline;
 mod quat_series;

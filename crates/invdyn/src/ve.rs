@@ -32,6 +32,7 @@ use kid3d_rigid::Compat;
 use crate::InvDynError;
 use crate::kinematics::{Ctx, SegmentKinematics, SegmentScratch, grad, grad2};
 use crate::lanes::{self, Lanes, M3, V3, WIDTH, block, lane_kernel};
+use crate::memory::FrameBuffer;
 use crate::trig::{atan2, atan2_lanes};
 
 /// Unwraps an angle series in place as MATLAB's `unwrap`: wherever consecutive values
@@ -311,9 +312,9 @@ pub(crate) fn kinematics(
     let [phi, theta, psi] = &scratch.columns.angles;
     assert!(phi.len() == n && theta.len() == n && psi.len() == n);
     for s in [&mut k.omega, &mut k.alpha] {
-        s.resize(n, Vector3::zeros());
+        s.resize_frames(n, Vector3::zeros());
     }
-    k.euler.resize(n, Matrix3::zeros());
+    k.euler.resize_frames(n, Matrix3::zeros());
     rates_kernel(
         [phi, theta, psi],
         &k.r,
@@ -332,7 +333,7 @@ pub(crate) fn kinematics(
     // with a centre of mass, `R rCˢ` is in `scratch.columns.rc` (written with `R`)
     if com.is_some() {
         for s in [&mut k.v, &mut k.a] {
-            s.resize(n, Vector3::zeros());
+            s.resize_frames(n, Vector3::zeros());
         }
         let [c0, c1, c2] = &scratch.columns.rc;
         com_kernel(

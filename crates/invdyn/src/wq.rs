@@ -32,6 +32,7 @@ use crate::quat_series::quaternion_columns_kernel;
 
 use crate::InvDynError;
 use crate::kinematics::{Ctx, SegmentKinematics, SegmentScratch, grad, grad2};
+use crate::memory::FrameBuffer;
 
 #[inline]
 fn vec3(q: &Quat) -> Vector3<f64> {
@@ -50,9 +51,9 @@ pub(crate) fn kinematics(
     let n = k.r.len();
     // the quaternions of R (`r2q_series`), and q and q⁻¹ as series of components (the
     // differences read each frame several times)
-    k.q.resize(n, Quat::zeros());
+    k.q.resize_frames(n, Quat::zeros());
     for c in &mut scratch.quat {
-        c.resize(n, 0.0);
+        c.resize_frames(n, 0.0);
     }
     {
         let [i0, i1, i2, i3] = &mut scratch.quat;
@@ -60,11 +61,11 @@ pub(crate) fn kinematics(
     }
     let [i0, i1, i2, i3] = &scratch.quat;
     for x in [&mut k.omega, &mut k.alpha] {
-        x.resize(n, Vector3::zeros());
+        x.resize_frames(n, Vector3::zeros());
     }
     let com_frames = if com.is_some() { n } else { 0 };
     for x in [&mut k.v, &mut k.a] {
-        x.resize(com_frames, Vector3::zeros());
+        x.resize_frames(com_frames, Vector3::zeros());
     }
     rates_kernel(
         &k.q,
