@@ -486,6 +486,16 @@ fn recurse<L: Lanes>(
                 let gl = V3::<L>::splat(&g);
                 for o in (0..n).step_by(WIDTH) {
                     let k = start + o;
+                    if ve {
+                        lanes::prefetch_ahead(&si.r, k);
+                    } else {
+                        lanes::prefetch_ahead(&si.q, k);
+                    }
+                    for x in [&si.rp, &si.omega, &si.alpha, &si.a, pd] {
+                        lanes::prefetch_ahead(x, k);
+                    }
+                    lanes::prefetch_ahead(fd, o);
+                    lanes::prefetch_ahead(md, o);
                     // VE uses the rotation of the Tuv frame, WQ the one of its quaternion
                     let r = if ve {
                         M3::<L>::load(&si.r, k)
@@ -529,6 +539,12 @@ fn recurse<L: Lanes>(
                 // four frames at a time (`hm::phi_step_lanes`, bitwise `hm::phi_step`)
                 for o in (0..n).step_by(WIDTH) {
                     let k = start + o;
+                    lanes::prefetch_ahead(&si.h, k);
+                    lanes::prefetch_ahead(&si.r, k);
+                    lanes::prefetch_ahead(&si.rp, k);
+                    lanes::prefetch_ahead(pd, k);
+                    lanes::prefetch_ahead(fd, o);
+                    lanes::prefetch_ahead(md, o);
                     let rp = V3::load(&si.rp, k);
                     let phi = hm::OriginWrenchLanes::at(
                         &V3::load(fd, o),
@@ -562,6 +578,11 @@ fn recurse<L: Lanes>(
                     // `gc::wrench_step`); the null-space form has no singular system
                     for o in (0..n).step_by(WIDTH) {
                         let k = start + o;
+                        lanes::prefetch_ahead(q, k);
+                        lanes::prefetch_ahead(qdd, k);
+                        lanes::prefetch_ahead(pd, k);
+                        lanes::prefetch_ahead(fd, o);
+                        lanes::prefetch_ahead(md, o);
                         let (f, m) = gc::null_space_step_lanes::<L>(
                             &models[i],
                             lanes::block(q, k),

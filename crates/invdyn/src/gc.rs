@@ -369,6 +369,7 @@ lane_kernel! {
         let zero = L::splat(0.0);
         let mut sums = [zero; 4];
         for first in (0..n).step_by(WIDTH) {
+            lanes::prefetch_ahead(q, first);
             let b = lanes::block(q, first);
             let u = V3::<L>::of_block(b, |q| &q.u);
             let w = V3::<L>::of_block(b, |q| &q.w);
@@ -446,6 +447,8 @@ lane_kernel! {
     ) -> usize {
         let (c0, c1, c2, c3) = (L::splat(nc[0]), L::splat(nc[1]), L::splat(nc[2]), L::splat(nc[3]));
         for first in (0..q.len()).step_by(WIDTH) {
+            lanes::prefetch_ahead(q, first);
+            lanes::prefetch_ahead(qdd, first);
             let b = lanes::block(q, first);
             let x = lanes::block(qdd, first);
             let u = V3::<L>::of_block(b, |q| &q.u);

@@ -136,6 +136,8 @@ lane_kernel! {
         }
         let k = L::splat(0.5 * h);
         for i in (2..inner_end).step_by(WIDTH) {
+            lanes::prefetch_ahead(r, i + 2);
+            lanes::prefetch_ahead(rp, i + 2);
             // T at frames i − 2 ..= i + 2 (four frames each), straight from the series
             let m = [
                 M3::<L>::load(r, i - 2),
@@ -255,6 +257,14 @@ lane_kernel! {
     ) {
         let n = w.len();
         for first in (0..n).step_by(WIDTH) {
+            lanes::prefetch_ahead(w, first);
+            lanes::prefetch_ahead(h, first);
+            if with_com {
+                lanes::prefetch_ahead(rp, first);
+                for c in rc {
+                    lanes::prefetch_ahead(c, first);
+                }
+            }
             let (w3, w4) = load_h::<L>(w, first);
             let (h3, h4) = load_h::<L>(h, first);
             axial_lanes(&w3).store(omega, first);

@@ -310,6 +310,8 @@ fn project_blocks_of<L: Lanes, const ANKLE: bool>(
     let (b, proximal_q, distal_r) = (&b[..n], &proximal_q[..n], &distal_r[..n]);
     let (oa, ob) = (&mut oa[..n], &mut ob[..n]);
     for first in (0..n).step_by(WIDTH) {
+        lanes::prefetch_ahead(proximal_q, first);
+        lanes::prefetch_ahead(distal_r, first);
         let result = project_lanes::<L, ANKLE>(
             lanes::block(proximal_q, first),
             lanes::block(distal_r, first),

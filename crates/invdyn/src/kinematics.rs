@@ -444,6 +444,7 @@ lane_kernel! {
         rp: &mut [Vector3<f64>],
     ) -> usize {
         for first in (0..q.len()).step_by(WIDTH) {
+            crate::lanes::prefetch_ahead(q, first);
             if tuv_block::<L>(q, first, r, rp).is_none() {
                 return first;
             }
@@ -471,6 +472,7 @@ lane_kernel! {
         let c = V3::splat(com);
         let mut unwrapping = [ve::Unwrapping::default(); 3];
         for first in (0..q.len()).step_by(WIDTH) {
+            crate::lanes::prefetch_ahead(q, first);
             let Some((rot, _)) = tuv_block::<L>(q, first, r, rp) else {
                 return first;
             };

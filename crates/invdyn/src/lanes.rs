@@ -433,6 +433,42 @@ pub(crate) fn interior_blocks(n: usize) -> (usize, impl Iterator<Item = usize>) 
     (end, (0..2.min(n)).chain(end.min(n)..n))
 }
 
+/// Frames ahead of the block being computed whose lines the kernels ask the cache for
+/// ([`prefetch_ahead`]): at 100,000 frames the series stream from memory, and the passes
+/// read several series at once, more streams than the hardware prefetchers follow in
+/// time (VE's recursion at 100,000 frames: 55 → 42 ns a frame with it).
+pub(crate) const PREFETCH_AHEAD: usize = 64;
+
+/// Asks the cache for the lines of frames `i + PREFETCH_AHEAD ..` (four frames) of `s`, a
+/// series the caller will read there soon ([`prefetch_block`]).
+#[inline(always)]
+pub(crate) fn prefetch_ahead<T>(s: &[T], i: usize) {
+    prefetch_block(s, i.saturating_add(PREFETCH_AHEAD));
+}
+
+/// Asks the cache for the lines of frames `first..first + 4` of `s` (a hint: no effect on
+/// results; frames past the end are ignored).
+#[inline(always)]
+pub(crate) fn prefetch_block<T>(s: &[T], first: usize) {
+    #[cfg(target_arch = "x86_64")]
+    if first.saturating_add(WIDTH) <= s.len() {
+        let p = s[first..].as_ptr().cast::<i8>();
+        let bytes = WIDTH * std::mem::size_of::<T>();
+        let mut at = 0;
+        while at < bytes {
+            // SAFETY: `p + at` lies inside `s` (the block exists); a prefetch reads nothing
+            // into the program and cannot fault
+            #[allow(unsafe_code)]
+            unsafe {
+                std::arch::x86_64::_mm_prefetch::<{ std::arch::x86_64::_MM_HINT_T0 }>(p.add(at));
+            }
+            at += 64;
+        }
+    }
+    #[cfg(not(target_arch = "x86_64"))]
+    let _ = (s, first);
+}
+
 /// A 3-vector of lanes: four frames of a `Vector3<f64>`.
 #[derive(Clone, Copy, Debug)]
 pub(crate) struct V3<L> {
@@ -943,6 +979,19 @@ mod tests {
             assert!(picked().ends_with("Ymm"));
             assert!(with_level(Level::Avx, picked).ends_with("Ymm"));
         }
+    }
+
+    #[test]
+    fn prefetches_past_the_end_are_ignored() {
+        // a hint only: any block index, in or past a series of any length, is accepted
+        let empty: [Vector3<f64>; 0] = [];
+        prefetch_ahead(&empty, 0);
+        let s = vec![Matrix3::<f64>::identity(); 70];
+        for first in [0, 3, 62, 66, 67, 70, usize::MAX - 1] {
+            prefetch_block(&s, first);
+        }
+        prefetch_ahead(&s, 2);
+        prefetch_ahead(&s, 10);
     }
 
     #[test]

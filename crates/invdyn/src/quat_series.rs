@@ -223,6 +223,7 @@ lane_kernel! {
             let mut raw = [[L::splat(0.0); 4]; BLOCKS];
             for (b, raw) in raw.iter_mut().enumerate() {
                 let first = group + b * WIDTH;
+                crate::lanes::prefetch_ahead(r, first);
                 if first < n {
                     *raw = shepperd_lanes(&M3::<L>::load(r, first), m0.as_ref());
                 }

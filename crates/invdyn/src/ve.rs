@@ -410,6 +410,10 @@ lane_kernel! {
         }
         let h2 = 0.5 * h;
         for i in (2..inner_end).step_by(WIDTH) {
+            for c in e {
+                lanes::prefetch_ahead(c, i + 2);
+            }
+            lanes::prefetch_ahead(r, i);
             let x0 = V3::<L>::load_columns(&e, i);
             let (d1, d2) = V3::<L>::differences(&e, i, h2);
             let (ei, de, dde) = ([x0.x, x0.y, x0.z], [d1.x, d1.y, d1.z], [d2.x, d2.y, d2.z]);
@@ -466,6 +470,12 @@ lane_kernel! {
             a[i] = grad2(n, i, h, at) + al.cross(&rc) + w.cross(&w.cross(&rc));
         }
         for i in (2..inner_end).step_by(WIDTH) {
+            lanes::prefetch_ahead(rp, i + 2);
+            for c in rc {
+                lanes::prefetch_ahead(c, i);
+            }
+            lanes::prefetch_ahead(omega, i);
+            lanes::prefetch_ahead(alpha, i);
             let (d1, d2) = V3::<L>::differences_of(rp, i, 0.5 * h);
             let rc = V3::load_columns(&rc, i);
             let (w, al) = (V3::load(omega, i), V3::load(alpha, i));

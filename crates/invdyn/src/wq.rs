@@ -277,6 +277,11 @@ lane_kernel! {
             v: V3::splat(c),
         });
         for i in (2..inner_end).step_by(WIDTH) {
+            lanes::prefetch_ahead(q, i + 2);
+            for c in &qi {
+                lanes::prefetch_ahead(c, i + 2);
+            }
+            lanes::prefetch_ahead(rp, i + 2);
             let (qq, dq, ddq) = QuatLanes::<L>::differences_frames(q, i, h2);
             let (qinv, dqi, ddqi) = QuatLanes::<L>::differences(&qi, i, h2);
             let two = L::splat(2.0);
