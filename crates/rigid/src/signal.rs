@@ -630,12 +630,15 @@ fn direct<V: Vector, const SYM: bool, const R: usize, const C: usize, const G: u
     for row in head.iter_mut() {
         step::<V, G, SYM>(row, &mut z, k);
     }
+    let rows = Prefetch::of(frames);
     // the frames checked a tile at a time, just before they are filtered
     for (t, tile) in frames.chunks_mut(TILE).enumerate() {
         if let Some(row) = first_bad_row(tile) {
             return t * TILE + row;
         }
-        for row in tile.iter_mut() {
+        for (r, row) in tile.iter_mut().enumerate() {
+            // the next tile, a row at a time, while this one is filtered
+            rows.row((t + 1) * TILE + r);
             step::<V, G, SYM>(row, &mut z, k);
         }
     }
@@ -643,7 +646,11 @@ fn direct<V: Vector, const SYM: bool, const R: usize, const C: usize, const G: u
         step::<V, G, SYM>(row, &mut z, k);
     }
     let mut z = steady(k, &tail[P - 1]);
-    for row in frames.iter_mut().chain(tail.iter_mut()).rev() {
+    for row in tail.iter_mut().rev() {
+        step::<V, G, SYM>(row, &mut z, k);
+    }
+    for (r, row) in frames.iter_mut().enumerate().rev() {
+        rows.row(r.wrapping_sub(PREFETCH_ROWS));
         step::<V, G, SYM>(row, &mut z, k);
     }
     usize::MAX
@@ -784,6 +791,53 @@ fn backward<V: Vector, const SYM: bool, const R: usize, const C: usize, const G:
         }
         scatter(tile, part, t0);
         t1 = t0;
+    }
+}
+
+/// Rows ahead of the one being filtered that the backward pass of [`direct`] asks the
+/// cache for (the forward pass asks for the next tile, a row at a time).
+const PREFETCH_ROWS: usize = 64;
+
+/// Cache hints for the rows of a series being filtered in place: the address and the
+/// number of its rows, so that a row can be asked for while the rows are borrowed.
+#[derive(Clone, Copy)]
+struct Prefetch {
+    base: usize,
+    rows: usize,
+    row_bytes: usize,
+}
+
+impl Prefetch {
+    /// The rows of `frames`.
+    #[inline(always)]
+    fn of<T>(frames: &[T]) -> Self {
+        Self {
+            base: frames.as_ptr() as usize,
+            rows: frames.len(),
+            row_bytes: std::mem::size_of::<T>(),
+        }
+    }
+
+    /// Asks the cache for the lines of row `r` (none past the end: a hint, no effect on
+    /// results).
+    #[inline(always)]
+    fn row(&self, r: usize) {
+        #[cfg(target_arch = "x86_64")]
+        if r < self.rows {
+            let mut at = 0;
+            while at < self.row_bytes {
+                let p = (self.base + r * self.row_bytes + at) as *const i8;
+                // SAFETY: `p` lies inside row `r` of the live slice the rows came from; a
+                // prefetch reads nothing into the program and cannot fault
+                #[allow(unsafe_code)]
+                unsafe {
+                    std::arch::x86_64::_mm_prefetch::<{ std::arch::x86_64::_MM_HINT_T0 }>(p);
+                }
+                at += 64;
+            }
+        }
+        #[cfg(not(target_arch = "x86_64"))]
+        let _ = r;
     }
 }
 
