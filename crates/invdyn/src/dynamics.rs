@@ -10,9 +10,7 @@ use kid3d_natcoord::{InertialParameters, Trial};
 use rayon::prelude::*;
 
 use crate::kinematics::{Kinematics, PARALLEL_MIN_FRAMES, check_shape};
-#[cfg(target_arch = "x86_64")]
-use crate::lanes::Ymm;
-use crate::lanes::{self, Arr4, Lanes, M3, V3, WIDTH};
+use crate::lanes::{self, Lanes, M3, V3, WIDTH, lane_kernel};
 use crate::memory::FrameBuffer;
 use crate::{InvDynError, Method, gc, hm, ve, wq};
 
@@ -374,31 +372,18 @@ pub(crate) fn dynamics_jcs_into(
     Ok(complete)
 }
 
-/// [`recurse`], compiled for AVX-512 (32 vector registers) or AVX when the processor has
-/// it.
-fn recurse_dispatch(
-    fr: &Frames,
-    start: usize,
-    out_f: [&mut [Vector3<f64>]; 3],
-    out_m: [&mut [Vector3<f64>]; 3],
-    lagrange: Option<[&mut Vec<SVector<f64, 6>>; 3]>,
-) -> Result<(), InvDynError> {
-    #[cfg(target_arch = "x86_64")]
-    if crate::lanes::avx512_allowed() && crate::lanes::has_avx512() {
-        // SAFETY: the processor supports AVX-512F and AVX-512VL (checked just above), the
-        // only requirement of a function compiled with these target features (which imply
-        // AVX, the requirement of `Ymm`).
-        #[allow(unsafe_code)]
-        return unsafe { recurse_avx512(fr, start, out_f, out_m, lagrange) };
+lane_kernel! {
+    /// [`recurse`] in the best copy the processor runs (AVX-512, AVX or portable,
+    /// [`lane_kernel!`]).
+    fn recurse_dispatch<L>(
+        fr: &Frames,
+        start: usize,
+        out_f: [&mut [Vector3<f64>]; 3],
+        out_m: [&mut [Vector3<f64>]; 3],
+        lagrange: Option<[&mut Vec<SVector<f64, 6>>; 3]>,
+    ) -> Result<(), InvDynError> {
+        recurse::<L>(fr, start, out_f, out_m, lagrange)
     }
-    #[cfg(target_arch = "x86_64")]
-    if crate::lanes::avx_allowed() && std::arch::is_x86_feature_detected!("avx") {
-        // SAFETY: the processor supports AVX (checked just above), the only requirement
-        // of a function compiled with `target_feature(enable = "avx")` and of `Ymm`.
-        #[allow(unsafe_code)]
-        return unsafe { recurse_avx(fr, start, out_f, out_m, lagrange) };
-    }
-    recurse::<Arr4>(fr, start, out_f, out_m, lagrange)
 }
 
 /// What the frame loop of [`dynamics_into`] reads.
@@ -410,41 +395,6 @@ struct Frames<'a> {
     m0: &'a [Vector3<f64>],
     cop: &'a [Vector3<f64>],
     g: Vector3<f64>,
-}
-
-/// [`recurse`] compiled for AVX-512F and VL: the AVX operations of `Ymm` with 32 vector
-/// registers (no fused multiply-add: the same rounding).
-///
-/// # Safety
-/// The processor must support AVX-512F and AVX-512VL.
-#[cfg(target_arch = "x86_64")]
-#[allow(unsafe_code)]
-#[target_feature(enable = "avx512f,avx512vl")]
-unsafe fn recurse_avx512(
-    fr: &Frames,
-    start: usize,
-    out_f: [&mut [Vector3<f64>]; 3],
-    out_m: [&mut [Vector3<f64>]; 3],
-    lagrange: Option<[&mut Vec<SVector<f64, 6>>; 3]>,
-) -> Result<(), InvDynError> {
-    recurse::<Ymm>(fr, start, out_f, out_m, lagrange)
-}
-
-/// [`recurse`] compiled for AVX (no fused multiply-add: the same rounding).
-///
-/// # Safety
-/// The processor must support AVX.
-#[cfg(target_arch = "x86_64")]
-#[allow(unsafe_code)]
-#[target_feature(enable = "avx")]
-unsafe fn recurse_avx(
-    fr: &Frames,
-    start: usize,
-    out_f: [&mut [Vector3<f64>]; 3],
-    out_m: [&mut [Vector3<f64>]; 3],
-    lagrange: Option<[&mut Vec<SVector<f64, 6>>; 3]>,
-) -> Result<(), InvDynError> {
-    recurse::<Ymm>(fr, start, out_f, out_m, lagrange)
 }
 
 /// The frame loop of [`dynamics_into`] over frames `start..start + out_f[0].len()`: frame

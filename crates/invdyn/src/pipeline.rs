@@ -241,6 +241,33 @@ mod tests {
     /// early tile of joint 2 (joint order, then frame order), with the outputs of joint 1
     /// holding the frames before it, as the joint-by-joint path does.
     #[test]
+    fn every_copy_of_the_kernels_gives_the_same_bits() {
+        // the whole pipeline with the AVX-512, AVX and portable copies of every kernel
+        // (each copy the processor has; the others fall back), the GC multipliers included
+        let s = SyntheticTrial::new(&ChainSpec::default(), 157, 200.0);
+        for method in METHODS {
+            let opts = Options::default();
+            let run = |level| {
+                crate::lanes::with_level(level, || inverse_dynamics(&s.trial, method, &opts))
+                    .unwrap()
+            };
+            let best = run(crate::lanes::Level::Best);
+            for level in crate::lanes::LEVELS {
+                let other = run(level);
+                for (j, (a, b)) in best.joints.iter().zip(&other.joints).enumerate() {
+                    assert_eq!(a.force, b.force, "{method:?} {level:?} joint {j} force");
+                    assert_eq!(a.moment, b.moment, "{method:?} {level:?} joint {j} moment");
+                    assert_eq!(a.force_jcs, b.force_jcs, "{method:?} {level:?} joint {j}");
+                    assert_eq!(a.moment_jcs, b.moment_jcs, "{method:?} {level:?} joint {j}");
+                }
+                for (i, (a, b)) in best.segments.iter().zip(&other.segments).enumerate() {
+                    assert_eq!(a, b, "{method:?} {level:?} segment {i} kinematics");
+                }
+            }
+        }
+    }
+
+    #[test]
     fn a_degenerate_jcs_is_reported_in_joint_order() {
         let n = 1500;
         let s = SyntheticTrial::new(&ChainSpec::default(), n, 200.0);
