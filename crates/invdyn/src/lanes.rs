@@ -224,9 +224,10 @@ pub(crate) use avx::Ymm;
 
 /// The AVX [`Lanes`].
 ///
-/// Invariant: a `Ymm` is only ever made and used inside the AVX copy of a
-/// [`lane_kernel!`] kernel, which runs only after the processor was found to have AVX;
-/// every operation below relies on it (and checks it in debug builds where a value is made).
+/// Invariant: a `Ymm` is only ever made and used inside the AVX or AVX-512 copy of a
+/// [`lane_kernel!`] kernel, which runs only after the processor was found to have AVX
+/// (AVX-512F implies it); every operation below relies on it (and checks it in debug
+/// builds where a value is made).
 #[cfg(target_arch = "x86_64")]
 #[allow(unsafe_code)]
 mod avx {
