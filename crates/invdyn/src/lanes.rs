@@ -437,8 +437,10 @@ pub(crate) fn interior_blocks(n: usize) -> (usize, impl Iterator<Item = usize>) 
 /// Frames ahead of the block being computed whose lines the kernels ask the cache for
 /// ([`prefetch_ahead`]): at 100,000 frames the series stream from memory, and the passes
 /// read several series at once, more streams than the hardware prefetchers follow in
-/// time (VE's recursion at 100,000 frames: 55 → 42 ns a frame with it).
-pub(crate) const PREFETCH_AHEAD: usize = 64;
+/// time (VE's recursion at 100,000 frames: 55 → 42 ns a frame with it). 16 to 64 frames
+/// serve the recursion alike; over the whole pipeline 16–32 do best (HM 310 → 294 ns a
+/// frame from 64 to 32), farther prefetches evicting lines still in use.
+pub(crate) const PREFETCH_AHEAD: usize = 32;
 
 /// Asks the cache for the lines of frames `i + PREFETCH_AHEAD ..` (four frames) of `s`, a
 /// series the caller will read there soon ([`prefetch_block`]).
