@@ -202,26 +202,10 @@ fn tiles(joints: &mut [JointWrench]) -> Vec<Tile<'_>> {
     let [j1, j2, j3] = joints else {
         unreachable!("three joints")
     };
-    let mut f = [
-        chunks(&mut j1.force),
-        chunks(&mut j2.force),
-        chunks(&mut j3.force),
-    ];
-    let mut m = [
-        chunks(&mut j1.moment),
-        chunks(&mut j2.moment),
-        chunks(&mut j3.moment),
-    ];
-    let mut fj = [
-        chunks(&mut j1.force_jcs),
-        chunks(&mut j2.force_jcs),
-        chunks(&mut j3.force_jcs),
-    ];
-    let mut mj = [
-        chunks(&mut j1.moment_jcs),
-        chunks(&mut j2.moment_jcs),
-        chunks(&mut j3.moment_jcs),
-    ];
+    let mut f = [&mut j1.force, &mut j2.force, &mut j3.force].map(|v| chunks(v));
+    let mut m = [&mut j1.moment, &mut j2.moment, &mut j3.moment].map(|v| chunks(v));
+    let mut fj = [&mut j1.force_jcs, &mut j2.force_jcs, &mut j3.force_jcs].map(|v| chunks(v));
+    let mut mj = [&mut j1.moment_jcs, &mut j2.moment_jcs, &mut j3.moment_jcs].map(|v| chunks(v));
     // empty JCS outputs give empty tiles
     fn next3<'a>(c: &mut [Chunks<'a>; 3]) -> [&'a mut [Vector3<f64>]; 3] {
         let [a, b, d] = c;

@@ -885,19 +885,6 @@ pub(crate) fn with_level<T>(level: Level, f: impl FnOnce() -> T) -> T {
     out
 }
 
-/// Tests: runs `f` with the portable copies of the kernels when `portable`.
-#[cfg(test)]
-pub(crate) fn with_portable<T>(portable: bool, f: impl FnOnce() -> T) -> T {
-    with_level(
-        if portable {
-            Level::Portable
-        } else {
-            Level::Best
-        },
-        f,
-    )
-}
-
 /// Defines `fn $name(args) -> ret` from a body generic over `L: Lanes`: the body is
 /// compiled with `L = Ymm` twice, for AVX-512 (F and VL: the same 256-bit operations, with
 /// 32 vector registers instead of 16, so that fewer values are spilled to the stack) and
@@ -976,7 +963,7 @@ mod tests {
 
     #[test]
     fn the_portable_switch_picks_the_portable_lanes() {
-        assert!(with_portable(true, picked).ends_with("Arr4"));
+        assert!(with_level(Level::Portable, picked).ends_with("Arr4"));
         #[cfg(target_arch = "x86_64")]
         if std::arch::is_x86_feature_detected!("avx") {
             assert!(picked().ends_with("Ymm"));
@@ -1037,7 +1024,7 @@ mod tests {
         let a = [1.1, -2.3, 3.7, 1e-3];
         let b = [0.3, 7.9, -0.2, 5.5];
         let dispatched = expression(a, b);
-        assert_eq!(with_portable(true, || expression(a, b)), dispatched);
+        assert_eq!(with_level(Level::Portable, || expression(a, b)), dispatched);
         let portable = {
             let (a, b) = (Arr4(a), Arr4(b));
             let r = ((a * b - a / b) + a * 2.0).abs().sqrt() - (-b);

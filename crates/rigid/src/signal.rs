@@ -802,7 +802,7 @@ const PREFETCH_ROWS: usize = 64;
 /// number of its rows, so that a row can be asked for while the rows are borrowed.
 #[derive(Clone, Copy)]
 struct Prefetch {
-    base: usize,
+    base: *const u8,
     rows: usize,
     row_bytes: usize,
 }
@@ -812,7 +812,7 @@ impl Prefetch {
     #[inline(always)]
     fn of<T>(frames: &[T]) -> Self {
         Self {
-            base: frames.as_ptr() as usize,
+            base: frames.as_ptr().cast(),
             rows: frames.len(),
             row_bytes: std::mem::size_of::<T>(),
         }
@@ -826,7 +826,7 @@ impl Prefetch {
         if r < self.rows {
             let mut at = 0;
             while at < self.row_bytes {
-                let p = (self.base + r * self.row_bytes + at) as *const i8;
+                let p = self.base.wrapping_add(r * self.row_bytes + at).cast::<i8>();
                 // SAFETY: `p` lies inside row `r` of the live slice the rows came from; a
                 // prefetch reads nothing into the program and cannot fault
                 #[allow(unsafe_code)]
