@@ -5,6 +5,7 @@
 
 pub use kid3d_invdyn as invdyn;
 pub use kid3d_mbo as mbo;
+pub use kid3d_model as model;
 pub use kid3d_natcoord as natcoord;
 pub use kid3d_rigid as rigid;
 
