@@ -25,10 +25,14 @@
 //!   that is `u` and `v` of the construction table, so `R = E` exactly;
 //! * foot: the paper's `X` runs from the calcaneus to the middle of the 1st and 5th
 //!   metatarsal heads (`u`) and `Y` is normal to the plane of those three points; `Tuv`'s `Y`
-//!   is in the plane of `u` and the ankle centre: `R` is a rotation about `X`;
+//!   is in the plane of `u` and the ankle centre: `R` is a rotation about `X` (24° on the
+//!   toolbox's gait dataset). Without a 5th metatarsal head `R = E`;
 //! * pelvis: the paper's axes are the ISB pelvic axes (see [`crate::centres`]), origin at the
-//!   lumbar joint centre; `Tuv`'s `Y` is along the lumbar centre minus the middle of the hip
-//!   centres: `R` is mostly a tilt about `Z`;
+//!   lumbar joint centre; `Tuv`'s `X = u` is mid-PSIS → mid-ASIS made normal to the hip axis
+//!   and its `XY` plane contains `v`: with hip and lumbar centres symmetric in the ISB frame
+//!   this is the ISB frame (`R = E`), otherwise `R` is the small rotation between the hip
+//!   axis and the ASIS line (0.9° on the toolbox's gait dataset, whose centres were placed
+//!   in another pelvic frame);
 //! * thorax: the paper's torso runs from the cervical to the lumbar joint centre; the
 //!   guide's thorax stops at the thoracic joint centre. The torso's percentages are applied
 //!   to the thorax' own length with `R = E` — an approximation, stated in the report.

@@ -73,6 +73,16 @@ impl<T: Copy> PerSide<T> {
     }
 }
 
+impl<T> PerSide<T> {
+    /// A reference to the value of side `side`.
+    pub fn get_ref(&self, side: Side) -> &T {
+        match side {
+            Side::Right => &self.right,
+            Side::Left => &self.left,
+        }
+    }
+}
+
 /// Subject parameters (SI units: kg, m), each optional: what a lab file may carry (e.g. a
 /// C3D's `PROCESSING:Bodymass`, `Height`, `LLegLength`, `RKneeWidth`, `MarkerDiameter`, …).
 ///

@@ -542,7 +542,7 @@ impl MarkerSet {
             .points
             .iter()
             .map(|(lm, l)| (*lm, l.templates()))
-            .filter(|(_, t)| t.iter().any(|s| s.contains("{side}")))
+            .filter(|(lm, t)| !lm.bilateral() && t.iter().any(|s| s.contains("{side}")))
             .collect();
         if !sided.is_empty() && !sided.iter().any(|(_, t)| find(t, side).is_some()) {
             return Err(ModelError::NoMarkersForSide {
