@@ -124,7 +124,9 @@ fn gait_foot_shank_and_pelvis_q_reproduce_the_dataset_from_its_markers() {
     let (mut d_points, mut d_w, mut angle) = (0.0f64, 0.0f64, 0.0f64);
     let mut dataset_u_dot_v = 0.0f64;
     for (qb, qd) in b[3].q.iter().zip(&t.segments[3].q) {
-        d_points = d_points.max((qb.rp - qd.rp).amax()).max((qb.rd - qd.rd).amax());
+        d_points = d_points
+            .max((qb.rp - qd.rp).amax())
+            .max((qb.rd - qd.rd).amax());
         d_w = d_w.max((qb.w - qd.w).amax());
         angle = angle.max(qb.u.dot(&qd.u).clamp(-1.0, 1.0).acos());
         dataset_u_dot_v = dataset_u_dot_v.max(qd.u.dot(&qd.v().normalize()).abs());
@@ -135,7 +137,11 @@ fn gait_foot_shank_and_pelvis_q_reproduce_the_dataset_from_its_markers() {
         angle.to_degrees()
     );
     assert!(d_points < 1e-12 && d_w < 1e-12);
-    assert!(angle.to_degrees() > 0.5 && angle.to_degrees() < 6.0, "{}", angle.to_degrees());
+    assert!(
+        angle.to_degrees() > 0.5 && angle.to_degrees() < 6.0,
+        "{}",
+        angle.to_degrees()
+    );
     // Segment 0 is the force plate, zero until the forces fill it.
     assert!(b[0].q.iter().all(|q| q.to_array() == [0.0; 12]));
 }
@@ -148,7 +154,11 @@ fn gait_hip_regressions_against_the_datasets_hip_centres() {
     let set = MarkerSet::bundled("toolbox-gait").unwrap();
     let markers = trajectories(&t, &GAIT_LABELS, &[]);
     let mut report = Vec::new();
-    for r in [HipRegression::Harrington, HipRegression::Bell, HipRegression::Dumas] {
+    for r in [
+        HipRegression::Harrington,
+        HipRegression::Bell,
+        HipRegression::Dumas,
+    ] {
         // (Hara, Davis and Harrington with leg length need a leg length the dataset lacks.)
         let options = Options::default()
             .orientation(Orientation::Ics)
@@ -170,7 +180,10 @@ fn gait_hip_regressions_against_the_datasets_hip_centres() {
             assert!(d > 1e-3 && d < 0.01, "dumas: {d}");
         }
     }
-    println!("gait: largest distance from the dataset's hip centre: {}", report.join(", "));
+    println!(
+        "gait: largest distance from the dataset's hip centre: {}",
+        report.join(", ")
+    );
 }
 
 #[test]
@@ -194,7 +207,13 @@ fn gait_inertial_parameters_against_the_dataset() {
             axes: PelvicAxes::AnteriorFirst,
         });
     // As the toolbox's datasets did: the paper's numbers put in Tuv as they stand.
-    let toolbox = build_side(&markers, &set, Side::Right, &base.clone().compat(Compat::Toolbox2016)).unwrap();
+    let toolbox = build_side(
+        &markers,
+        &set,
+        Side::Right,
+        &base.clone().compat(Compat::Toolbox2016),
+    )
+    .unwrap();
     let correct = build_side(&markers, &set, Side::Right, &base).unwrap();
     for i in 1..5 {
         let got = toolbox.trial.segments[i].inertial.unwrap();
@@ -203,7 +222,10 @@ fn gait_inertial_parameters_against_the_dataset() {
         assert!((got.mass - want.mass).abs() < 1e-12, "segment {i} mass");
         let dc = (got.com - want.com).amax();
         let di = (got.inertia - want.inertia).amax() / want.inertia.amax();
-        println!("gait segment {i}: rCs differs by {dc:.2e} m, Is by {:.1} % of its largest element", di * 100.0);
+        println!(
+            "gait segment {i}: rCs differs by {dc:.2e} m, Is by {:.1} % of its largest element",
+            di * 100.0
+        );
         match i {
             // shank, thigh and pelvis centres of mass, thigh and pelvis tensors: the paper's
             2 => assert!(dc < 1e-12),
@@ -256,12 +278,19 @@ fn wheelchair_hand_forearm_arm_and_thorax_q_reproduce_the_dataset() {
     }
     // masses: Dumas et al. 2007 with 82 kg, men for the limb; the dataset's thorax is the
     // women's torso fraction (30.4 %), the men's is 33.3 %
-    let m: Vec<f64> = (1..5).map(|i| built.trial.segments[i].inertial.unwrap().mass).collect();
-    let md: Vec<f64> = (1..5).map(|i| t.segments[i].inertial.unwrap().mass).collect();
+    let m: Vec<f64> = (1..5)
+        .map(|i| built.trial.segments[i].inertial.unwrap().mass)
+        .collect();
+    let md: Vec<f64> = (1..5)
+        .map(|i| t.segments[i].inertial.unwrap().mass)
+        .collect();
     for k in 0..3 {
         assert!((m[k] - md[k]).abs() < 1e-12, "segment {}", k + 1);
     }
-    println!("wheelchair thorax mass: built {:.3} kg (men), dataset {:.3} kg", m[3], md[3]);
+    println!(
+        "wheelchair thorax mass: built {:.3} kg (men), dataset {:.3} kg",
+        m[3], md[3]
+    );
     assert!((md[3] - 0.304 * 82.0).abs() < 1e-9);
 }
 
@@ -278,7 +307,9 @@ fn gait_model_trial_is_accepted_by_kinematics_optimisation_and_dynamics() {
         &markers,
         &set,
         Side::Right,
-        &Options::default().orientation(Orientation::Ics).body_mass(90.0),
+        &Options::default()
+            .orientation(Orientation::Ics)
+            .body_mass(90.0),
     )
     .unwrap();
     let trial = &built.trial;
@@ -289,7 +320,11 @@ fn gait_model_trial_is_accepted_by_kinematics_optimisation_and_dynamics() {
         .iter()
         .map(|a| a[0])
         .fold(f64::MIN, f64::max);
-    println!("peak knee flexion: model {:.1}°, dataset {:.1}°", knee_max.to_degrees(), knee_ref.to_degrees());
+    println!(
+        "peak knee flexion: model {:.1}°, dataset {:.1}°",
+        knee_max.to_degrees(),
+        knee_ref.to_degrees()
+    );
     assert!((knee_max - knee_ref).abs().to_degrees() < 3.0);
     let solution = kid3d::mbo::multibody_optimisation(trial, kid3d::mbo::Chain::Sss).unwrap();
     assert!(solution.report.all_converged());
@@ -301,6 +336,11 @@ fn gait_model_trial_is_accepted_by_kinematics_optimisation_and_dynamics() {
         )
         .unwrap();
         assert_eq!(dynamics.joints.len(), 4);
-        assert!(dynamics.joints[3].moment.iter().all(|m| m.iter().all(|x| x.is_finite())));
+        assert!(
+            dynamics.joints[3]
+                .moment
+                .iter()
+                .all(|m| m.iter().all(|x| x.is_finite()))
+        );
     }
 }

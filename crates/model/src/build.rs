@@ -42,7 +42,10 @@ use crate::error::ModelError;
 use crate::geometry::{Degenerate, nearest_rotation, rigid_fit, unit, unit_cross};
 use crate::inertia::{SegmentKind, dumas2007, rotate};
 use crate::input::{LabAxis, MarkerTrajectories, Sex, Side};
-use crate::markerset::{ComputedPoint, Landmark, Limb, MarkerSet, ResolvedEntry, ResolvedSet, segment_name};
+use crate::markerset::{
+    ComputedPoint, Landmark, Limb, MarkerSet, ResolvedEntry, ResolvedSet, segment_name,
+};
+use crate::memory::{filled, with_frames};
 use crate::options::{
     CervicalMethod, HipMethod, LumbarMethod, Options, Orientation, PelvicPoints, ShoulderMethod,
 };
@@ -223,7 +226,7 @@ pub fn build_side_with_static(
     build(motion, Some(static_trial), set, side, options)
 }
 
-/// Both sides of a trial: `[right, left]`.
+/// Both sides of a trial: `[right, left]`, built in parallel (rayon's pool).
 ///
 /// # Errors
 /// As [`build_side`].
@@ -232,10 +235,11 @@ pub fn build_both(
     set: &MarkerSet,
     options: &Options,
 ) -> Result<[SideTrial; 2], ModelError> {
-    Ok([
-        build_side(motion, set, Side::Right, options)?,
-        build_side(motion, set, Side::Left, options)?,
-    ])
+    let (right, left) = rayon::join(
+        || build_side(motion, set, Side::Right, options),
+        || build_side(motion, set, Side::Left, options),
+    );
+    Ok([right?, left?])
 }
 
 // ---------------------------------------------------------------------------------------------
@@ -311,7 +315,9 @@ fn progression_from_markers(trial: &MarkerTrajectories, set: &MarkerSet) -> Resu
             vec![(asis, back, "mid-PSIS to mid-ASIS")]
         }
         Limb::Upper => vec![(
-            find(Landmark::IncisuraJugularis, Side::Right).into_iter().collect(),
+            find(Landmark::IncisuraJugularis, Side::Right)
+                .into_iter()
+                .collect(),
             find(Landmark::C7, Side::Right).into_iter().collect(),
             "C7 to incisura jugularis",
         )],
@@ -361,6 +367,9 @@ struct LowerPoints {
     shank: [V; 4],
     /// calcaneus, 1st metatarsal head, 5th metatarsal head.
     foot: [V; 3],
+    /// The ISB pelvic axes when the pelvis was built from its markers with them (NaN
+    /// otherwise), for the inertia mapping.
+    pelvis_isb: Matrix3<f64>,
 }
 
 /// Points of the upper limb at one frame.
@@ -438,15 +447,53 @@ fn fe(segment: &'static str, reason: &'static str) -> impl Fn(Degenerate) -> Fra
     move |_| FrameError { segment, reason }
 }
 
+/// The markers of one frame in the trial frame: the columns a build reads, transformed
+/// once per frame ([`Source::load`]) into a small row that every use then reads.
 struct Source<'a> {
     traj: &'a MarkerTrajectories,
     t: Matrix3<f64>,
+    cols: Vec<usize>,
+    slot: Vec<u32>,
+    row: Vec<V>,
+    frame: usize,
 }
 
-impl Source<'_> {
+impl<'a> Source<'a> {
+    /// A source reading the columns `cols` of `traj`, transformed by `t`.
+    fn new(traj: &'a MarkerTrajectories, t: Matrix3<f64>, cols: &[usize]) -> Self {
+        let mut cols = cols.to_vec();
+        cols.sort_unstable();
+        cols.dedup();
+        let mut slot = vec![u32::MAX; traj.labels.len()];
+        for (j, &k) in cols.iter().enumerate() {
+            slot[k] = j as u32;
+        }
+        Self {
+            traj,
+            t,
+            row: vec![NAN3; cols.len()],
+            cols,
+            slot,
+            frame: usize::MAX,
+        }
+    }
+
+    /// Transforms the columns of frame `f`.
+    #[inline]
+    fn load(&mut self, f: usize) {
+        let nl = self.traj.labels.len();
+        let row = &self.traj.positions[f * nl..(f + 1) * nl];
+        for (r, &k) in self.row.iter_mut().zip(&self.cols) {
+            *r = self.t * row[k];
+        }
+        self.frame = f;
+    }
+
+    /// Marker column `k` of the loaded frame `f` (which must be the one loaded).
     #[inline]
     fn p(&self, f: usize, k: usize) -> V {
-        self.t * self.traj.position(f, k)
+        debug_assert_eq!(f, self.frame, "frame not loaded");
+        self.row[self.slot[k] as usize]
     }
 
     #[inline]
@@ -455,12 +502,23 @@ impl Source<'_> {
     }
 }
 
+#[inline]
 fn finite(v: &V) -> bool {
     v.iter().all(|x| x.is_finite())
 }
 
+#[inline]
+fn finite_m(m: &Matrix3<f64>) -> bool {
+    m.iter().all(|x| x.is_finite())
+}
+
 impl LowerPlan {
-    fn pelvis_frame(asis: V, asis_c: V, psis_mid: V, axes: PelvicAxes) -> Result<(V, Matrix3<f64>), FrameError> {
+    fn pelvis_frame(
+        asis: V,
+        asis_c: V,
+        psis_mid: V,
+        axes: PelvicAxes,
+    ) -> Result<(V, Matrix3<f64>), FrameError> {
         if !(finite(&asis) && finite(&asis_c) && finite(&psis_mid)) {
             return Ok((NAN3, Matrix3::repeat(f64::NAN)));
         }
@@ -476,6 +534,7 @@ impl LowerPlan {
             thigh: [NAN3; 3],
             shank: [NAN3; 4],
             foot: [NAN3; 3],
+            pelvis_isb: Matrix3::repeat(f64::NAN),
         };
         // Pelvis (segment 4).
         if let Some(c) = &self.calibrated[3] {
@@ -491,12 +550,19 @@ impl LowerPlan {
             };
             let frame = |axes| Self::pelvis_frame(asis, asis_c, psis_mid, axes);
             let (o, r) = frame(self.hip.axes)?;
+            if self.hip.axes == PelvicAxes::Isb {
+                pts.pelvis_isb = r;
+            }
             let hip = o + r * self.hip.ipsilateral;
             let hip_c = o + r * self.hip.contralateral;
             let lumbar = match self.lumbar {
                 LumbarLocal::MidPsis => psis_mid,
                 LumbarLocal::InPelvis(p, axes) => {
-                    let (o, r) = if axes == self.hip.axes { (o, r) } else { frame(axes)? };
+                    let (o, r) = if axes == self.hip.axes {
+                        (o, r)
+                    } else {
+                        frame(axes)?
+                    };
                     o + r * p
                 }
             };
@@ -570,7 +636,13 @@ impl LowerPlan {
         Ok(pts)
     }
 
-    fn cluster(&self, src: &Source<'_>, f: usize, entries: &[ResolvedEntry], pts: &LowerPoints) -> Vec<V> {
+    fn cluster(
+        &self,
+        src: &Source<'_>,
+        f: usize,
+        entries: &[ResolvedEntry],
+        pts: &LowerPoints,
+    ) -> Vec<V> {
         entries
             .iter()
             .map(|e| match *e {
@@ -592,7 +664,8 @@ impl LowerPlan {
         let has_fh = self.fh.is_some() || self.calibrated[1].is_some() && finite(&fh);
         // Foot: calcaneus to the middle of the metatarsal heads, 1st to 5th metatarsal head.
         let rd1 = if has_mh5 { (mh1 + mh5) * 0.5 } else { mh1 };
-        let u1 = unit(rd1 - cal, 1.0).map_err(fe("foot", "calcaneus and metatarsal heads coincide"))?;
+        let u1 =
+            unit(rd1 - cal, 1.0).map_err(fe("foot", "calcaneus and metatarsal heads coincide"))?;
         let w2 = unit(lm - mm, 1.0).map_err(fe("shank", "the malleoli coincide"))?;
         let w1 = if has_mh5 {
             unit(mh5 - mh1, 1.0).map_err(fe("foot", "the metatarsal heads coincide"))?
@@ -604,7 +677,8 @@ impl LowerPlan {
         // the femoral epicondyles and the ankle centre), medial to lateral malleolus.
         let v2 = kjc - ajc;
         let u2 = if has_fh {
-            unit_cross(v2, fh - ajc).map_err(fe("shank", "fibula head, knee and ankle centres collinear"))?
+            unit_cross(v2, fh - ajc)
+                .map_err(fe("shank", "fibula head, knee and ankle centres collinear"))?
         } else {
             unit_cross(v2, le - me).map_err(fe("shank", "knee axis parallel to the shank"))?
         };
@@ -612,13 +686,17 @@ impl LowerPlan {
         // Thigh: normal to the plane of the epicondyles and the hip centre, medial to lateral
         // epicondyle.
         let w3 = unit(le - me, 1.0).map_err(fe("thigh", "the epicondyles coincide"))?;
-        let u3 = unit_cross(hip - kjc, le - me).map_err(fe("thigh", "hip centre and epicondyles collinear"))?;
+        let u3 = unit_cross(hip - kjc, le - me)
+            .map_err(fe("thigh", "hip centre and epicondyles collinear"))?;
         let thigh = NaturalCoordinates::new(u3, hip, kjc, w3);
         // Pelvis: lumbar centre to the middle of the hip centres, mid-PSIS to mid-ASIS (normal
         // to w), left to right hip centre.
         let w4 = unit(hip - hip_c, 1.0).map_err(fe("pelvis", "the hip centres coincide"))?;
         let a = (asis + asis_c) * 0.5 - psis_mid;
-        let u4 = unit(a - w4 * a.dot(&w4), a.norm()).map_err(fe("pelvis", "mid-PSIS to mid-ASIS parallel to the hip axis"))?;
+        let u4 = unit(a - w4 * a.dot(&w4), a.norm()).map_err(fe(
+            "pelvis",
+            "mid-PSIS to mid-ASIS parallel to the hip axis",
+        ))?;
         let pelvis = NaturalCoordinates::new(u4, lumbar, (hip + hip_c) * 0.5, w4);
         Ok([foot, shank, thigh, pelvis])
     }
@@ -651,7 +729,12 @@ enum ShoulderSource {
 
 impl UpperPlan {
     fn points(&self, src: &Source<'_>, f: usize) -> Result<UpperPoints, FrameError> {
-        let (c7, ij, t8, px) = (src.p(f, self.c7), src.p(f, self.ij), src.p(f, self.t8), src.p(f, self.px));
+        let (c7, ij, t8, px) = (
+            src.p(f, self.c7),
+            src.p(f, self.ij),
+            src.p(f, self.t8),
+            src.p(f, self.px),
+        );
         let tjc = (t8 + px) * 0.5;
         let frame = || -> Result<Matrix3<f64>, FrameError> {
             if !(finite(&c7) && finite(&ij) && finite(&tjc)) {
@@ -664,7 +747,9 @@ impl UpperPlan {
         };
         let cjc = match self.cervical {
             CervicalMethod::MidC7Jugular => (c7 + ij) * 0.5,
-            CervicalMethod::Dumas2007 => c7 + frame()? * cervical_dumas(self.thorax_width, self.sex),
+            CervicalMethod::Dumas2007 => {
+                c7 + frame()? * cervical_dumas(self.thorax_width, self.sex)
+            }
         };
         let sjc = match self.shoulder {
             ShoulderSource::Marker(k) => src.p(f, k),
@@ -689,22 +774,28 @@ impl UpperPlan {
         let [us, rs, wjc] = p.forearm;
         let [mc2, mc5] = p.hand;
         // Hand: normal to the plane of the wrist centre and the metacarpal heads, 5th to 2nd.
-        let u1 = unit_cross(mc2 - wjc, mc5 - wjc).map_err(fe("hand", "wrist centre and metacarpal heads collinear"))?;
+        let u1 = unit_cross(mc2 - wjc, mc5 - wjc)
+            .map_err(fe("hand", "wrist centre and metacarpal heads collinear"))?;
         let w1 = unit(mc2 - mc5, 1.0).map_err(fe("hand", "the metacarpal heads coincide"))?;
         let hand = NaturalCoordinates::new(u1, wjc, (mc2 + mc5) * 0.5, w1);
         // Forearm: normal to the plane of the elbow centre and the styloids, ulnar to radial.
-        let u2 = unit_cross(rs - ejc, us - ejc).map_err(fe("forearm", "elbow centre and styloids collinear"))?;
+        let u2 = unit_cross(rs - ejc, us - ejc)
+            .map_err(fe("forearm", "elbow centre and styloids collinear"))?;
         let w2 = unit(rs - us, 1.0).map_err(fe("forearm", "the styloids coincide"))?;
         let forearm = NaturalCoordinates::new(u2, ejc, wjc, w2);
         // Arm: normal to the plane of the epicondyles and the shoulder centre, medial to
         // lateral epicondyle.
-        let u3 = unit_cross(sjc - ejc, le - me).map_err(fe("arm", "shoulder centre and epicondyles collinear"))?;
+        let u3 = unit_cross(sjc - ejc, le - me)
+            .map_err(fe("arm", "shoulder centre and epicondyles collinear"))?;
         let w3 = unit(le - me, 1.0).map_err(fe("arm", "the epicondyles coincide"))?;
         let arm = NaturalCoordinates::new(u3, sjc, ejc, w3);
         // Thorax: w normal to the plane of C7, the incisura and the middle of T8 and the
         // xiphoid; u normal to rP − rD and w.
         let mid = (t8 + px) * 0.5;
-        let w4 = unit_cross(ij - mid, c7 - mid).map_err(fe("thorax", "C7, incisura jugularis and T8/xiphoid collinear"))?;
+        let w4 = unit_cross(ij - mid, c7 - mid).map_err(fe(
+            "thorax",
+            "C7, incisura jugularis and T8/xiphoid collinear",
+        ))?;
         let u4 = unit_cross(cjc - tjc, w4).map_err(fe("thorax", "thorax axis parallel to w"))?;
         let thorax = NaturalCoordinates::new(u4, cjc, tjc, w4);
         Ok([hand, forearm, arm, thorax])
@@ -739,10 +830,7 @@ fn prepare(
     })
 }
 
-fn subject_value(
-    opt: Option<f64>,
-    file: Option<f64>,
-) -> Option<f64> {
+fn subject_value(opt: Option<f64>, file: Option<f64>) -> Option<f64> {
     opt.or(file)
 }
 
@@ -781,25 +869,6 @@ fn mean_over_frames(
     Ok(s / n as f64)
 }
 
-fn ranges(mut bad: impl FnMut(usize) -> bool, n: usize) -> Vec<Range<usize>> {
-    let mut out = Vec::new();
-    let mut start = None;
-    for i in 0..n {
-        match (bad(i), start) {
-            (true, None) => start = Some(i),
-            (false, Some(s)) => {
-                out.push(s..i);
-                start = None;
-            }
-            _ => {}
-        }
-    }
-    if let Some(s) = start {
-        out.push(s..n);
-    }
-    out
-}
-
 fn sex_of(options: &Options, trial: &MarkerTrajectories) -> (Sex, &'static str) {
     if let Some(s) = options.sex.or(options.subject.sex) {
         (s, "options")
@@ -810,7 +879,10 @@ fn sex_of(options: &Options, trial: &MarkerTrajectories) -> (Sex, &'static str) 
     }
 }
 
-fn body_mass_of(options: &Options, trial: &MarkerTrajectories) -> Result<(f64, &'static str), ModelError> {
+fn body_mass_of(
+    options: &Options,
+    trial: &MarkerTrajectories,
+) -> Result<(f64, &'static str), ModelError> {
     let (m, src) = if let Some(m) = options.body_mass.or(options.subject.body_mass) {
         (m, "options")
     } else if let Some(m) = trial.subject.body_mass {
@@ -845,17 +917,37 @@ fn pelvic_dimensions(
     );
     let back: Vec<usize> = match (res.get(Landmark::Psis), res.get_contra(Landmark::Psis)) {
         (Some(p), Some(pc)) => vec![p, pc],
-        _ => vec![require(res, set, Landmark::Sacrum, "the pelvis (without PSIS)")?],
+        _ => vec![require(
+            res,
+            set,
+            Landmark::Sacrum,
+            "the pelvis (without PSIS)",
+        )?],
     };
-    let names = format!("{}, {}", res.labels[Landmark::Asis as usize], set.label(&set.label_templates(Landmark::Asis)[0], side.other()));
-    let width = mean_over_frames(trial, "pelvic width", &names, |f| {
-        (trial.position(f, a) - trial.position(f, ac)).norm()
-    })?;
-    let depth = mean_over_frames(trial, "pelvic depth", "ASIS and PSIS", |f| {
-        let front = (trial.position(f, a) + trial.position(f, ac)) * 0.5;
+    let names = format!(
+        "{}, {}",
+        res.labels[Landmark::Asis as usize],
+        set.label(&set.label_templates(Landmark::Asis)[0], side.other())
+    );
+    // one pass for both: mean width and depth over the frames that have the markers
+    let (mut sw, mut sd, mut count) = (0.0, 0.0, 0usize);
+    for f in 0..trial.n_frames() {
+        let (pa, pc) = (trial.position(f, a), trial.position(f, ac));
         let rear = back.iter().map(|&k| trial.position(f, k)).sum::<V>() / back.len() as f64;
-        (front - rear).norm()
-    })?;
+        let (w, d) = ((pa - pc).norm(), ((pa + pc) * 0.5 - rear).norm());
+        if w.is_finite() && d.is_finite() {
+            sw += w;
+            sd += d;
+            count += 1;
+        }
+    }
+    if count == 0 {
+        return Err(ModelError::NoUsableFrame {
+            what: "pelvic width and depth".into(),
+            markers: names,
+        });
+    }
+    let (width, depth) = (sw / count as f64, sd / count as f64);
     let s = &options.subject;
     let fs = &trial.subject;
     Ok(PelvicDimensions {
@@ -869,6 +961,24 @@ fn pelvic_dimensions(
         ),
         inter_asis: subject_value(s.inter_asis_distance, fs.inter_asis_distance),
     })
+}
+
+/// The other side's dimensions: the same pelvis, that side's subject parameters.
+fn contra_dimensions(
+    d: &PelvicDimensions,
+    trial: &MarkerTrajectories,
+    side: Side,
+    options: &Options,
+) -> PelvicDimensions {
+    let (s, fs, o) = (&options.subject, &trial.subject, side.other());
+    PelvicDimensions {
+        leg_length: subject_value(s.leg_length.get(o), fs.leg_length.get(o)),
+        asis_trochanter: subject_value(
+            s.asis_trochanter_distance.get(o),
+            fs.asis_trochanter_distance.get(o),
+        ),
+        ..*d
+    }
 }
 
 fn hip_points(
@@ -893,7 +1003,11 @@ fn hip_points(
 
 fn hip_description(method: &HipMethod) -> String {
     match method {
-        HipMethod::Regression(r) => format!("hip centres: {} regression ({})", r.name(), regression_paper(*r)),
+        HipMethod::Regression(r) => format!(
+            "hip centres: {} regression ({})",
+            r.name(),
+            regression_paper(*r)
+        ),
         HipMethod::InPelvis(p) => format!(
             "hip centres: given in the pelvis ({:?} axes): ipsilateral {:.4?} m, contralateral {:.4?} m",
             p.axes,
@@ -921,9 +1035,17 @@ fn width_offset(
     knee: bool,
 ) -> Result<f64, ModelError> {
     let (what, opt, file) = if knee {
-        ("knee width", options.subject.knee_width.get(side), trial.subject.knee_width.get(side))
+        (
+            "knee width",
+            options.subject.knee_width.get(side),
+            trial.subject.knee_width.get(side),
+        )
     } else {
-        ("ankle width", options.subject.ankle_width.get(side), trial.subject.ankle_width.get(side))
+        (
+            "ankle width",
+            options.subject.ankle_width.get(side),
+            trial.subject.ankle_width.get(side),
+        )
     };
     let name = format!("{side} {what}");
     let needed_by = format!(
@@ -942,11 +1064,14 @@ fn width_offset(
             reason: "must be finite and positive",
         });
     }
-    let d = subject_value(options.subject.marker_diameter, trial.subject.marker_diameter)
-        .ok_or_else(|| ModelError::MissingParameter {
-            parameter: "marker diameter".into(),
-            needed_by,
-        })?;
+    let d = subject_value(
+        options.subject.marker_diameter,
+        trial.subject.marker_diameter,
+    )
+    .ok_or_else(|| ModelError::MissingParameter {
+        parameter: "marker diameter".into(),
+        needed_by,
+    })?;
     if !(d.is_finite() && d >= 0.0) {
         return Err(ModelError::InvalidParameter {
             parameter: "marker diameter".into(),
@@ -963,6 +1088,7 @@ struct LowerSetup {
     dims: PelvicDimensions,
 }
 
+#[allow(clippy::too_many_arguments)]
 fn lower_plan(
     trial: &MarkerTrajectories,
     r: &Resolved,
@@ -980,9 +1106,8 @@ fn lower_plan(
         Some(d) => d,
         None => (
             pelvic_dimensions(trial, res, set, side, options)?,
-            pelvic_dimensions(trial, res, set, side.other(), options).or_else(|_| {
-                pelvic_dimensions(trial, res, set, side, options)
-            })?,
+            pelvic_dimensions(trial, res, set, side.other(), options)
+                .or_else(|_| pelvic_dimensions(trial, res, set, side, options))?,
         ),
     };
     let hip = hip_points(&options.hip, &dims, &dims_c, sex)?;
@@ -997,7 +1122,9 @@ fn lower_plan(
             LumbarLocal::MidPsis
         }
         LumbarMethod::InPelvis { point, axes } => {
-            constructions.push(format!("lumbar centre: given in the pelvis ({axes:?} axes)"));
+            constructions.push(format!(
+                "lumbar centre: given in the pelvis ({axes:?} axes)"
+            ));
             LumbarLocal::InPelvis(point, axes)
         }
     };
@@ -1030,7 +1157,8 @@ fn lower_plan(
             (Some(a), Some(b)) => plan.psis = Some((a, b)),
             _ => {
                 plan.sacrum = Some(need(Landmark::Sacrum, "the pelvis (no PSIS)")?);
-                constructions.push("pelvis: the sacrum stands in for the middle of the PSIS".into());
+                constructions
+                    .push("pelvis: the sacrum stands in for the middle of the PSIS".into());
             }
         }
     } else if matches!(plan.lumbar, LumbarLocal::MidPsis) {
@@ -1080,7 +1208,8 @@ fn lower_plan(
         plan.mh5 = res.get(Landmark::FifthMetatarsalHead);
         if plan.mh5.is_none() {
             constructions.push(
-                "foot: rD at the toe marker, w along the ankle axis (no 5th metatarsal head)".into(),
+                "foot: rD at the toe marker, w along the ankle axis (no 5th metatarsal head)"
+                    .into(),
             );
         }
     }
@@ -1107,7 +1236,15 @@ fn build(
     let (mass, mass_src) = body_mass_of(options, motion)?;
     let sex = sex_of(options, motion);
     match set.limb() {
-        Limb::Lower => build_lower(motion, static_trial, set, side, options, (mass, mass_src), sex),
+        Limb::Lower => build_lower(
+            motion,
+            static_trial,
+            set,
+            side,
+            options,
+            (mass, mass_src),
+            sex,
+        ),
         Limb::Upper => {
             if static_trial.is_some() {
                 return Err(ModelError::MarkerSetInvalid {
@@ -1122,20 +1259,21 @@ fn build(
 
 /// Runs the per-frame construction over the frames of `src`.
 fn run_frames<P: Copy>(
-    n: usize,
-    mut points: impl FnMut(usize) -> Result<P, FrameError>,
+    src: &mut Source<'_>,
+    mut points: impl FnMut(&Source<'_>, usize) -> Result<P, FrameError>,
     mut q: impl FnMut(&P) -> Result<[NaturalCoordinates; 4], FrameError>,
-    mut sink: impl FnMut(usize, &P, &[NaturalCoordinates; 4]),
+    mut sink: impl FnMut(usize, &Source<'_>, &P, &[NaturalCoordinates; 4]),
 ) -> Result<(), ModelError> {
-    for f in 0..n {
+    for f in 0..src.traj.n_frames() {
         let to_err = |e: FrameError| ModelError::Degenerate {
             segment: e.segment,
             frame: f,
             reason: e.reason,
         };
-        let p = points(f).map_err(to_err)?;
+        src.load(f);
+        let p = points(src, f).map_err(to_err)?;
         let qs = q(&p).map_err(to_err)?;
-        sink(f, &p, &qs);
+        sink(f, src, &p, &qs);
     }
     Ok(())
 }
@@ -1156,15 +1294,35 @@ fn build_lower(
     if let Some(st) = static_trial {
         let rs = prepare(st, set, side, options, false)?;
         let setup = lower_plan(st, &rs, set, side, options, sex.0, None, [false; 4])?;
-        let dims_c = pelvic_dimensions(st, &rs.res, set, side.other(), options)?;
+        let dims_c = contra_dimensions(&setup.dims, st, side, options);
         dims_static = Some((setup.dims, dims_c));
-        let src = Source { traj: st, t: rs.t };
+        let mut cols = used_columns_lower(&setup.plan);
+        cols.extend(
+            rs.res
+                .clusters
+                .iter()
+                .flatten()
+                .flatten()
+                .filter_map(|e| match e {
+                    ResolvedEntry::Marker(k) => Some(*k),
+                    ResolvedEntry::Computed(_) => None,
+                }),
+        );
+        let mut src = Source::new(st, rs.t, &cols);
         let mut frames: Vec<LowerPoints> = Vec::with_capacity(st.n_frames());
+        let mut clusters_at: Vec<Vec<Vec<V>>> = vec![Vec::new(); 4];
         run_frames(
-            st.n_frames(),
-            |f| setup.plan.points(&src, f),
+            &mut src,
+            |s, f| setup.plan.points(s, f),
             |p| setup.plan.q(p),
-            |_, p, _| frames.push(*p),
+            |f, s, p, _| {
+                frames.push(*p);
+                for (i, c) in clusters_at.iter_mut().enumerate() {
+                    if let Some(cl) = &rs.res.clusters[i] {
+                        c.push(setup.plan.cluster(s, f, cl, p));
+                    }
+                }
+            },
         )?;
         for (i, slot) in calibrated.iter_mut().enumerate() {
             let Some(cluster) = rs.res.clusters[i].clone() else {
@@ -1179,10 +1337,13 @@ fn build_lower(
                     _ => p.pelvis.to_vec(),
                 }
             };
-            let clusters: Vec<Vec<V>> = (0..st.n_frames())
-                .map(|f| setup.plan.cluster(&src, f, &cluster, &frames[f]))
-                .collect();
-            *slot = Some(calibrate(seg, &clusters, &frames.iter().map(pts_of).collect::<Vec<_>>())?);
+            let _ = &cluster;
+            let clusters = std::mem::take(&mut clusters_at[i]);
+            *slot = Some(calibrate(
+                seg,
+                &clusters,
+                &frames.iter().map(pts_of).collect::<Vec<_>>(),
+            )?);
         }
         notes.push(format!(
             "static calibration on {} frames; hip regression with the static trial's pelvic dimensions",
@@ -1203,57 +1364,25 @@ fn build_lower(
         }
     }
     let n = motion.n_frames();
-    let src = Source { traj: motion, t: r.t };
-    let mut qs: [Vec<NaturalCoordinates>; 4] = Default::default();
-    qs.iter_mut().for_each(|q| q.reserve_exact(n));
-    let names = ["hip", "knee", "ankle", "lumbar", "contralateral hip"];
-    let mut centres: Vec<Vec<V>> = (0..5).map(|_| Vec::with_capacity(n)).collect();
-    let compat = options.compat;
-    let mut scs_sum = [Matrix3::<f64>::zeros(); 4];
-    let has_mh5 = setup.plan.mh5.is_some() || setup.plan.calibrated[0].is_some();
-    run_frames(
-        n,
-        |f| setup.plan.points(&src, f),
-        |p| setup.plan.q(p),
-        |_, p, q| {
-            for (k, s) in qs.iter_mut().enumerate() {
-                s.push(q[k]);
-            }
-            for (c, v) in centres.iter_mut().zip([
-                p.pelvis[3],
-                p.thigh[2],
-                p.shank[2],
-                p.pelvis[5],
-                p.pelvis[4],
-            ]) {
-                c.push(v);
-            }
-            if compat == Compat::Correct {
-                // the paper's pelvic axes (ISB) and foot axes, for the inertia mapping
-                if let Some((_, rp)) = pelvic_frame(p.pelvis[0], p.pelvis[1], p.pelvis[2], PelvicAxes::Isb)
-                    && let Some(t) = tuv_rotation(&q[3])
-                {
-                    scs_sum[3] += t.transpose() * rp;
-                }
-                let [cal, mh1, mh5] = p.foot;
-                if has_mh5
-                    && let Ok(y) = unit_cross(mh5 - cal, mh1 - cal)
-                    && let Some(t) = tuv_rotation(&q[0])
-                {
-                    let x = q[0].u;
-                    if let Ok(y) = unit(y - x * x.dot(&y), 1.0) {
-                        let scs = Matrix3::from_columns(&[x, y, x.cross(&y)]);
-                        scs_sum[0] += t.transpose() * scs;
-                    }
-                }
-            }
-        },
-    )?;
     // Markers attached to each segment.
     let default_markers: [Vec<Landmark>; 4] = [
-        vec![Landmark::Calcaneus, Landmark::FirstMetatarsalHead, Landmark::FifthMetatarsalHead],
-        vec![Landmark::FibulaHead, Landmark::LateralMalleolus, Landmark::MedialMalleolus, Landmark::ShankWand],
-        vec![Landmark::GreaterTrochanter, Landmark::LateralEpicondyle, Landmark::MedialEpicondyle, Landmark::ThighWand],
+        vec![
+            Landmark::Calcaneus,
+            Landmark::FirstMetatarsalHead,
+            Landmark::FifthMetatarsalHead,
+        ],
+        vec![
+            Landmark::FibulaHead,
+            Landmark::LateralMalleolus,
+            Landmark::MedialMalleolus,
+            Landmark::ShankWand,
+        ],
+        vec![
+            Landmark::GreaterTrochanter,
+            Landmark::LateralEpicondyle,
+            Landmark::MedialEpicondyle,
+            Landmark::ThighWand,
+        ],
         vec![Landmark::Asis, Landmark::Psis],
     ];
     let seg_cols: Vec<Vec<usize>> = (0..4)
@@ -1276,18 +1405,79 @@ fn build_lower(
             })
         })
         .collect();
+    let names = ["hip", "knee", "ankle", "lumbar", "contralateral hip"];
     let used: Vec<usize> = used_columns_lower(&setup.plan);
+    let cols: Vec<usize> = used
+        .iter()
+        .chain(seg_cols.iter().flatten())
+        .copied()
+        .collect();
+    let mut src = Source::new(motion, r.t, &cols);
+    let mut out = Outputs::new(n, 5, seg_cols, used);
+    out.check_always = setup.plan.calibrated.iter().any(Option::is_some);
+    let compat = options.compat;
+    let mut scs_sum = [Matrix3::<f64>::zeros(); 4];
+    let has_mh5 = setup.plan.mh5.is_some() || setup.plan.calibrated[0].is_some();
+    // the inertia mapping's mean rotation, from up to about 1,000 evenly spaced frames
+    let stride = n.div_ceil(1024).max(1);
+    run_frames(
+        &mut src,
+        |s, f| setup.plan.points(s, f),
+        |p| setup.plan.q(p),
+        |f, s, p, q| {
+            out.frame(
+                f,
+                s,
+                q,
+                &[
+                    p.pelvis[3],
+                    p.thigh[2],
+                    p.shank[2],
+                    p.pelvis[5],
+                    p.pelvis[4],
+                ],
+            );
+            if compat == Compat::Correct && f % stride == 0 {
+                // the paper's pelvic axes (ISB) and foot axes, for the inertia mapping
+                let rp = if finite_m(&p.pelvis_isb) {
+                    Some(p.pelvis_isb)
+                } else {
+                    pelvic_frame(p.pelvis[0], p.pelvis[1], p.pelvis[2], PelvicAxes::Isb)
+                        .map(|f| f.1)
+                };
+                if let Some(rp) = rp
+                    && let Some(t) = tuv_rotation(&q[3])
+                {
+                    scs_sum[3] += t.transpose() * rp;
+                }
+                let [cal, mh1, mh5] = p.foot;
+                if has_mh5
+                    && let Ok(y) = unit_cross(mh5 - cal, mh1 - cal)
+                    && let Some(t) = tuv_rotation(&q[0])
+                {
+                    let x = q[0].u;
+                    if let Ok(y) = unit(y - x * x.dot(&y), 1.0) {
+                        let scs = Matrix3::from_columns(&[x, y, x.cross(&y)]);
+                        scs_sum[0] += t.transpose() * scs;
+                    }
+                }
+            }
+        },
+    )?;
     finish(
         motion,
         set,
         side,
         Limb::Lower,
         &r,
-        qs,
-        seg_cols,
-        used,
-        names.iter().copied().zip(centres).collect(),
-        [SegmentKind::Foot, SegmentKind::Shank, SegmentKind::Thigh, SegmentKind::Pelvis],
+        out,
+        names,
+        [
+            SegmentKind::Foot,
+            SegmentKind::Shank,
+            SegmentKind::Thigh,
+            SegmentKind::Pelvis,
+        ],
         scs_sum,
         mass,
         sex,
@@ -1335,9 +1525,13 @@ fn used_columns_lower(p: &LowerPlan) -> Vec<usize> {
 /// Static calibration of one segment: mean local coordinates of its points in the
 /// cluster's technical frame (the cluster of the first complete frame, refined to the mean
 /// shape).
-fn calibrate(segment: &'static str, clusters: &[Vec<V>], points: &[Vec<V>]) -> Result<Calibrated, ModelError> {
+fn calibrate(
+    segment: &'static str,
+    clusters: &[Vec<V>],
+    points: &[Vec<V>],
+) -> Result<Calibrated, ModelError> {
     let complete = |c: &Vec<V>| c.iter().all(finite);
-    let Some(first) = clusters.iter().position(|c| complete(c)) else {
+    let Some(first) = clusters.iter().position(complete) else {
         return Err(ModelError::Calibration {
             segment,
             reason: "its cluster is never complete in the static trial".into(),
@@ -1394,6 +1588,97 @@ fn tuv_rotation(q: &NaturalCoordinates) -> Option<Matrix3<f64>> {
     Some(Matrix3::from_columns(&[x, z.cross(&x), z]))
 }
 
+/// Everything the per-frame pass produces, filled frame by frame in one pass over the
+/// markers (the trajectories are read once, row by row).
+struct Outputs {
+    q: [Vec<NaturalCoordinates>; 4],
+    centres: Vec<Vec<V>>,
+    markers: [Vec<V>; 4],
+    seg_cols: Vec<Vec<usize>>,
+    used: Vec<usize>,
+    open: Vec<Option<usize>>,
+    missing: Vec<Vec<Range<usize>>>,
+    q_open: [Option<usize>; 4],
+    incomplete: [Vec<Range<usize>>; 4],
+    /// Check every used marker on every frame (calibrated segments: a cluster fit skips a
+    /// missing marker, so a finite `Q` does not prove all markers were there). Otherwise
+    /// only frames with a NaN `Q` are checked: every used marker enters a `Q`, and NaN
+    /// propagates.
+    check_always: bool,
+}
+
+impl Outputs {
+    fn new(n: usize, n_centres: usize, seg_cols: Vec<Vec<usize>>, used: Vec<usize>) -> Self {
+        let markers = [0, 1, 2, 3].map(|i| with_frames(n * seg_cols[i].len()));
+        Self {
+            q: [0, 1, 2, 3].map(|_| with_frames(n)),
+            centres: (0..n_centres).map(|_| with_frames(n)).collect(),
+            markers,
+            open: vec![None; used.len()],
+            missing: vec![Vec::new(); used.len()],
+            q_open: [None; 4],
+            incomplete: Default::default(),
+            check_always: false,
+            seg_cols,
+            used,
+        }
+    }
+
+    #[inline]
+    fn frame(&mut self, f: usize, src: &Source<'_>, q: &[NaturalCoordinates; 4], centres: &[V]) {
+        let mut all_finite = true;
+        for (i, (s, q)) in self.q.iter_mut().zip(q).enumerate() {
+            s.push(*q);
+            // NaN and infinities propagate through the sum
+            let bad = !q.to_array().iter().sum::<f64>().is_finite();
+            all_finite &= !bad;
+            match (bad, self.q_open[i]) {
+                (true, None) => self.q_open[i] = Some(f),
+                (false, Some(s)) => {
+                    self.incomplete[i].push(s..f);
+                    self.q_open[i] = None;
+                }
+                _ => {}
+            }
+        }
+        for (c, v) in self.centres.iter_mut().zip(centres) {
+            c.push(*v);
+        }
+        for (m, cols) in self.markers.iter_mut().zip(&self.seg_cols) {
+            for &k in cols {
+                m.push(src.p(f, k));
+            }
+        }
+        if all_finite && !self.check_always && self.open.iter().all(Option::is_none) {
+            return;
+        }
+        for (j, &k) in self.used.iter().enumerate() {
+            let bad = !finite(&src.traj.position(f, k));
+            match (bad, self.open[j]) {
+                (true, None) => self.open[j] = Some(f),
+                (false, Some(s)) => {
+                    self.missing[j].push(s..f);
+                    self.open[j] = None;
+                }
+                _ => {}
+            }
+        }
+    }
+
+    fn close(&mut self, n: usize) {
+        for (j, o) in self.open.iter_mut().enumerate() {
+            if let Some(s) = o.take() {
+                self.missing[j].push(s..n);
+            }
+        }
+        for (i, o) in self.q_open.iter_mut().enumerate() {
+            if let Some(s) = o.take() {
+                self.incomplete[i].push(s..n);
+            }
+        }
+    }
+}
+
 #[allow(clippy::too_many_arguments)]
 fn finish(
     motion: &MarkerTrajectories,
@@ -1401,10 +1686,8 @@ fn finish(
     side: Side,
     limb: Limb,
     r: &Resolved,
-    qs: [Vec<NaturalCoordinates>; 4],
-    seg_cols: Vec<Vec<usize>>,
-    used: Vec<usize>,
-    centres: Vec<(&'static str, Vec<V>)>,
+    mut out: Outputs,
+    names: [&'static str; 5],
     kinds: [SegmentKind; 4],
     scs_sum: [Matrix3<f64>; 4],
     (mass, mass_src): (f64, &'static str),
@@ -1416,21 +1699,23 @@ fn finish(
     mut notes: Vec<String>,
 ) -> Result<SideTrial, ModelError> {
     let n = motion.n_frames();
-    let src = Source { traj: motion, t: r.t };
+    out.close(n);
+    let qs = std::mem::take(&mut out.q);
     // Missing markers and incomplete segments.
-    let missing: Vec<MissingMarker> = used
+    let missing: Vec<MissingMarker> = out
+        .used
         .iter()
-        .filter_map(|&k| {
-            let frames = ranges(|f| !finite(&motion.position(f, k)), n);
-            (!frames.is_empty()).then(|| MissingMarker {
-                label: motion.labels[k].clone(),
-                frames,
-            })
+        .zip(std::mem::take(&mut out.missing))
+        .filter(|(_, frames)| !frames.is_empty())
+        .map(|(&k, frames)| MissingMarker {
+            label: motion.labels[k].clone(),
+            frames,
         })
         .collect();
-    let incomplete: Vec<IncompleteSegment> = (0..4)
-        .filter_map(|i| {
-            let frames = ranges(|f| !qs[i][f].is_finite(), n);
+    let incomplete: Vec<IncompleteSegment> = std::mem::take(&mut out.incomplete)
+        .into_iter()
+        .enumerate()
+        .filter_map(|(i, frames)| {
             (!frames.is_empty()).then(|| IncompleteSegment {
                 segment: i + 1,
                 name: segment_name(limb, i + 1),
@@ -1454,7 +1739,10 @@ fn finish(
         }
         if k == 0 {
             return Err(ModelError::NoUsableFrame {
-                what: format!("the {} (every frame has a missing marker)", segment_name(limb, i + 1)),
+                what: format!(
+                    "the {} (every frame has a missing marker)",
+                    segment_name(limb, i + 1)
+                ),
                 markers: "see the marker set".into(),
             });
         }
@@ -1480,28 +1768,25 @@ fn finish(
     // Segments.
     let mut segments = Vec::with_capacity(5);
     segments.push(Segment {
-        q: vec![NaturalCoordinates::from_array([0.0; 12]); n],
+        q: filled(n, NaturalCoordinates::from_array([0.0; 12])),
         inertial: None,
         markers: Markers::empty(),
     });
-    for (i, q) in qs.into_iter().enumerate() {
-        let cols = &seg_cols[i];
-        let mut positions = Vec::with_capacity(n * cols.len());
-        for f in 0..n {
-            for &k in cols {
-                positions.push(src.p(f, k));
-            }
-        }
+    for (i, (q, positions)) in qs
+        .into_iter()
+        .zip(std::mem::take(&mut out.markers))
+        .enumerate()
+    {
         segments.push(Segment {
             q,
             inertial: Some(inertial[i]),
             markers: Markers {
-                n_markers: cols.len(),
+                n_markers: out.seg_cols[i].len(),
                 positions,
             },
         });
     }
-    let trial = Trial::new(segments, vec![V::zeros(); n], vec![V::zeros(); n])?;
+    let trial = Trial::new(segments, filled(n, V::zeros()), filled(n, V::zeros()))?;
     let substitutions = r
         .res
         .substituted
@@ -1517,8 +1802,9 @@ fn finish(
         trial,
         rotation: r.rotation,
         mirrored: side == Side::Left,
-        centres: centres
+        centres: names
             .into_iter()
+            .zip(out.centres)
             .map(|(name, points)| CentreSeries { name, points })
             .collect(),
         report: BuildReport {
@@ -1555,21 +1841,32 @@ fn build_upper(
     let res = &r.res;
     let need = |lm: Landmark, by: &str| require(res, set, lm, by);
     let mut constructions = Vec::new();
-    let (c7, ij) = (need(Landmark::C7, "the thorax")?, need(Landmark::IncisuraJugularis, "the thorax")?);
+    let (c7, ij) = (
+        need(Landmark::C7, "the thorax")?,
+        need(Landmark::IncisuraJugularis, "the thorax")?,
+    );
     let shoulder = match options.shoulder {
         ShoulderMethod::Marker => {
             constructions.push("shoulder centre: the marker set's shoulder_centre point".into());
-            ShoulderSource::Marker(need(Landmark::ShoulderCentre, "the shoulder centre (ShoulderMethod::Marker)")?)
+            ShoulderSource::Marker(need(
+                Landmark::ShoulderCentre,
+                "the shoulder centre (ShoulderMethod::Marker)",
+            )?)
         }
         ShoulderMethod::Dumas2007 => {
             constructions.push(
                 "shoulder centre: Dumas et al. 2007 from the acromion (thorax frame with the middle of T8 and the xiphoid for the lumbar centre)".into(),
             );
-            ShoulderSource::Acromion(need(Landmark::Acromion, "the shoulder centre (Dumas et al. 2007)")?)
+            ShoulderSource::Acromion(need(
+                Landmark::Acromion,
+                "the shoulder centre (Dumas et al. 2007)",
+            )?)
         }
     };
     constructions.push(match options.cervical {
-        CervicalMethod::MidC7Jugular => "cervical centre: middle of C7 and incisura jugularis".into(),
+        CervicalMethod::MidC7Jugular => {
+            "cervical centre: middle of C7 and incisura jugularis".into()
+        }
         CervicalMethod::Dumas2007 => "cervical centre: Dumas et al. 2007".into(),
     });
     let thorax_width = mean_over_frames(motion, "thorax width", "C7, incisura jugularis", |f| {
@@ -1592,27 +1889,9 @@ fn build_upper(
         thorax_width,
     };
     let n = motion.n_frames();
-    let src = Source { traj: motion, t: r.t };
-    let mut qs: [Vec<NaturalCoordinates>; 4] = Default::default();
-    qs.iter_mut().for_each(|q| q.reserve_exact(n));
-    let mut centres: Vec<Vec<V>> = (0..5).map(|_| Vec::with_capacity(n)).collect();
-    run_frames(
-        n,
-        |f| plan.points(&src, f),
-        UpperPlan::q,
-        |_, p, q| {
-            for (k, s) in qs.iter_mut().enumerate() {
-                s.push(q[k]);
-            }
-            for (c, v) in centres
-                .iter_mut()
-                .zip([p.arm[3], p.arm[2], p.forearm[2], p.thorax[4], p.thorax[5]])
-            {
-                c.push(v);
-            }
-        },
-    )?;
-    let mut used = vec![plan.c7, plan.ij, plan.t8, plan.px, plan.le, plan.me, plan.us, plan.rs, plan.mc2, plan.mc5];
+    let mut used = vec![
+        plan.c7, plan.ij, plan.t8, plan.px, plan.le, plan.me, plan.us, plan.rs, plan.mc2, plan.mc5,
+    ];
     used.push(match plan.shoulder {
         ShoulderSource::Marker(k) | ShoulderSource::Acromion(k) => k,
     });
@@ -1621,24 +1900,58 @@ fn build_upper(
     let default_markers: [Vec<usize>; 4] = [
         vec![plan.mc2, plan.mc5],
         vec![plan.us, plan.rs],
-        [res.get(Landmark::GreaterTubercle), Some(plan.le), Some(plan.me)].into_iter().flatten().collect(),
+        [
+            res.get(Landmark::GreaterTubercle),
+            Some(plan.le),
+            Some(plan.me),
+        ]
+        .into_iter()
+        .flatten()
+        .collect(),
         vec![plan.c7, plan.ij, plan.t8, plan.px],
     ];
     let seg_cols: Vec<Vec<usize>> = (0..4)
-        .map(|i| res.segment_markers[i].clone().unwrap_or_else(|| default_markers[i].clone()))
+        .map(|i| {
+            res.segment_markers[i]
+                .clone()
+                .unwrap_or_else(|| default_markers[i].clone())
+        })
         .collect();
     let names = ["shoulder", "elbow", "wrist", "cervical", "thoracic"];
+    let cols: Vec<usize> = used
+        .iter()
+        .chain(seg_cols.iter().flatten())
+        .copied()
+        .collect();
+    let mut src = Source::new(motion, r.t, &cols);
+    let mut out = Outputs::new(n, 5, seg_cols, used);
+    run_frames(
+        &mut src,
+        |s, f| plan.points(s, f),
+        UpperPlan::q,
+        |f, s, p, q| {
+            out.frame(
+                f,
+                s,
+                q,
+                &[p.arm[3], p.arm[2], p.forearm[2], p.thorax[4], p.thorax[5]],
+            )
+        },
+    )?;
     finish(
         motion,
         set,
         side,
         Limb::Upper,
         &r,
-        qs,
-        seg_cols,
-        used,
-        names.iter().copied().zip(centres).collect(),
-        [SegmentKind::Hand, SegmentKind::Forearm, SegmentKind::Arm, SegmentKind::Torso],
+        out,
+        names,
+        [
+            SegmentKind::Hand,
+            SegmentKind::Forearm,
+            SegmentKind::Arm,
+            SegmentKind::Torso,
+        ],
         [Matrix3::zeros(); 4],
         mass,
         sex,

@@ -176,7 +176,9 @@ impl HipRegression {
             Ok(l * mm)
         };
         let v = match self {
-            HipRegression::Harrington => V::new(-0.24 * pd - 9.9, -0.30 * pw - 10.9, 0.33 * pw + 7.3),
+            HipRegression::Harrington => {
+                V::new(-0.24 * pd - 9.9, -0.30 * pw - 10.9, 0.33 * pw + 7.3)
+            }
             HipRegression::HarringtonLegLength => {
                 let ll = ll()?;
                 V::new(
@@ -192,10 +194,13 @@ impl HipRegression {
             }
             HipRegression::Davis => {
                 let ll = ll()?;
-                let r = d.marker_radius.ok_or_else(|| ModelError::MissingParameter {
-                    parameter: "marker diameter".into(),
-                    needed_by: "the davis hip regression".into(),
-                })? * mm;
+                let r = d
+                    .marker_radius
+                    .ok_or_else(|| ModelError::MissingParameter {
+                        parameter: "marker diameter".into(),
+                        needed_by: "the davis hip regression".into(),
+                    })?
+                    * mm;
                 if !(r.is_finite() && r >= 0.0) {
                     return Err(ModelError::InvalidParameter {
                         parameter: "marker radius".into(),
@@ -335,7 +340,11 @@ mod tests {
             epsilon = 1e-12
         );
         // numerically: X = −44.92, Z (up) = −94.05, lateral 79.14 mm
-        assert_relative_eq!(davis * 1000.0, V::new(-44.92, -94.05, 79.14), epsilon = 0.01);
+        assert_relative_eq!(
+            davis * 1000.0,
+            V::new(-44.92, -94.05, 79.14),
+            epsilon = 0.01
+        );
     }
 
     #[test]
@@ -366,7 +375,10 @@ mod tests {
             HipRegression::Bell.right_hip(&d, Sex::Male),
             Err(ModelError::InvalidParameter { .. })
         ));
-        assert_eq!(HipRegression::from_name("Harrington"), Some(HipRegression::Harrington));
+        assert_eq!(
+            HipRegression::from_name("Harrington"),
+            Some(HipRegression::Harrington)
+        );
         assert_eq!(HipRegression::from_name("nope"), None);
     }
 
@@ -383,14 +395,22 @@ mod tests {
         assert_relative_eq!(a, b, epsilon = 1e-15);
         assert_relative_eq!(a.column(2).into_owned(), V::z(), epsilon = 1e-15);
         assert!(pelvic_frame(ra, la, (ra + la) * 0.5 + (ra - la), PelvicAxes::Isb).is_none());
-        let t = thorax_frame(V::new(-0.1, 1.4, 0.0), V::new(0.05, 1.38, 0.0), V::new(-0.08, 1.1, 0.0))
-            .unwrap();
+        let t = thorax_frame(
+            V::new(-0.1, 1.4, 0.0),
+            V::new(0.05, 1.38, 0.0),
+            V::new(-0.08, 1.1, 0.0),
+        )
+        .unwrap();
         assert_relative_eq!(t.column(2).into_owned(), V::z(), epsilon = 1e-15);
         assert_relative_eq!(
             cervical_dumas(0.15, Sex::Male),
             V::new(8f64.to_radians().cos(), 8f64.to_radians().sin(), 0.0) * 0.0825,
             epsilon = 1e-15
         );
-        assert_relative_eq!(lumbar_dumas(0.25, Sex::Female).unwrap(), V::new(-0.085, 0.01225, 0.0), epsilon = 1e-15);
+        assert_relative_eq!(
+            lumbar_dumas(0.25, Sex::Female).unwrap(),
+            V::new(-0.085, 0.01225, 0.0),
+            epsilon = 1e-15
+        );
     }
 }

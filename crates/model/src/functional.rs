@@ -97,17 +97,28 @@ pub fn functional_hip(
     trial.validate()?;
     let res = set.resolve_with(trial, side, true)?;
     let (rotation, _) = lab_to_ics(trial, set, &options.orientation)?;
-    let m = nalgebra::Matrix3::from_diagonal(&V::new(1.0, 1.0, if side == Side::Left { -1.0 } else { 1.0 }));
+    let m = nalgebra::Matrix3::from_diagonal(&V::new(
+        1.0,
+        1.0,
+        if side == Side::Left { -1.0 } else { 1.0 },
+    ));
     let t = m * rotation;
     let missing = |lm: Landmark| ModelError::MarkerSetInvalid {
         set: set.name().into(),
         reason: format!("a functional hip needs the point {lm}"),
     };
-    let asis = res.get(Landmark::Asis).ok_or_else(|| missing(Landmark::Asis))?;
-    let asis_c = res.get_contra(Landmark::Asis).ok_or_else(|| missing(Landmark::Asis))?;
+    let asis = res
+        .get(Landmark::Asis)
+        .ok_or_else(|| missing(Landmark::Asis))?;
+    let asis_c = res
+        .get_contra(Landmark::Asis)
+        .ok_or_else(|| missing(Landmark::Asis))?;
     let back: Vec<usize> = match (res.get(Landmark::Psis), res.get_contra(Landmark::Psis)) {
         (Some(a), Some(b)) => vec![a, b],
-        _ => vec![res.get(Landmark::Sacrum).ok_or_else(|| missing(Landmark::Psis))?],
+        _ => vec![
+            res.get(Landmark::Sacrum)
+                .ok_or_else(|| missing(Landmark::Psis))?,
+        ],
     };
     let thigh: Vec<usize> = match &res.clusters[2] {
         Some(c) if c.iter().all(|e| matches!(e, ResolvedEntry::Marker(_))) => c
@@ -133,7 +144,10 @@ pub fn functional_hip(
     if thigh.len() < 3 {
         return Err(ModelError::MarkerSetInvalid {
             set: set.name().into(),
-            reason: format!("a functional hip needs 3 thigh markers, the set gives {}", thigh.len()),
+            reason: format!(
+                "a functional hip needs 3 thigh markers, the set gives {}",
+                thigh.len()
+            ),
         });
     }
     let p = |f: usize, k: usize| t * trial.position(f, k);
@@ -158,7 +172,10 @@ pub fn functional_hip(
         tj.push(pose(&rt, &tt));
     }
     let frames = ti.len();
-    let c = score(&ti, &tj).map_err(|source| ModelError::Functional { joint: "hip", source })?;
+    let c = score(&ti, &tj).map_err(|source| ModelError::Functional {
+        joint: "hip",
+        source,
+    })?;
     Ok(FunctionalHip {
         side,
         centre: c.rc_i,

@@ -239,15 +239,19 @@ impl MarkerTrajectories {
 
     /// Number of frames.
     pub fn n_frames(&self) -> usize {
-        self.positions.len().checked_div(self.labels.len()).unwrap_or(0)
+        self.positions
+            .len()
+            .checked_div(self.labels.len())
+            .unwrap_or(0)
     }
 
     /// Column of `label` (exact match, then ASCII case-insensitive).
     pub fn index(&self, label: &str) -> Option<usize> {
-        self.labels
-            .iter()
-            .position(|l| l == label)
-            .or_else(|| self.labels.iter().position(|l| l.eq_ignore_ascii_case(label)))
+        self.labels.iter().position(|l| l == label).or_else(|| {
+            self.labels
+                .iter()
+                .position(|l| l.eq_ignore_ascii_case(label))
+        })
     }
 
     /// Marker `k` at frame `frame`.

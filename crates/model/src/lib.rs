@@ -37,12 +37,13 @@ mod geometry;
 pub mod inertia;
 pub mod input;
 pub mod markerset;
+mod memory;
 pub mod options;
 pub mod testing;
 
 pub use build::{
-    BuildReport, CentreSeries, IncompleteSegment, MissingMarker, SideTrial, build_both,
-    build_side, build_side_with_static, lab_to_ics,
+    BuildReport, CentreSeries, IncompleteSegment, MissingMarker, SideTrial, build_both, build_side,
+    build_side_with_static, lab_to_ics,
 };
 pub use error::ModelError;
 pub use geometry::DEGENERATE;

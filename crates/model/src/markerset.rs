@@ -329,8 +329,14 @@ pub struct MarkerSet {
 /// The bundled marker sets: `(name, TOML text)`.
 pub const BUNDLED: [(&str, &str); 4] = [
     ("hbm2", include_str!("../markersets/hbm2.toml")),
-    ("plug-in-gait", include_str!("../markersets/plug-in-gait.toml")),
-    ("toolbox-gait", include_str!("../markersets/toolbox-gait.toml")),
+    (
+        "plug-in-gait",
+        include_str!("../markersets/plug-in-gait.toml"),
+    ),
+    (
+        "toolbox-gait",
+        include_str!("../markersets/toolbox-gait.toml"),
+    ),
     (
         "toolbox-wheelchair",
         include_str!("../markersets/toolbox-wheelchair.toml"),
@@ -492,10 +498,7 @@ impl MarkerSet {
 
     /// The marker label templates attached to segment `i` (1–4), if the set lists them.
     pub fn segment_markers(&self, i: usize) -> Option<&[String]> {
-        self.file
-            .segments
-            .get(i, self.file.limb)
-            .map(Vec::as_slice)
+        self.file.segments.get(i, self.file.limb).map(Vec::as_slice)
     }
 
     /// The calibration cluster of segment `i` (1–4), if the set has one.
@@ -677,9 +680,7 @@ fn parse_cluster_entry(e: &str, limb: Limb) -> Result<ClusterEntry, &'static str
         (Limb::Lower, "hip_centre") | (Limb::Upper, "shoulder_centre") => {
             ComputedPoint::ProximalCentre
         }
-        (Limb::Lower, "knee_centre") | (Limb::Upper, "elbow_centre") => {
-            ComputedPoint::MiddleCentre
-        }
+        (Limb::Lower, "knee_centre") | (Limb::Upper, "elbow_centre") => ComputedPoint::MiddleCentre,
         (Limb::Lower, "ankle_centre") | (Limb::Upper, "wrist_centre") => {
             ComputedPoint::DistalCentre
         }

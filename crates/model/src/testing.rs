@@ -76,15 +76,21 @@ pub fn pelvic_dimensions() -> PelvicDimensions {
 /// with other amplitudes.
 pub fn walk(n: usize, symmetric: bool) -> SyntheticWalk {
     let p: Vec<V> = PELVIS.iter().map(|a| V::from(*a)).collect();
-    let (o, r_isb) = pelvic_frame(p[0], p[1], (p[2] + p[3]) * 0.5, PelvicAxes::Isb).expect("pelvis");
+    let (o, r_isb) =
+        pelvic_frame(p[0], p[1], (p[2] + p[3]) * 0.5, PelvicAxes::Isb).expect("pelvis");
     let h = HipRegression::Harrington
         .right_hip(&pelvic_dimensions(), Sex::Male)
         .expect("hip");
     let hip_body = [o + r_isb * h, o + r_isb * V::new(h.x, h.y, -h.z)];
     let sides = ["R", "L"];
-    let mut labels: Vec<String> = vec!["RASIS", "LASIS", "RPSIS", "LPSIS"].into_iter().map(String::from).collect();
+    let mut labels: Vec<String> = vec!["RASIS", "LASIS", "RPSIS", "LPSIS"]
+        .into_iter()
+        .map(String::from)
+        .collect();
     for s in sides {
-        for m in ["LTHI", "LEK", "MEK", "LSHA", "FH", "LM", "MM", "HEE", "MT2", "MT5"] {
+        for m in [
+            "LTHI", "LEK", "MEK", "LSHA", "FH", "LM", "MM", "HEE", "MT2", "MT5",
+        ] {
             labels.push(format!("{s}{m}"));
         }
     }
@@ -100,14 +106,22 @@ pub fn walk(n: usize, symmetric: bool) -> SyntheticWalk {
         let (rp, side_sway) = if symmetric {
             (tilt, 0.0)
         } else {
-            (ry(0.08 * (w * t).sin()) * tilt * rx(0.04 * (w * t).cos()), 0.01 * (w * t).sin())
+            (
+                ry(0.08 * (w * t).sin()) * tilt * rx(0.04 * (w * t).cos()),
+                0.01 * (w * t).sin(),
+            )
         };
         let tp = V::new(1.2 * t, 0.95 + 0.02 * (2.0 * w * t).cos(), side_sway);
         let pelvis: Vec<V> = p.iter().map(|x| rp * x + tp).collect();
         let mut frame = pelvis.clone();
         let mut legs = Vec::with_capacity(2);
+        #[allow(clippy::needless_range_loop)]
         for side in 0..2 {
-            let (phase, amp) = if symmetric || side == 0 { (0.0, 1.0) } else { (std::f64::consts::PI, 0.9) };
+            let (phase, amp) = if symmetric || side == 0 {
+                (0.0, 1.0)
+            } else {
+                (std::f64::consts::PI, 0.9)
+            };
             let a = w * t + phase;
             let hip_flex = amp * (0.35 * a.sin() + 0.1);
             let knee_flex = amp * (0.55 * (0.5 - 0.5 * (a + 0.8).cos()) + 0.05);

@@ -2,12 +2,14 @@
 //! (`kid3d_model::testing`), built back; mirror symmetry; the chord construction; static
 //! calibration; missing data and bad input.
 
+#![allow(clippy::needless_range_loop, clippy::single_range_in_vec_init)]
+
 use approx::assert_relative_eq;
 use kid3d_model::centres::HipRegression;
 use kid3d_model::testing::{LAB_FROM_ICS, walk};
 use kid3d_model::{
-    SideTrial, HipMethod, Landmark, MarkerSet, MarkerTrajectories, ModelError, Options, PerSide, Side,
-    build_both, build_side, build_side_with_static, functional::functional_hip,
+    HipMethod, Landmark, MarkerSet, MarkerTrajectories, ModelError, Options, PerSide, Side,
+    SideTrial, build_both, build_side, build_side_with_static, functional::functional_hip,
 };
 use kid3d_rigid::Compat;
 use nalgebra::Vector3;
@@ -98,7 +100,11 @@ fn walker_builds_back_its_true_joint_centres_on_both_sides() {
     assert!(r.substitutions[0].starts_with("first_metatarsal_head ← second_metatarsal_head"));
     assert!(r.constructions.iter().any(|c| c.contains("no fibula head")));
     // segments are rigid: constant lengths
-    assert!(r.length_range.iter().all(|&d| d < 1e-12), "{:?}", r.length_range);
+    assert!(
+        r.length_range.iter().all(|&d| d < 1e-12),
+        "{:?}",
+        r.length_range
+    );
 }
 
 #[test]
@@ -139,7 +145,11 @@ fn a_left_side_that_mirrors_the_right_gives_identical_results() {
     // back to the lab: the left knee is the true one
     let knee = left.centre("knee").unwrap();
     for f in 0..60 {
-        assert_relative_eq!(left.vector_to_lab(&knee[f]), LAB_FROM_ICS * w.knee.left[f], epsilon = 1e-12);
+        assert_relative_eq!(
+            left.vector_to_lab(&knee[f]),
+            LAB_FROM_ICS * w.knee.left[f],
+            epsilon = 1e-12
+        );
     }
 }
 
@@ -151,14 +161,24 @@ fn chord_construction_gives_the_true_knee_and_ankle_centres_from_lateral_markers
     for (side, b) in [(Side::Right, &right), (Side::Left, &left)] {
         let dk = lab_dist(b, "knee", w.knee.get_ref(side));
         let da = lab_dist(b, "ankle", w.ankle.get_ref(side));
-        assert!(dk < 1e-12 && da < 1e-12, "{side}: knee {dk:e}, ankle {da:e}");
-        assert!(b.report.constructions.iter().any(|c| c.starts_with("knee centre: chord")));
+        assert!(
+            dk < 1e-12 && da < 1e-12,
+            "{side}: knee {dk:e}, ankle {da:e}"
+        );
+        assert!(
+            b.report
+                .constructions
+                .iter()
+                .any(|c| c.starts_with("knee centre: chord"))
+        );
     }
     // without the knee width the chord cannot be made: named
     let mut no_width = m.clone();
     no_width.subject.knee_width = PerSide::both(None);
     match build_side(&no_width, &lateral_only(), Side::Right, &Options::default()) {
-        Err(ModelError::MissingParameter { parameter, .. }) => assert_eq!(parameter, "right knee width"),
+        Err(ModelError::MissingParameter { parameter, .. }) => {
+            assert_eq!(parameter, "right knee width")
+        }
         other => panic!("{other:?}"),
     }
 }
@@ -176,7 +196,11 @@ fn static_calibration_rebuilds_the_medial_markers_removed_from_the_motion_trial(
     for side in [Side::Right, Side::Left] {
         let b = build_side_with_static(&motion, &st, &hbm2(), side, &Options::default()).unwrap();
         assert_eq!(b.report.calibrated, vec![1, 2, 3, 4]);
-        for (name, truth) in [("hip", w.hip.get_ref(side)), ("knee", w.knee.get_ref(side)), ("ankle", w.ankle.get_ref(side))] {
+        for (name, truth) in [
+            ("hip", w.hip.get_ref(side)),
+            ("knee", w.knee.get_ref(side)),
+            ("ankle", w.ankle.get_ref(side)),
+        ] {
             let d = lab_dist(&b, name, truth);
             assert!(d < 1e-9, "{side} {name}: {d:e}");
         }
@@ -198,11 +222,20 @@ fn functional_hip_finds_the_true_centre_and_builds_with_it() {
     let set = hbm2();
     let f = functional_hip(&w.markers, &set, Side::Left, &Options::default()).unwrap();
     let truth = HipRegression::Harrington
-        .right_hip(&kid3d_model::testing::pelvic_dimensions(), kid3d_model::Sex::Male)
+        .right_hip(
+            &kid3d_model::testing::pelvic_dimensions(),
+            kid3d_model::Sex::Male,
+        )
         .unwrap();
     assert!((f.centre - truth).norm() < 1e-9);
     assert!(f.residual_rms < 1e-9 && f.frames == 150);
-    let b = build_side(&w.markers, &set, Side::Left, &Options::default().hip(HipMethod::InPelvis(f.symmetric()))).unwrap();
+    let b = build_side(
+        &w.markers,
+        &set,
+        Side::Left,
+        &Options::default().hip(HipMethod::InPelvis(f.symmetric())),
+    )
+    .unwrap();
     assert!(lab_dist(&b, "hip", &w.hip.left) < 1e-9);
 }
 
@@ -219,10 +252,17 @@ fn missing_markers_are_reported_with_their_frames_and_only_their_segments_are_na
     assert_eq!(b.report.missing.len(), 1);
     assert_eq!(b.report.missing[0].label, "RLEK");
     assert_eq!(b.report.missing[0].frames, vec![10..15]);
-    let names: Vec<(&str, Vec<std::ops::Range<usize>>)> =
-        b.report.incomplete.iter().map(|s| (s.name, s.frames.clone())).collect();
+    let names: Vec<(&str, Vec<std::ops::Range<usize>>)> = b
+        .report
+        .incomplete
+        .iter()
+        .map(|s| (s.name, s.frames.clone()))
+        .collect();
     // the knee centre needs RLEK: thigh and shank (rP) lose those frames; foot and pelvis do not
-    assert_eq!(names, vec![("shank", vec![10..15]), ("thigh", vec![10..15])]);
+    assert_eq!(
+        names,
+        vec![("shank", vec![10..15]), ("thigh", vec![10..15])]
+    );
     let s = &b.trial.segments;
     for f in 0..40 {
         let bad = (10..15).contains(&f);
@@ -241,30 +281,57 @@ fn bad_input_is_a_typed_error_naming_what_and_where() {
     let o = Options::default();
     // a label the set names that the trial lacks
     match build_side(&without(&w.markers, &["RMT5"]), &set, Side::Right, &o) {
-        Err(ModelError::MissingLabel { label, point, side, .. }) => {
-            assert_eq!((label.as_str(), point.as_str(), side), ("RMT5", "fifth_metatarsal_head", Side::Right))
+        Err(ModelError::MissingLabel {
+            label, point, side, ..
+        }) => {
+            assert_eq!(
+                (label.as_str(), point.as_str(), side),
+                ("RMT5", "fifth_metatarsal_head", Side::Right)
+            )
         }
         other => panic!("{other:?}"),
     }
     // a side with no markers
-    let left: Vec<&str> = w.markers.labels.iter().filter(|l| l.starts_with('L') && !l.ends_with("ASIS") && !l.ends_with("PSIS")).map(|s| s.as_str()).collect();
+    let left: Vec<&str> = w
+        .markers
+        .labels
+        .iter()
+        .filter(|l| l.starts_with('L') && !l.ends_with("ASIS") && !l.ends_with("PSIS"))
+        .map(|s| s.as_str())
+        .collect();
     match build_side(&without(&w.markers, &left), &set, Side::Left, &o) {
-        Err(ModelError::NoMarkersForSide { side: Side::Left, .. }) => {}
+        Err(ModelError::NoMarkersForSide {
+            side: Side::Left, ..
+        }) => {}
         other => panic!("{other:?}"),
     }
     // a marker set that does not parse: the parser's line is in the message
-    match MarkerSet::from_toml_str("name = \"x\"\nlimb = \"lower\"\n[points]\ncalcaneus = 3\n", "bad.toml") {
-        Err(ModelError::MarkerSetParse { source_name, message }) => {
+    match MarkerSet::from_toml_str(
+        "name = \"x\"\nlimb = \"lower\"\n[points]\ncalcaneus = 3\n",
+        "bad.toml",
+    ) {
+        Err(ModelError::MarkerSetParse {
+            source_name,
+            message,
+        }) => {
             assert_eq!(source_name, "bad.toml");
             assert!(message.contains("line 4"), "{message}");
         }
         other => panic!("{other:?}"),
     }
-    match MarkerSet::from_toml_str("name = \"x\"\nlimb = \"lower\"\n[points]\nkneecap = \"K\"\n", "typo.toml") {
-        Err(ModelError::MarkerSetParse { message, .. }) => assert!(message.contains("kneecap"), "{message}"),
+    match MarkerSet::from_toml_str(
+        "name = \"x\"\nlimb = \"lower\"\n[points]\nkneecap = \"K\"\n",
+        "typo.toml",
+    ) {
+        Err(ModelError::MarkerSetParse { message, .. }) => {
+            assert!(message.contains("kneecap"), "{message}")
+        }
         other => panic!("{other:?}"),
     }
-    assert!(matches!(MarkerSet::bundled("nope"), Err(ModelError::UnknownMarkerSet { .. })));
+    assert!(matches!(
+        MarkerSet::bundled("nope"),
+        Err(ModelError::UnknownMarkerSet { .. })
+    ));
     // markers that coincide: the segment and the frame are named
     let mut m = w.markers.clone();
     let (h, t) = (m.index("RHEE").unwrap(), m.index("RMT2").unwrap());
@@ -273,7 +340,11 @@ fn bad_input_is_a_typed_error_naming_what_and_where() {
     let t5 = m.index("RMT5").unwrap();
     m.positions[3 * nl + t5] = m.positions[3 * nl + h];
     match build_side(&m, &set, Side::Right, &o) {
-        Err(ModelError::Degenerate { segment: "foot", frame: 3, .. }) => {}
+        Err(ModelError::Degenerate {
+            segment: "foot",
+            frame: 3,
+            ..
+        }) => {}
         other => panic!("{other:?}"),
     }
     // collinear iliac spines
@@ -283,16 +354,24 @@ fn bad_input_is_a_typed_error_naming_what_and_where() {
     m.positions[5 * nl + rp] = a + (a - b) * 0.5;
     m.positions[5 * nl + lp] = a + (a - b) * 0.5;
     match build_side(&m, &set, Side::Right, &o) {
-        Err(ModelError::Degenerate { segment: "pelvis", frame: 5, .. }) => {}
+        Err(ModelError::Degenerate {
+            segment: "pelvis",
+            frame: 5,
+            ..
+        }) => {}
         other => panic!("{other:?}"),
     }
     // body mass missing, zero, negative
     let mut m = w.markers.clone();
     m.subject.body_mass = None;
-    assert!(matches!(build_side(&m, &set, Side::Right, &o), Err(ModelError::MissingParameter { parameter, .. }) if parameter == "body mass"));
+    assert!(
+        matches!(build_side(&m, &set, Side::Right, &o), Err(ModelError::MissingParameter { parameter, .. }) if parameter == "body mass")
+    );
     for bad in [0.0, -70.0, f64::NAN] {
         match build_side(&m, &set, Side::Right, &o.clone().body_mass(bad)) {
-            Err(ModelError::InvalidParameter { parameter, .. }) => assert!(parameter.starts_with("body mass")),
+            Err(ModelError::InvalidParameter { parameter, .. }) => {
+                assert!(parameter.starts_with("body mass"))
+            }
             other => panic!("{bad}: {other:?}"),
         }
     }
@@ -308,16 +387,29 @@ fn inertial_parameters_scale_with_mass_and_length_and_reexpress_the_papers_frame
     let w = walk(50, false);
     let set = hbm2();
     let correct = build_side(&w.markers, &set, Side::Right, &Options::default()).unwrap();
-    let toolbox = build_side(&w.markers, &set, Side::Right, &Options::default().compat(Compat::Toolbox2016)).unwrap();
+    let toolbox = build_side(
+        &w.markers,
+        &set,
+        Side::Right,
+        &Options::default().compat(Compat::Toolbox2016),
+    )
+    .unwrap();
     let (m, _) = correct.report.body_mass;
     assert_eq!(m, 72.0);
     for i in 1..5 {
-        let (a, b) = (correct.trial.segments[i].inertial.unwrap(), toolbox.trial.segments[i].inertial.unwrap());
+        let (a, b) = (
+            correct.trial.segments[i].inertial.unwrap(),
+            toolbox.trial.segments[i].inertial.unwrap(),
+        );
         assert_eq!(a.mass, b.mass);
         // the rotation keeps the distance of the centre of mass and the tensor's invariants
         assert_relative_eq!(a.com.norm(), b.com.norm(), epsilon = 1e-12);
         assert_relative_eq!(a.inertia.trace(), b.inertia.trace(), epsilon = 1e-12);
-        assert_relative_eq!(a.inertia.determinant(), b.inertia.determinant(), epsilon = 1e-18);
+        assert_relative_eq!(
+            a.inertia.determinant(),
+            b.inertia.determinant(),
+            epsilon = 1e-18
+        );
     }
     // shank and thigh: the paper's frames are Tuv
     assert_eq!(correct.report.inertia_rotation[1], 0.0);
@@ -325,15 +417,32 @@ fn inertial_parameters_scale_with_mass_and_length_and_reexpress_the_papers_frame
     // foot: the paper's Y is normal to the plane of the heel and metatarsal heads, Tuv's in
     // the plane of u and the ankle centre (12° here); pelvis: Tuv is the ISB pelvic frame
     // when the hip centres are symmetric in it (u = ISB X, the plane of u and v = ISB XY)
-    assert!(correct.report.inertia_rotation[0] > 0.1, "{:?}", correct.report.inertia_rotation);
-    assert!(correct.report.inertia_rotation[3] < 1e-7, "{:?}", correct.report.inertia_rotation);
+    assert!(
+        correct.report.inertia_rotation[0] > 0.1,
+        "{:?}",
+        correct.report.inertia_rotation
+    );
+    assert!(
+        correct.report.inertia_rotation[3] < 1e-7,
+        "{:?}",
+        correct.report.inertia_rotation
+    );
     // thigh: 12.3 % of the body mass, centre of mass 42.9 % of the length below the hip
     let thigh = correct.trial.segments[3].inertial.unwrap();
     assert_relative_eq!(thigh.mass, 0.123 * 72.0, epsilon = 1e-12);
     assert_relative_eq!(thigh.com.y, -0.429 * 0.42, epsilon = 1e-12);
-    let female = build_side(&w.markers, &set, Side::Right, &Options::default().sex(kid3d_model::Sex::Female)).unwrap();
-    assert_relative_eq!(female.trial.segments[3].inertial.unwrap().mass, 0.146 * 72.0, epsilon = 1e-12);
+    let female = build_side(
+        &w.markers,
+        &set,
+        Side::Right,
+        &Options::default().sex(kid3d_model::Sex::Female),
+    )
+    .unwrap();
+    assert_relative_eq!(
+        female.trial.segments[3].inertial.unwrap().mass,
+        0.146 * 72.0,
+        epsilon = 1e-12
+    );
     assert_eq!(correct.report.sex.1, "default");
     let _ = Landmark::ALL;
 }
-

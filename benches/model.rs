@@ -1,0 +1,38 @@
+//! The model (`kid3d::model`): building both legs (segments 1–4 with `Q`, markers, inertial
+//! parameters, joint centres, report) from the markers of a synthetic walker, frames per
+//! second, at 1,000 and 100,000 frames — the allocating API a user calls once per trial.
+//!
+//! Run: `cargo bench --bench model -- --warm-up-time 1 --measurement-time 5`.
+
+// criterion's macros generate undocumented public functions.
+#![allow(missing_docs)]
+
+use std::hint::black_box;
+
+use criterion::{BenchmarkId, Criterion, Throughput, criterion_group, criterion_main};
+use kid3d::model::testing::walk;
+use kid3d::model::{MarkerSet, Options, build_both};
+use kid3d::rigid::Compat;
+
+fn bench(c: &mut Criterion) {
+    let set = MarkerSet::bundled("hbm2").unwrap();
+    let mut g = c.benchmark_group("model_two_legs");
+    g.sample_size(10);
+    for n in [1_000usize, 100_000] {
+        let markers = walk(n, false).markers;
+        g.throughput(Throughput::Elements(n as u64));
+        for (name, compat) in [
+            ("default", Compat::Correct),
+            ("toolbox_inertia", Compat::Toolbox2016),
+        ] {
+            let options = Options::default().compat(compat);
+            g.bench_with_input(BenchmarkId::new(name, n), &markers, |b, m| {
+                b.iter(|| black_box(build_both(m, &set, &options).unwrap()))
+            });
+        }
+    }
+    g.finish();
+}
+
+criterion_group!(benches, bench);
+criterion_main!(benches);
