@@ -12,6 +12,8 @@ cargo fmt --all -- --check
 echo "== cargo clippy"
 cargo clippy --workspace --all-targets -- -D warnings
 (cd python && cargo clippy --all-targets -- -D warnings)
+echo "== the wheel without the command line"
+bash tools/wheel_deps.sh
 echo "== cargo test"
 cargo test --workspace
 echo "== cargo doc"

@@ -1,5 +1,6 @@
 //! CSV tables: named columns, one row per frame, numbers printed so that they read back
-//! exactly (shortest round-trip representation).
+//! exactly (shortest round-trip representation), written by the `csv` crate (which quotes
+//! a field holding a comma, a quote or a line break).
 
 use std::fmt::Write as _;
 use std::fs;
@@ -18,7 +19,7 @@ pub enum Column {
     Number(Vec<f64>),
     /// Counts.
     Integer(Vec<usize>),
-    /// Words (must not contain commas).
+    /// Words (quoted in the file where they hold a comma, a quote or a line break).
     Text(Vec<String>),
 }
 
@@ -31,7 +32,9 @@ impl Column {
         }
     }
 
+    /// The text of the cell at `row` into `out` (cleared first).
     fn cell(&self, row: usize, out: &mut String) {
+        out.clear();
         match self {
             Column::Number(v) => push_number(v[row], out),
             Column::Integer(v) => {
@@ -86,38 +89,50 @@ impl Table {
         }
     }
 
-    /// The table as CSV text: a header line, then one line per row.
+    /// Writes the table as CSV to `out`: a header line, then one line per row.
+    ///
+    /// # Errors
+    /// `out` fails.
     ///
     /// # Panics
     /// If the columns differ in length.
-    pub fn to_csv(&self) -> String {
+    pub fn write_csv<W: io::Write>(&self, out: W) -> csv::Result<()> {
         let rows = self.columns.first().map_or(0, |(_, c)| c.len());
         assert!(
             self.columns.iter().all(|(_, c)| c.len() == rows),
             "CSV columns of unequal length"
         );
-        let mut out = String::new();
-        let names: Vec<&str> = self.columns.iter().map(|(n, _)| n.as_str()).collect();
-        out.push_str(&names.join(","));
-        out.push('\n');
+        let mut w = csv::Writer::from_writer(out);
+        w.write_record(self.columns.iter().map(|(n, _)| n.as_str()))?;
+        let mut cells = vec![String::new(); self.columns.len()];
         for r in 0..rows {
-            for (k, (_, c)) in self.columns.iter().enumerate() {
-                if k > 0 {
-                    out.push(',');
-                }
-                c.cell(r, &mut out);
+            for (cell, (_, c)) in cells.iter_mut().zip(&self.columns) {
+                c.cell(r, cell);
             }
-            out.push('\n');
+            w.write_record(&cells)?;
         }
-        out
+        w.flush()?;
+        Ok(())
     }
 
-    /// Writes the table to `path`.
+    /// The table as CSV text ([`Table::write_csv`]).
+    ///
+    /// # Panics
+    /// If the columns differ in length.
+    #[cfg(test)]
+    pub fn to_csv(&self) -> String {
+        let mut out = Vec::new();
+        self.write_csv(&mut out).expect("writing to memory");
+        String::from_utf8(out).expect("UTF-8 fields")
+    }
+
+    /// Writes the table to `path` (buffered).
     ///
     /// # Errors
     /// The file cannot be written.
     pub fn write(&self, path: &Path) -> io::Result<()> {
-        fs::write(path, self.to_csv())
+        let file = io::BufWriter::new(fs::File::create(path)?);
+        self.write_csv(file).map_err(io::Error::other)
     }
 }
 
@@ -251,5 +266,29 @@ mod tests {
             t.to_csv(),
             "frame,time_s,a_x_m,a_y_m,a_z_m\n0,0,0,0,0\n1,0.01,1,0,0\n"
         );
+    }
+
+    #[test]
+    fn text_with_commas_and_quotes_is_quoted() {
+        let mut t = Table::new();
+        t.push(
+            "status",
+            Column::Text(vec!["ok".into(), "a, b".into(), "say \"x\"".into()]),
+        );
+        t.numbers("x, m", vec![1.0, 2.0, 3.0]);
+        let text = t.to_csv();
+        assert_eq!(
+            text,
+            "status,\"x, m\"\nok,1\n\"a, b\",2\n\"say \"\"x\"\"\",3\n"
+        );
+        // and reads back as the same fields
+        let mut r = csv::Reader::from_reader(text.as_bytes());
+        assert_eq!(r.headers().unwrap(), vec!["status", "x, m"]);
+        let rows: Vec<Vec<String>> = r
+            .records()
+            .map(|x| x.unwrap().iter().map(String::from).collect())
+            .collect();
+        assert_eq!(rows[1], ["a, b", "2"]);
+        assert_eq!(rows[2], ["say \"x\"", "3"]);
     }
 }

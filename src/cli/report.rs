@@ -4,7 +4,7 @@ use std::path::{Path, PathBuf};
 
 use kid3d::invdyn::Method;
 
-use super::demo::{JOINTS, ModelMetrics};
+use super::metrics::{JOINTS, ModelMetrics};
 use super::pipeline::{PipelineOutput, ms};
 
 fn range_cell([lo, hi]: [f64; 2]) -> String {
