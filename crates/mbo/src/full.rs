@@ -14,8 +14,7 @@ use faer::sparse::{SparseColMatRef, SymbolicSparseColMat};
 use faer::{ColMut, Conj, MatMut, MatRef, Par};
 
 use crate::constraints::{RIGID_JACOBIAN_BLOCKS, from_vector, rigid_hessian_kernel, to_vector};
-use crate::reduced::above;
-use crate::solver::{Layout, State, StepError};
+use crate::layout::{Layout, State, StepError, above};
 
 /// Receives the KKT matrix entry by entry (duplicates add up).
 trait Sink {
@@ -196,7 +195,7 @@ pub(crate) struct SparseStructure {
 impl SparseStructure {
     pub fn new(l: &Layout) -> Self {
         let n = 18 * l.ns + l.mk;
-        let mut st = crate::solver::State::for_pattern(l);
+        let mut st = State::for_pattern(l);
         joint_hessians(l, &mut st);
         let mut rec = Recorder(Vec::new());
         emit(l, &st, &mut rec);

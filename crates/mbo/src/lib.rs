@@ -58,6 +58,7 @@ pub mod constraints;
 pub mod error;
 mod full;
 pub mod joint_model;
+mod layout;
 pub mod model;
 mod reduced;
 pub mod report;

@@ -23,7 +23,7 @@ use crate::constraints::{
     Vector12, from_vector, kron_mul, nullspace_mul, nullspace_tmul, reduced_kron,
     rigid_hessian_kernel, rigid_multipliers, to_vector,
 };
-use crate::solver::{Layout, State, StepError};
+use crate::layout::{Layout, State, StepError, above};
 
 /// Cholesky pivots below this fraction of the block's largest diagonal entry send the step
 /// to the pivoted LU.
@@ -555,10 +555,4 @@ pub(crate) fn lu_solve(
         }
     }
     Ok(())
-}
-
-/// `x > t`, false for NaN (spelled out so that `!above(x, t)` reads "not safely above").
-#[inline]
-pub(crate) fn above(x: f64, t: f64) -> bool {
-    x > t
 }
