@@ -57,6 +57,7 @@ from ._kid3d import (
     landmark_kinematics,
     load_mat,
     lowpass,
+    markersets,
     optimise,
     q2tuv,
     q2tuw,
@@ -66,6 +67,7 @@ from ._kid3d import (
     save_mat,
     score,
     segment_frames,
+    trial_from_markers,
     write_mat_arrays,
 )
 from ._matlab import from_matlab, to_matlab
@@ -91,6 +93,9 @@ __all__ = [
     "SegmentFrames",
     "joint_kinematics",
     "JointKinematics",
+    # segments from markers
+    "markersets",
+    "trial_from_markers",
     # optimisation and dynamics
     "optimise",
     "Report",

@@ -32,6 +32,8 @@ __all__ = [
     "landmark_kinematics",
     "inverse_dynamics",
     "optimise",
+    "markersets",
+    "trial_from_markers",
     "_panic_for_testing",
 ]
 
@@ -282,3 +284,19 @@ def landmark_kinematics(
 def lowpass(x: ArrayLike, f: float, fc: float) -> _F64: ...
 def derivative(x: ArrayLike, dt: float) -> _F64: ...
 def _panic_for_testing(detached: bool) -> None: ...
+
+def markersets() -> list[str]: ...
+def trial_from_markers(
+    labels: Iterable[str],
+    positions: ArrayLike,
+    rate: float,
+    markerset: str,
+    side: Literal["right", "left"] = ...,
+    *,
+    static: Optional[tuple[Iterable[str], ArrayLike]] = ...,
+    mass: Optional[float] = ...,
+    sex: Optional[Literal["male", "female"]] = ...,
+    hip: Literal["harrington", "harrington-ll", "bell", "hara", "davis", "dumas"] = ...,
+    vertical: Optional[str] = ...,
+    ics: bool = ...,
+) -> tuple[Trial, dict[str, object]]: ...

@@ -13,6 +13,7 @@ mod functional;
 mod kinematics;
 mod landmarks;
 mod mbo;
+mod model;
 mod signal;
 mod trial;
 
@@ -61,6 +62,8 @@ fn _kid3d(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_function(wrap_pyfunction!(landmarks::landmark_kinematics, m)?)?;
     m.add_function(wrap_pyfunction!(dynamics::inverse_dynamics, m)?)?;
     m.add_function(wrap_pyfunction!(mbo::optimise, m)?)?;
+    m.add_function(wrap_pyfunction!(model::markersets, m)?)?;
+    m.add_function(wrap_pyfunction!(model::trial_from_markers, m)?)?;
     m.add_function(wrap_pyfunction!(_panic_for_testing, m)?)?;
     Ok(())
 }
