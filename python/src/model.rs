@@ -7,8 +7,8 @@ use pyo3::types::PyDict;
 
 use kid3d::model::centres::HipRegression;
 use kid3d::model::{
-    HipMethod, LabAxis, MarkerSet, MarkerTrajectories, ModelError, Options, Orientation, Sex,
-    Side, SideTrial, build_side, build_side_with_static,
+    HipMethod, LabAxis, MarkerSet, MarkerTrajectories, ModelError, Options, Orientation, Sex, Side,
+    SideTrial, build_side, build_side_with_static,
 };
 
 use crate::arrays::{self, input};
@@ -42,9 +42,9 @@ fn trajectories(
     rate: f64,
     what: &str,
 ) -> PyResult<MarkerTrajectories> {
-    let labels: Vec<String> = labels.extract().map_err(|_| {
-        errors::dtype(format!("{what}: labels must be a sequence of str"))
-    })?;
+    let labels: Vec<String> = labels
+        .extract()
+        .map_err(|_| errors::dtype(format!("{what}: labels must be a sequence of str")))?;
     let a = input(positions, &format!("{what}: positions"))?;
     let dims = a.expect(&[(None, "n"), (Some(labels.len()), "markers"), (Some(3), "")])?;
     let _ = dims;
@@ -63,21 +63,41 @@ fn report<'py>(py: Python<'py>, b: &SideTrial) -> PyResult<Bound<'py, PyDict>> {
     let missing: Vec<(String, Vec<(usize, usize)>)> = r
         .missing
         .iter()
-        .map(|m| (m.label.clone(), m.frames.iter().map(|f| (f.start, f.end)).collect()))
+        .map(|m| {
+            (
+                m.label.clone(),
+                m.frames.iter().map(|f| (f.start, f.end)).collect(),
+            )
+        })
         .collect();
     d.set_item("missing", missing)?;
     let incomplete: Vec<(usize, Vec<(usize, usize)>)> = r
         .incomplete
         .iter()
-        .map(|s| (s.segment, s.frames.iter().map(|f| (f.start, f.end)).collect()))
+        .map(|s| {
+            (
+                s.segment,
+                s.frames.iter().map(|f| (f.start, f.end)).collect(),
+            )
+        })
         .collect();
     d.set_item("incomplete", incomplete)?;
     d.set_item("body_mass", r.body_mass.0)?;
-    d.set_item("sex", if r.sex.0 == Sex::Male { "male" } else { "female" })?;
+    d.set_item(
+        "sex",
+        if r.sex.0 == Sex::Male {
+            "male"
+        } else {
+            "female"
+        },
+    )?;
     d.set_item("segment_length", r.segment_length.to_vec())?;
     d.set_item("length_range", r.length_range.to_vec())?;
     d.set_item("mirrored", b.mirrored)?;
-    d.set_item("rotation", arrays::from_values(py, &[3, 3], b.rotation.transpose().as_slice().to_vec())?)?;
+    d.set_item(
+        "rotation",
+        arrays::from_values(py, &[3, 3], b.rotation.transpose().as_slice().to_vec())?,
+    )?;
     d.set_item("orientation", &r.orientation)?;
     d.set_item("notes", &r.notes)?;
     Ok(d)
@@ -98,7 +118,11 @@ pub fn options(
         None => None,
         Some(s) if s == "male" || s == "m" => Some(Sex::Male),
         Some(s) if s == "female" || s == "f" => Some(Sex::Female),
-        Some(s) => return Err(errors::value(format!("{what}: sex = {s:?}: expected \"male\" or \"female\""))),
+        Some(s) => {
+            return Err(errors::value(format!(
+                "{what}: sex = {s:?}: expected \"male\" or \"female\""
+            )));
+        }
     };
     let r = HipRegression::from_name(hip).ok_or_else(|| {
         errors::value(format!(
@@ -109,9 +133,13 @@ pub fn options(
     o.orientation = if ics {
         Orientation::Ics
     } else if let Some(v) = vertical {
-        let axis = LabAxis::parse(v)
-            .ok_or_else(|| errors::value(format!("{what}: vertical = {v:?}: expected e.g. \"+Z\"")))?;
-        Orientation::Lab { vertical: axis, progression: None }
+        let axis = LabAxis::parse(v).ok_or_else(|| {
+            errors::value(format!("{what}: vertical = {v:?}: expected e.g. \"+Z\""))
+        })?;
+        Orientation::Lab {
+            vertical: axis,
+            progression: None,
+        }
     } else {
         Orientation::Auto
     };
@@ -123,7 +151,9 @@ pub fn side(what: &str, s: &str) -> PyResult<Side> {
     match s.to_ascii_lowercase().as_str() {
         "right" | "r" => Ok(Side::Right),
         "left" | "l" => Ok(Side::Left),
-        _ => Err(errors::value(format!("{what}: side = {s:?}: expected \"right\" or \"left\""))),
+        _ => Err(errors::value(format!(
+            "{what}: side = {s:?}: expected \"right\" or \"left\""
+        ))),
     }
 }
 

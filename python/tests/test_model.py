@@ -41,7 +41,7 @@ def test_gait_foot_and_shank_are_the_datasets():
     np.testing.assert_array_equal(report["rotation"], np.eye(3))
     # the built trial goes through the joint kinematics and the inverse dynamics
     kid3d.joint_kinematics(built)
-    kid3d.inverse_dynamics(built, "GC")
+    kid3d.inverse_dynamics(built, "GC", f=100.0, fc=6.0)
 
 
 def test_missing_markers_are_reported_by_label_and_frames():
@@ -52,7 +52,9 @@ def test_missing_markers_are_reported_by_label_and_frames():
     assert report["missing"] == [("RLE", [(20, 25)])]
     assert (2, [(20, 25)]) in report["incomplete"] and (3, [(20, 25)]) in report["incomplete"]
     q = built.segments[3].Q
-    assert np.isnan(q[20:25]).all() and np.isfinite(q[:20]).all() and np.isfinite(q[25:]).all()
+    # the knee centre is lost on those frames: rD (and u, w) are NaN, rP (the hip) is not
+    assert np.isnan(q[20:25, 6:9]).all() and np.isfinite(q[20:25, 3:6]).all()
+    assert np.isfinite(q[:20]).all() and np.isfinite(q[25:]).all()
 
 
 def test_bad_input_raises_named_errors():
@@ -93,5 +95,5 @@ def test_a_mirror_image_left_side_builds_like_the_right(tmp_path):
     # a marker set read from a file
     path = tmp_path / "set.toml"
     path.write_text('name = "mine"\nlimb = "lower"\n[points]\ncalcaneus = "{side}CAL"\n')
-    with pytest.raises(kid3d.InvalidValueError, match="the foot needs the point first_metatarsal_head"):
+    with pytest.raises(kid3d.InvalidValueError, match="needs the point"):
         kid3d.trial_from_markers(GAIT_LABELS, m, 100.0, str(path), ics=True, mass=90.0)

@@ -60,6 +60,16 @@ def everything(trial: kid3d.Trial) -> None:
     del isa, y, dy, mat, arrays
 
 
+def from_markers(labels: list[str], positions: NDArray[np.float64]) -> kid3d.Trial:
+    assert "hbm2" in kid3d.markersets()
+    trial, report = kid3d.trial_from_markers(
+        labels, positions, 100.0, "toolbox-gait", "right", mass=90.0, sex="male", hip="bell", ics=True
+    )
+    missing = report["missing"]
+    assert isinstance(missing, list)
+    return trial
+
+
 if __name__ == "__main__":
     root = pathlib.Path(sys.argv[1]) if len(sys.argv) > 1 else pathlib.Path("../shared/data/gait")
     print(f"peak knee flexion moment {peak_knee_flexion_moment(root):.1f} N m")
