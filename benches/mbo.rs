@@ -15,14 +15,14 @@ use std::hint::black_box;
 
 use criterion::{BenchmarkId, Criterion, Throughput, criterion_group, criterion_main};
 
-use kid3d::mbo::testing::Rng;
 use kid3d::mbo::{Chain, LinearSolver, Model, Options, Solver, Workspace};
+use kid3d::synth::rng::SplitMix64;
 use kid3d::{NaturalCoordinates, Trial};
 
 /// The trial repeated to `n` frames, with noise of standard deviation `sigma` (m) on the
 /// markers and on the initial endpoints, so that no two frames are the same problem.
 fn tiled(t: &Trial, n: usize, sigma: f64) -> Trial {
-    let mut rng = Rng::new(42);
+    let mut rng = SplitMix64::new(42);
     let mut big = t.repeat_frames(n);
     for s in big.segments.iter_mut().skip(1) {
         for q in &mut s.q {

@@ -50,7 +50,7 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
     let dir = Path::new(env!("CARGO_MANIFEST_DIR")).join("data/synthetic_gait");
     std::fs::create_dir_all(&dir)?;
     let s = synthetic_gait(DEFAULT_SEED);
-    s.save(&dir)?;
+    kid3d::synth::save(&s, &dir)?;
     for f in ["Segment.mat", "Joint.mat", "truth.mat"] {
         let len = std::fs::metadata(dir.join(f))?.len();
         println!("wrote {} ({len} bytes)", dir.join(f).display());

@@ -4,11 +4,12 @@
 //! must be the one a sequential run reports.
 
 use kid3d::invdyn::kinematics::PARALLEL_MIN_FRAMES;
-use kid3d::invdyn::synthetic::{ChainSpec, SyntheticTrial};
 use kid3d::invdyn::{InvDynError, Method, Options, dynamics, inverse_dynamics, segment_kinematics};
+use kid3d::synth::SyntheticTrial;
+use kid3d::synth::chain::{ChainSpec, chain_trial};
 
 fn long_trial() -> SyntheticTrial {
-    SyntheticTrial::new(&ChainSpec::default(), PARALLEL_MIN_FRAMES + 1500, 1000.0)
+    chain_trial(&ChainSpec::default(), PARALLEL_MIN_FRAMES + 1500, 1000.0)
 }
 
 fn one_thread<R: Send>(f: impl FnOnce() -> R + Send) -> R {

@@ -17,9 +17,10 @@
 //!   defect is seen: VE 2.7e-3 (Euler-angle rates), HM 5.3e-3 (parallel-axis term),
 //!   WQ 4.4e-3 (quaternions), GC 4.7e-3 (pseudo-inertia)).
 
-use kid3d::invdyn::synthetic::{ChainSpec, SyntheticTrial};
 use kid3d::invdyn::{GcSolver, InverseDynamics, Method, Options, inverse_dynamics};
 use kid3d::rigid::Compat;
+use kid3d::synth::SyntheticTrial;
+use kid3d::synth::chain::{ChainSpec, chain_trial};
 use nalgebra::Vector3;
 
 /// The bound for unfiltered data at 1 kHz.
@@ -48,16 +49,20 @@ fn relative_error<'a>(
 
 /// Worst joint moment error relative to the moment amplitude, frames `skip..n-skip`.
 fn moment_error(id: &InverseDynamics, truth: &SyntheticTrial, skip: usize) -> f64 {
-    relative_error(skip, |j| (&id.joints[j].moment, &truth.joints[j].moment))
+    relative_error(skip, |j| {
+        (&id.joints[j].moment, &truth.truth.joints[j].moment)
+    })
 }
 
 /// Worst joint force error relative to the force amplitude, frames `skip..n-skip`.
 fn force_error(id: &InverseDynamics, truth: &SyntheticTrial, skip: usize) -> f64 {
-    relative_error(skip, |j| (&id.joints[j].force, &truth.joints[j].force))
+    relative_error(skip, |j| {
+        (&id.joints[j].force, &truth.truth.joints[j].force)
+    })
 }
 
 fn unfiltered_1khz() -> (SyntheticTrial, Options) {
-    let truth = SyntheticTrial::new(&ChainSpec::default(), 1300, 1000.0);
+    let truth = chain_trial(&ChainSpec::default(), 1300, 1000.0);
     (truth, Options::default().with_f(1000.0).with_fc(None))
 }
 
@@ -75,7 +80,7 @@ fn default_methods_reach_the_exact_wrenches_unfiltered_at_1khz() {
 
 #[test]
 fn default_methods_with_toolbox_filtering_at_100hz_stay_within_bound() {
-    let truth = SyntheticTrial::new(&ChainSpec::default(), 131, 100.0);
+    let truth = chain_trial(&ChainSpec::default(), 131, 100.0);
     for method in Method::ALL {
         let id = inverse_dynamics(&truth.trial, method, &Options::default()).expect("ID");
         let em = moment_error(&id, &truth, 10);
@@ -108,7 +113,7 @@ fn default_methods_agree_with_each_other_on_consistent_kinematics() {
         .collect();
     let n = truth.trial.n_frames();
     for j in 1..=3 {
-        let amplitude = truth.joints[j]
+        let amplitude = truth.truth.joints[j]
             .moment
             .iter()
             .map(|m| m.norm())
@@ -137,7 +142,7 @@ fn gc_direct_and_null_space_solutions_agree() {
     for (truth, options) in [
         unfiltered_1khz(),
         (
-            SyntheticTrial::new(&ChainSpec::default(), 131, 100.0),
+            chain_trial(&ChainSpec::default(), 131, 100.0),
             Options::default(),
         ),
     ] {
@@ -174,7 +179,7 @@ fn gc_direct_and_null_space_solutions_agree() {
 #[test]
 fn ve_unwraps_euler_angles_that_cross_pi() {
     // every segment spins about Z at 5 rad/s: φ crosses ±π within the trial
-    let truth = SyntheticTrial::new(&ChainSpec::default().with_spin(5.0), 1300, 1000.0);
+    let truth = chain_trial(&ChainSpec::default().with_spin(5.0), 1300, 1000.0);
     let options = Options::default().with_f(1000.0).with_fc(None);
     let id = inverse_dynamics(&truth.trial, Method::VE, &options).expect("VE");
     let em = moment_error(&id, &truth, 2);
@@ -207,7 +212,7 @@ fn kinematics_match_the_analytic_ones_unfiltered() {
     for method in [Method::VE, Method::HM, Method::WQ] {
         let id = inverse_dynamics(&truth.trial, method, &options).expect("ID");
         for i in 1..=4 {
-            let (got, want) = (&id.segments[i], &truth.segments[i]);
+            let (got, want) = (&id.segments[i], &truth.truth.segments[i]);
             let n = want.omega.len();
             let rel = |a: &[nalgebra::Vector3<f64>], b: &[nalgebra::Vector3<f64>]| {
                 let amp = b.iter().map(|x| x.norm()).fold(0.0, f64::max);
@@ -216,8 +221,8 @@ fn kinematics_match_the_analytic_ones_unfiltered() {
             for (name, e) in [
                 ("omega", rel(&got.omega, &want.omega)),
                 ("alpha", rel(&got.alpha, &want.alpha)),
-                ("v", rel(&got.v, &want.v)),
-                ("a", rel(&got.a, &want.a)),
+                ("v", rel(&got.v, &want.v_com)),
+                ("a", rel(&got.a, &want.a_com)),
             ] {
                 assert!(e < 1e-4, "{method:?} segment {i} {name}: {e:.3e}");
             }

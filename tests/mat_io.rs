@@ -500,16 +500,10 @@ fn zeros(dims: &[usize]) -> MatValue {
     ))
 }
 
-/// Deterministic pseudo-random bytes (xorshift).
-fn noise(len: usize, mut seed: u64) -> Vec<u8> {
-    (0..len)
-        .map(|_| {
-            seed ^= seed << 13;
-            seed ^= seed >> 7;
-            seed ^= seed << 17;
-            (seed >> 24) as u8
-        })
-        .collect()
+/// Deterministic pseudo-random bytes (the project's generator, one byte per draw).
+fn noise(len: usize, seed: u64) -> Vec<u8> {
+    let mut rng = kid3d::synth::rng::SplitMix64::new(seed);
+    (0..len).map(|_| (rng.next_u64() >> 56) as u8).collect()
 }
 
 fn not_mat(e: &MatError) -> bool {

@@ -26,12 +26,13 @@ use kid3d::mbo::constraints::{
     rigid_hessian_kernel, rigid_jacobian, rigid_residual, rigid_targets,
 };
 use kid3d::mbo::joint_model::{JointHessian, JointPattern, interpolate};
-use kid3d::mbo::testing::{Rng, synthetic_trial};
 use kid3d::mbo::{
     Chain, JointConstraint, JointModel, LinearSolver, MboError, Model, Options, Solution, Solver,
     StoppingRule, Termination, Workspace,
 };
 use kid3d::natcoord::NaturalCoordinates;
+use kid3d::synth::rng::SplitMix64;
+use kid3d::synth::sss::sss_trial;
 use nalgebra::{DMatrix, DVector, Vector3};
 
 fn solve(trial: &Trial, model: &Model, options: Options) -> Solution {
@@ -176,7 +177,7 @@ fn check_kkt(model: &Model, trial: &Trial, sol: &Solution, frames: &[usize], lab
             "{label} frame {f}: reduced Hessian eigenvalues {eig}"
         );
         // Moving along the manifold does not lower the objective.
-        let mut rng = Rng::new(f as u64 + 11);
+        let mut rng = SplitMix64::new(f as u64 + 11);
         let f0 = obj(&x);
         for _ in 0..4 {
             let t = &n * DVector::from_fn(n.ncols(), |_, _| rng.normal());
@@ -199,8 +200,8 @@ fn returned_frames_are_constrained_minima() {
     let Some(gait) = common::gait_trial() else {
         return;
     };
-    let mut rng = Rng::new(2);
-    let frames: Vec<usize> = (0..4).map(|_| (rng.uniform() * 131.0) as usize).collect();
+    let mut rng = SplitMix64::new(2);
+    let frames: Vec<usize> = (0..4).map(|_| rng.below(131)).collect();
     for chain in [Chain::Nnn, Chain::Sss, Chain::Uhs] {
         let model = Model::toolbox(&gait, chain).unwrap();
         let sol = solve(&gait, &model, Options::default());
@@ -224,7 +225,7 @@ fn returned_frames_are_constrained_minima() {
     }
 }
 
-fn random_q(rng: &mut Rng) -> NaturalCoordinates {
+fn random_q(rng: &mut SplitMix64) -> NaturalCoordinates {
     NaturalCoordinates::new(
         rng.vector(1.0),
         rng.vector(1.0),
@@ -241,8 +242,8 @@ fn flat12(q: &NaturalCoordinates) -> DVector<f64> {
 /// finite differences at random coordinates; entries outside the declared pattern are zero.
 #[test]
 fn constraint_jacobians_match_central_differences() {
-    let trial = synthetic_trial(10, 0.002, 5);
-    let mut rng = Rng::new(9);
+    let trial = sss_trial(10, 0.002, 5).trial;
+    let mut rng = SplitMix64::new(9);
     let h = 1e-6;
     for chain in [Chain::Sss, Chain::Uhs, Chain::Uus] {
         let model = Model::toolbox(&trial, chain).unwrap();
@@ -374,13 +375,13 @@ fn check_hessian(hs: &JointHessian, fd: &DMatrix<f64>, pattern: &JointPattern, l
 /// Knocks out, in each frame, at most one marker per segment (each with probability `p`).
 fn knock_out(trial: &Trial, p: f64, seed: u64) -> (Trial, usize) {
     let mut t = trial.clone();
-    let mut rng = Rng::new(seed);
+    let mut rng = SplitMix64::new(seed);
     let mut count = 0;
     for s in t.segments.iter_mut().skip(1) {
         let m = s.markers.n_markers;
         for f in 0..trial.n_frames() {
             if rng.uniform() < p {
-                let j = ((rng.uniform() * m as f64) as usize).min(m - 1);
+                let j = rng.below(m);
                 s.markers.positions[f * m + j] = Vector3::repeat(f64::NAN);
                 count += 1;
             }
@@ -532,7 +533,7 @@ fn underdetermined_frames_are_flagged() {
 /// Bad input: a typed error naming what is wrong and where.
 #[test]
 fn bad_input_gives_typed_errors() {
-    let trial = synthetic_trial(12, 0.002, 4);
+    let trial = sss_trial(12, 0.002, 4).trial;
     let model = Model::toolbox(&trial, Chain::Sss).unwrap();
     let solver = Solver::new(&model, Options::default()).unwrap();
 
@@ -699,7 +700,7 @@ impl JointConstraint for Impossible {
 
 #[test]
 fn non_convergence_is_reported_not_thrown() {
-    let trial = synthetic_trial(8, 0.002, 6);
+    let trial = sss_trial(8, 0.002, 6).trial;
     let joints = [
         JointModel::Custom(Arc::new(Impossible)),
         JointModel::spherical(),
@@ -760,7 +761,7 @@ fn non_convergence_is_reported_not_thrown() {
 /// give the same iterates on random synthetic trials.
 #[test]
 fn drivers_and_solvers_agree() {
-    let trial = synthetic_trial(100, 0.004, 8);
+    let trial = sss_trial(100, 0.004, 8).trial;
     for chain in [Chain::Nnn, Chain::Sss, Chain::Uhs, Chain::Uus] {
         let model = Model::toolbox(&trial, chain).unwrap();
         let par = solve(&trial, &model, Options::default());
@@ -810,7 +811,7 @@ fn drivers_and_solvers_agree() {
 /// Warm starts pay off when the input `Q` is a poor guess: every frame given frame 0's `Q`.
 #[test]
 fn warm_start_tracks_a_poor_initial_guess() {
-    let trial = synthetic_trial(200, 0.003, 12);
+    let trial = sss_trial(200, 0.003, 12).trial;
     let mut poor = trial.clone();
     for s in poor.segments.iter_mut().skip(1) {
         let q0 = s.q[0];
@@ -871,7 +872,7 @@ static GLOBAL: Counting = Counting;
 /// the sparse LU's buffers settle after the first frames).
 #[test]
 fn frame_loop_does_not_allocate() {
-    let trial = synthetic_trial(30, 0.003, 21);
+    let trial = sss_trial(30, 0.003, 21).trial;
     for chain in [Chain::Sss, Chain::Uhs, Chain::Uus, Chain::Nnn] {
         let model = Model::toolbox(&trial, chain).unwrap();
         for ls in [

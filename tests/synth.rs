@@ -390,7 +390,7 @@ fn committed_files_are_what_the_generator_makes() {
         assert_eq!(a.inertial, b.inertial);
     }
     let truth = read_arrays(dir.join("truth.mat")).unwrap();
-    let expected = s.truth_arrays();
+    let expected = kid3d::synth::truth_arrays(&s);
     assert_eq!(truth.len(), expected.len(), "truth.mat variables");
     let mut bit_exact = 0;
     for (name, a) in &expected {

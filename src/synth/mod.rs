@@ -1,451 +1,93 @@
-//! A synthetic gait trial with exact ground truth, made by the project itself: one gait cycle
-//! of a right lower limb (foot, shank, thigh, pelvis) and a force plate, in the toolbox's
-//! data format, with the true natural coordinates, joint angles and joint wrenches beside it.
+//! Synthetic trials with exact answers: the crate `kid3d-synth` re-exported (the embedded
+//! gait trial, the harmonic chains, the noisy SSS trials, the one random generator), plus
+//! the saving of a synthetic trial and its truth as MAT files.
 //!
 //! ```
 //! use kid3d::synth::synthetic_gait;
 //! use kid3d::natcoord::joints::joint_kinematics;
 //! let s = synthetic_gait(kid3d::synth::DEFAULT_SEED);
-//! assert_eq!(s.trial.n_frames(), 111); // 1.1 s at 100 Hz, both heel strikes
 //! // the toolbox's joint kinematics of the true trial gives back the design angles
 //! let jk = joint_kinematics(&s.true_trial()).unwrap();
-//! let knee = &s.truth.joints[2];
-//! for (got, exact) in jk[1].angles.iter().zip(&knee.angles) {
+//! for (got, exact) in jk[1].angles.iter().zip(&s.truth.joints[2].angles) {
 //!     assert!((got - exact).amax() < 1e-10);
 //! }
+//! // the truth as MAT arrays, as `data/synthetic_gait/truth.mat` holds them
+//! let arrays = kid3d::synth::truth_arrays(&s);
+//! assert!(arrays.iter().any(|(name, _)| name == "Joint3__M"));
 //! ```
-//!
-//! # What is simulated
-//! * **Subject** ([`subject`]): male, 75 kg, 1.75 m; segment lengths from de Leva (1996),
-//!   hip joint centres from Bell et al. (1990), inertial parameters from the scaling
-//!   equations of Dumas, Chèze & Verriest (2007).
-//! * **Motion** ([`model`]): hip, knee and ankle JCS angles (the toolbox's sequences: ZYX
-//!   at the ankle between `Twu` of the shank and `Tuw` of the foot, ZXY at the knee and hip
-//!   between `Twu` of the proximal and `Tuv` of the distal segment) and the pelvis trajectory
-//!   (progression along +X at 1.15 m/s, vertical and lateral oscillations) as finite
-//!   Fourier series of the 1.1 s cycle; the segment poses follow by construction, so
-//!   `Joint_Kinematics` of the true natural coordinates gives the design angles exactly.
-//! * **Markers**: the anatomical landmarks of the user guide's construction table (foot:
-//!   calcaneus, 1st and 5th metatarsal heads; shank: tibial tuberosity, fibula head,
-//!   lateral and medial malleoli; thigh: great trochanter, lateral and medial epicondyles;
-//!   pelvis: right and left anterior and posterior superior iliac spines), fixed in their
-//!   segment, plus a soft-tissue-like artefact — per marker and coordinate, a random
-//!   3-harmonic periodic displacement in the segment frame, RMS 1.5 mm (foot), 3 mm
-//!   (shank, pelvis), 8 mm (thigh) — and white noise (0.5 mm per coordinate, ICS).
-//! * **Natural coordinates of the trial**: built from the noisy markers by the guide's
-//!   rules ([`subject::construct_q`]), as from measured data; the true ones are in
-//!   [`Truth`] ([`SyntheticTrial::true_trial`] makes a trial of them).
-//! * **Force plate**: the ground wrench of stance (60 % of the cycle) with a double-hump
-//!   vertical force of 1.1 body weights, braking–propulsion shear, a small free moment, and
-//!   the centre of pressure rolling from heel to toe under the foot; `Joint(1).F`, `.M` the
-//!   action of the foot on the plate at `rP₀` (the centre of pressure; zeros in swing).
-//! * **Exact wrenches**: Newton–Euler with the analytic velocities and accelerations
-//!   (second-order jets of the Fourier series, [`jet`]), see [`model`].
-//!
-//! # What the measured trial allows
-//! Measured markers → SSS → inverse dynamics (any method, 100 Hz, 6 Hz cut-off) recovers
-//! the exact joint moments within, as a fraction of each joint's amplitude, about 1 %
-//! (ankle), 6–7 % (knee) and 5–7.5 % (hip) RMS over the interior frames (max 2, 13, 11 %),
-//! 20–24 % at the knee and hip in the first and last few frames (`tests/synth_invdyn.rs`,
-//! with the breakdown). The sources, none a defect of the truth (on the true motion without
-//! filtering every method recovers the exact wrenches to O(dt²)): the residual joint-centre
-//! error of the artefact under the ground force (the knee's largest part); the 6 Hz
-//! filter, which takes away part of the motion's 4th–6th harmonics (3.6–5.5 Hz; about 2.5 %
-//! at the knee, 4.5 % at the hip, more with GC), half of it from the 5th–6th harmonics of
-//! the fitted pelvis translation (peak pelvis acceleration 7 m/s² vertical, 5.5 m/s²
-//! lateral, above typical walking); at the ends, one-sided differences and the marker
-//! noise through the filter's end transient (the cycle is one, as the toolbox's data; the
-//! heel strikes themselves cause nothing extra).
-//!
-//! The toolbox's UHS model does not suit this subject's ankle: its universal joint holds
-//! `w(shank) · u(foot) = cos β(shank)`, i.e. the ankle's JCS `θ₂ = β − 90°` ≈ 15.8° at every
-//! frame (β ≈ 106° from the malleoli's 16° of tibial torsion), while the subject's `θ₂` is
-//! −5°…0°; its hinge knee likewise removes the subject's 6° of knee ab/adduction and 11°
-//! of axial rotation. The subject is realistic for SSS and NNN; UHS is shown as a model
-//! that mis-fits it.
-//!
-//! # Randomness
-//! [`rng::SplitMix64`] seeded with the seed; the artefact coefficients are drawn first
-//! (segment 1..=4, marker, coordinate, harmonic, cosine then sine), then the noise
-//! (frame-major: frame, segment, marker, coordinate). The motion does not depend on the seed.
-//!
-//! # Files
-//! `data/synthetic_gait/` holds `Segment.mat` and `Joint.mat` (the toolbox's format) and
-//! `truth.mat` ([`SyntheticTrial::truth_arrays`]) for [`DEFAULT_SEED`] at 100 Hz,
-//! regenerated by `cargo run --release --example make_synthetic`.
 
-pub mod jet;
-pub mod model;
-pub mod rng;
-pub mod subject;
-
-use std::f64::consts::PI;
 use std::path::Path;
 
-use nalgebra::Vector3;
+pub use kid3d_synth::*;
 
 use crate::mat::{MatArray, MatError, save_trial, write_arrays};
-use crate::{Markers, NaturalCoordinates, Segment, Trial};
-use model::{GaitModel, State};
-use rng::SplitMix64;
-use subject::{construct_q, hip_joint_centres};
+use nalgebra::Vector3;
 
-/// The seed of the committed files in `data/synthetic_gait/`.
-pub const DEFAULT_SEED: u64 = 2007;
-
-/// Default sampling frequency (Hz), as the toolbox's gait data.
-pub const DEFAULT_RATE: f64 = 100.0;
-
-/// Soft-tissue artefact RMS per coordinate (m) of segments 0..=4 at `artefact_scale = 1`.
-pub const ARTEFACT_RMS: [f64; 5] = [0.0, 0.0015, 0.003, 0.008, 0.003];
-
-/// Number of harmonics of the gait cycle in the soft-tissue artefact.
-pub const ARTEFACT_HARMONICS: usize = 3;
-
-/// Settings of [`synthetic_gait_with`].
-#[derive(Clone, Copy, Debug, PartialEq)]
-pub struct SynthOptions {
-    /// Seed of the artefact and noise.
-    pub seed: u64,
-    /// Sampling frequency (Hz); frames at `t = k / rate`, `k = 0..=round(T rate)`.
-    pub rate: f64,
-    /// Factor on [`ARTEFACT_RMS`] (0 for none).
-    pub artefact_scale: f64,
-    /// White-noise standard deviation per coordinate (m; 0 for none).
-    pub noise_sd: f64,
-}
-
-impl Default for SynthOptions {
-    /// [`DEFAULT_SEED`], 100 Hz, artefact scale 1, noise 0.5 mm.
-    fn default() -> Self {
-        Self {
-            seed: DEFAULT_SEED,
-            rate: DEFAULT_RATE,
-            artefact_scale: 1.0,
-            noise_sd: 0.0005,
+/// The truth of `s` as named MAT arrays (MATLAB shapes, 1-based indices as the toolbox);
+/// series the scenario leaves empty are left out:
+///
+/// | name | shape | content |
+/// |---|---|---|
+/// | `f`, `seed` | 1x1 | sampling frequency (Hz), seed |
+/// | `t` | 1xn | frame times (s) |
+/// | `Segment{i}__Q`, i = 1..5 | 12x1xn | true natural coordinates (1 = force plate) |
+/// | `Segment{i}__rM`, i = 2..5 | 3 x markers x n | markers without artefact or noise |
+/// | `Segment{i}__Omega`, `__Alpha`, i = 2..5 | 3x1xn | angular velocity, acceleration (ICS) |
+/// | `Segment{i}__V`, `__A`, i = 2..5 | 3x1xn | velocity, acceleration of the centre of mass |
+/// | `Joint{j}__Euler`, j = 2..4 | 1x3xn | JCS angles (rad; ankle ZYX, knee and hip ZXY) |
+/// | `Joint{j}__dj`, j = 2..4 | 3x1xn | JCS displacements (m; zero) |
+/// | `Joint{j}__F`, `__M`, j = 1..4 | 3x1xn | exact wrenches (N, N m, ICS): 1 the foot on the plate at the centre of pressure, 2..4 the proximal on the distal segment at its `rP` |
+pub fn truth_arrays(s: &SyntheticTrial) -> Vec<(String, MatArray)> {
+    let t = &s.truth;
+    let n = t.time.len();
+    let mut out = vec![
+        ("f".to_string(), MatArray::scalar(t.rate)),
+        ("seed".to_string(), MatArray::scalar(t.seed as f64)),
+        ("t".to_string(), MatArray::new(vec![1, n], t.time.clone())),
+    ];
+    let vectors = |out: &mut Vec<(String, MatArray)>, name: String, v: &[Vector3<f64>]| {
+        if !v.is_empty() {
+            out.push((name, MatArray::from_vectors3(v)));
         }
-    }
-}
-
-/// Ground truth of one body segment over frames (index 0, the force plate: `q` only, the
-/// rest empty).
-#[derive(Clone, Debug, PartialEq)]
-pub struct SegmentTruth {
-    /// True natural coordinates (before artefact).
-    pub q: Vec<NaturalCoordinates>,
-    /// Markers without artefact or noise (rigidly attached).
-    pub markers: Markers,
-    /// Angular velocity `ω` of the segment (rad/s, ICS).
-    pub omega: Vec<Vector3<f64>>,
-    /// Angular acceleration `α` (rad/s², ICS).
-    pub alpha: Vec<Vector3<f64>>,
-    /// Velocity of the centre of mass (m/s, ICS).
-    pub v_com: Vec<Vector3<f64>>,
-    /// Acceleration of the centre of mass (m/s², ICS).
-    pub a_com: Vec<Vector3<f64>>,
-}
-
-/// Ground truth of one joint over frames; index `j` = joint `j` (0 the ground: angles and
-/// displacements empty).
-#[derive(Clone, Debug, PartialEq)]
-pub struct JointTruth {
-    /// JCS angles `[θ₁, θ₂, θ₃]` (rad), the toolbox's sequences.
-    pub angles: Vec<Vector3<f64>>,
-    /// JCS displacements (m): zero by construction (joint centres coincide; the hip's trial
-    /// mean removed).
-    pub displacements: Vec<Vector3<f64>>,
-    /// Force (N, ICS): joint 0 the foot on the plate; 1..=3 the proximal segment on the distal
-    /// one.
-    pub force: Vec<Vector3<f64>>,
-    /// Moment (N m, ICS) at the distal segment's `rP` (joint 0: at the centre of pressure).
-    pub moment: Vec<Vector3<f64>>,
-}
-
-/// The exact answers of a synthetic trial.
-#[derive(Clone, Debug, PartialEq)]
-pub struct Truth {
-    /// Seed used.
-    pub seed: u64,
-    /// Sampling frequency (Hz).
-    pub rate: f64,
-    /// Frame times (s).
-    pub time: Vec<f64>,
-    /// Segments 0..=4.
-    pub segments: Vec<SegmentTruth>,
-    /// Joints 0..=3.
-    pub joints: Vec<JointTruth>,
-}
-
-/// A synthetic trial and its truth.
-#[derive(Clone, Debug, PartialEq)]
-pub struct SyntheticTrial {
-    /// The trial as measured: natural coordinates from the markers (artefact and noise),
-    /// inertial parameters, markers, ground wrench.
-    pub trial: Trial,
-    /// The exact answers.
-    pub truth: Truth,
-}
-
-/// The synthetic gait trial for `seed` with the default options ([`SynthOptions`]).
-pub fn synthetic_gait(seed: u64) -> SyntheticTrial {
-    synthetic_gait_with(&SynthOptions {
-        seed,
-        ..SynthOptions::default()
-    })
-}
-
-/// The synthetic gait trial of [`GaitModel::standard`] with `options`.
-///
-/// ```
-/// use kid3d::synth::{SynthOptions, synthetic_gait_with};
-/// // 1 kHz, no artefact, no noise: the measured natural coordinates are the true ones
-/// let s = synthetic_gait_with(&SynthOptions {
-///     rate: 1000.0,
-///     artefact_scale: 0.0,
-///     noise_sd: 0.0,
-///     ..SynthOptions::default()
-/// });
-/// assert_eq!(s.trial.n_frames(), 1101);
-/// let (a, b) = (&s.trial.segments[3].q[500], &s.truth.segments[3].q[500]);
-/// approx::assert_relative_eq!(a.rd, b.rd, epsilon = 1e-12);
-/// ```
-///
-/// # Panics
-/// If `options.rate` is not finite and positive.
-pub fn synthetic_gait_with(options: &SynthOptions) -> SyntheticTrial {
-    generate(&GaitModel::standard(), options)
-}
-
-/// Per marker and coordinate, the artefact coefficients `[a₁, b₁, …]` (m, design frame).
-type Artefact = Vec<Vec<[[f64; 2 * ARTEFACT_HARMONICS]; 3]>>;
-
-fn draw_artefact(model: &GaitModel, rng: &mut SplitMix64, scale: f64) -> Artefact {
-    let sd = |i: usize| ARTEFACT_RMS[i] * scale / (ARTEFACT_HARMONICS as f64).sqrt();
-    (0..5)
-        .map(|i| {
-            (0..model.subject.segments[i].markers.len())
-                .map(|_| {
-                    [0; 3].map(|_| [0.0; 2 * ARTEFACT_HARMONICS].map(|_| rng.normal() * sd(i)))
-                })
-                .collect()
-        })
-        .collect()
-}
-
-fn artefact_at(coefficients: &[[f64; 2 * ARTEFACT_HARMONICS]; 3], s: f64) -> Vector3<f64> {
-    Vector3::from(coefficients.map(|c| {
-        (0..ARTEFACT_HARMONICS)
-            .map(|h| {
-                let (sn, cs) = (2.0 * PI * (h + 1) as f64 * s).sin_cos();
-                c[2 * h] * cs + c[2 * h + 1] * sn
-            })
-            .sum::<f64>()
-    }))
-}
-
-/// Samples `model` with `options`: exact states, markers with artefact and noise, natural
-/// coordinates from the markers, the trial and its truth.
-///
-/// # Panics
-/// If `options.rate` is not finite and positive.
-pub fn generate(model: &GaitModel, options: &SynthOptions) -> SyntheticTrial {
-    assert!(
-        options.rate.is_finite() && options.rate > 0.0,
-        "synthetic_gait: rate must be finite and positive, got {}",
-        options.rate
-    );
-    let n = (model.motion.period * options.rate).round() as usize + 1;
-    let time: Vec<f64> = (0..n).map(|k| k as f64 / options.rate).collect();
-    let states: Vec<State> = time.iter().map(|&t| model.state(t)).collect();
-    let mut rng = SplitMix64::new(options.seed);
-    let artefact = draw_artefact(model, &mut rng, options.artefact_scale);
-
-    // measured markers: design position + artefact (segment frame), posed, + noise (ICS)
-    let mut measured: Vec<Vec<Vector3<f64>>> = vec![Vec::new(); 5];
-    for t in &time {
-        let poses = model.design_poses(*t);
-        let s = model.phase(*t);
-        for i in 1..=4 {
-            let a = poses[i].matrix();
-            let r = a.fixed_view::<3, 3>(0, 0);
-            for (m, local) in model.subject.segments[i].markers.iter().enumerate() {
-                let p = local + artefact_at(&artefact[i][m], s);
-                let noise = Vector3::from([0; 3].map(|_| rng.normal() * options.noise_sd));
-                measured[i].push(r * p + a.fixed_view::<3, 1>(0, 3) + noise);
-            }
-        }
-    }
-    let markers_of = |i: usize, positions: Vec<Vector3<f64>>| Markers {
-        n_markers: if i == 0 {
-            0
-        } else {
-            model.subject.segments[i].markers.len()
-        },
-        positions,
     };
-
-    // natural coordinates from the measured markers (the guide's construction)
-    let mut q_meas: Vec<Vec<NaturalCoordinates>> = (0..5).map(|_| Vec::with_capacity(n)).collect();
-    for k in 0..n {
-        let frame = |i: usize| {
-            let m = model.subject.segments[i].markers.len();
-            &measured[i][k * m..(k + 1) * m]
-        };
-        let pelvis = construct_q(4, frame(4), &Vector3::zeros());
-        let (rhjc, _) = hip_joint_centres(frame(4));
-        let thigh = construct_q(3, frame(3), &rhjc);
-        let shank = construct_q(2, frame(2), &thigh.rd);
-        let foot = construct_q(1, frame(1), &shank.rd);
-        q_meas[0].push(states[k].segments[0].q);
-        q_meas[1].push(foot);
-        q_meas[2].push(shank);
-        q_meas[3].push(thigh);
-        q_meas[4].push(pelvis);
+    for (i, s) in t.segments.iter().enumerate() {
+        let name = |f: &str| format!("Segment{}__{f}", i + 1);
+        out.push((name("Q"), MatArray::from_coordinates(&s.q)));
+        if i == 0 {
+            continue;
+        }
+        if s.markers.n_markers > 0 {
+            out.push((name("rM"), MatArray::from_markers(&s.markers)));
+        }
+        vectors(&mut out, name("Omega"), &s.omega);
+        vectors(&mut out, name("Alpha"), &s.alpha);
+        vectors(&mut out, name("V"), &s.v_com);
+        vectors(&mut out, name("A"), &s.a_com);
     }
-
-    let grf_force: Vec<Vector3<f64>> = states.iter().map(|s| s.force[0]).collect();
-    let grf_moment: Vec<Vector3<f64>> = states.iter().map(|s| s.moment[0]).collect();
-    let segments: Vec<Segment> = q_meas
-        .into_iter()
-        .zip(measured)
-        .enumerate()
-        .map(|(i, (q, m))| Segment {
-            q,
-            inertial: (i > 0).then(|| *model.inertial(i)),
-            markers: markers_of(i, m),
-        })
-        .collect();
-    let trial = Trial::new(segments, grf_force.clone(), grf_moment.clone())
-        .expect("synthetic series have one value per frame");
-
-    let seg_truth = (0..5)
-        .map(|i| {
-            let pick = |f: fn(&model::SegmentState) -> Vector3<f64>| -> Vec<Vector3<f64>> {
-                if i == 0 {
-                    Vec::new()
-                } else {
-                    states.iter().map(|s| f(&s.segments[i])).collect()
-                }
-            };
-            SegmentTruth {
-                q: states.iter().map(|s| s.segments[i].q).collect(),
-                markers: markers_of(
-                    i,
-                    states.iter().flat_map(|s| s.markers[i].clone()).collect(),
-                ),
-                omega: pick(|s| s.omega),
-                alpha: pick(|s| s.alpha),
-                v_com: pick(|s| s.v_com),
-                a_com: pick(|s| s.a_com),
-            }
-        })
-        .collect();
-    let joints = (0..4)
-        .map(|j| JointTruth {
-            angles: if j == 0 {
-                Vec::new()
-            } else {
-                states.iter().map(|s| s.angles[j - 1]).collect()
-            },
-            displacements: if j == 0 {
-                Vec::new()
-            } else {
-                vec![Vector3::zeros(); n]
-            },
-            force: states.iter().map(|s| s.force[j]).collect(),
-            moment: states.iter().map(|s| s.moment[j]).collect(),
-        })
-        .collect();
-    SyntheticTrial {
-        trial,
-        truth: Truth {
-            seed: options.seed,
-            rate: options.rate,
-            time,
-            segments: seg_truth,
-            joints,
-        },
+    for (j, w) in t.joints.iter().enumerate() {
+        let name = |f: &str| format!("Joint{}__{f}", j + 1);
+        if j > 0 && !w.angles.is_empty() {
+            let data = w.angles.iter().flat_map(|a| a.iter().copied()).collect();
+            out.push((name("Euler"), MatArray::new(vec![1, 3, n], data)));
+        }
+        if j > 0 {
+            vectors(&mut out, name("dj"), &w.displacements);
+        }
+        vectors(&mut out, name("F"), &w.force);
+        vectors(&mut out, name("M"), &w.moment);
     }
+    out
 }
 
-impl SyntheticTrial {
-    /// The trial with the true natural coordinates and the markers without artefact or
-    /// noise (same inertial parameters and ground wrench).
-    pub fn true_trial(&self) -> Trial {
-        let segments = self
-            .trial
-            .segments
-            .iter()
-            .zip(&self.truth.segments)
-            .map(|(s, t)| Segment {
-                q: t.q.clone(),
-                inertial: s.inertial,
-                markers: t.markers.clone(),
-            })
-            .collect();
-        Trial {
-            segments,
-            grf_force: self.trial.grf_force.clone(),
-            grf_moment: self.trial.grf_moment.clone(),
-        }
-    }
-
-    /// The truth as named MAT arrays (MATLAB shapes, 1-based indices as the toolbox):
-    ///
-    /// | name | shape | content |
-    /// |---|---|---|
-    /// | `f`, `seed` | 1x1 | sampling frequency (Hz), seed |
-    /// | `t` | 1xn | frame times (s) |
-    /// | `Segment{i}__Q`, i = 1..5 | 12x1xn | true natural coordinates (1 = force plate) |
-    /// | `Segment{i}__rM`, i = 2..5 | 3 x markers x n | markers without artefact or noise |
-    /// | `Segment{i}__Omega`, `__Alpha`, i = 2..5 | 3x1xn | angular velocity, acceleration (ICS) |
-    /// | `Segment{i}__V`, `__A`, i = 2..5 | 3x1xn | velocity, acceleration of the centre of mass |
-    /// | `Joint{j}__Euler`, j = 2..4 | 1x3xn | JCS angles (rad; ankle ZYX, knee and hip ZXY) |
-    /// | `Joint{j}__dj`, j = 2..4 | 3x1xn | JCS displacements (m; zero) |
-    /// | `Joint{j}__F`, `__M`, j = 1..4 | 3x1xn | exact wrenches (N, N m, ICS): 1 the foot on the plate at the centre of pressure, 2..4 the proximal on the distal segment at its `rP` |
-    pub fn truth_arrays(&self) -> Vec<(String, MatArray)> {
-        let t = &self.truth;
-        let n = t.time.len();
-        let mut out = vec![
-            ("f".to_string(), MatArray::scalar(t.rate)),
-            ("seed".to_string(), MatArray::scalar(t.seed as f64)),
-            ("t".to_string(), MatArray::new(vec![1, n], t.time.clone())),
-        ];
-        for (i, s) in t.segments.iter().enumerate() {
-            let name = |f: &str| format!("Segment{}__{f}", i + 1);
-            out.push((name("Q"), MatArray::from_coordinates(&s.q)));
-            if i == 0 {
-                continue;
-            }
-            out.push((name("rM"), MatArray::from_markers(&s.markers)));
-            out.push((name("Omega"), MatArray::from_vectors3(&s.omega)));
-            out.push((name("Alpha"), MatArray::from_vectors3(&s.alpha)));
-            out.push((name("V"), MatArray::from_vectors3(&s.v_com)));
-            out.push((name("A"), MatArray::from_vectors3(&s.a_com)));
-        }
-        for (j, w) in t.joints.iter().enumerate() {
-            let name = |f: &str| format!("Joint{}__{f}", j + 1);
-            if j > 0 {
-                let data = w.angles.iter().flat_map(|a| a.iter().copied()).collect();
-                out.push((name("Euler"), MatArray::new(vec![1, 3, n], data)));
-                out.push((name("dj"), MatArray::from_vectors3(&w.displacements)));
-            }
-            out.push((name("F"), MatArray::from_vectors3(&w.force)));
-            out.push((name("M"), MatArray::from_vectors3(&w.moment)));
-        }
-        out
-    }
-
-    /// Writes `dir/Segment.mat`, `dir/Joint.mat` ([`crate::mat::save_trial`]) and
-    /// `dir/truth.mat` ([`SyntheticTrial::truth_arrays`]); the directory must exist.
-    ///
-    /// # Errors
-    /// As [`crate::mat::save_trial`] and [`crate::mat::write_arrays`].
-    pub fn save(&self, dir: impl AsRef<Path>) -> Result<(), MatError> {
-        let dir = dir.as_ref();
-        save_trial(&self.trial, dir.join("Segment.mat"), dir.join("Joint.mat"))?;
-        let arrays = self.truth_arrays();
-        let refs: Vec<(&str, &MatArray)> = arrays.iter().map(|(n, a)| (n.as_str(), a)).collect();
-        write_arrays(dir.join("truth.mat"), &refs)
-    }
+/// Writes `dir/Segment.mat`, `dir/Joint.mat` ([`crate::mat::save_trial`]) and
+/// `dir/truth.mat` ([`truth_arrays`]) of `s`; the directory must exist.
+///
+/// # Errors
+/// As [`crate::mat::save_trial`] and [`crate::mat::write_arrays`].
+pub fn save(s: &SyntheticTrial, dir: impl AsRef<Path>) -> Result<(), MatError> {
+    let dir = dir.as_ref();
+    save_trial(&s.trial, dir.join("Segment.mat"), dir.join("Joint.mat"))?;
+    let arrays = truth_arrays(s);
+    let refs: Vec<(&str, &MatArray)> = arrays.iter().map(|(n, a)| (n.as_str(), a)).collect();
+    write_arrays(dir.join("truth.mat"), &refs)
 }

@@ -622,6 +622,7 @@ pub(crate) fn null_space_step_lanes<L: Lanes>(
 mod lane_tests {
     use super::*;
     use crate::trig::acos;
+    use kid3d_synth::rng::SplitMix64;
 
     /// Inertial parameters of a shank-like segment.
     fn inertial() -> InertialParameters {
@@ -648,14 +649,6 @@ mod lane_tests {
         b: &[SMatrix<f64, R, C>],
     ) -> bool {
         a.len() == b.len() && a.iter().zip(b).all(|(x, y)| same_bits(x, y))
-    }
-
-    /// A deterministic pseudo-random number in `[−1, 1)` (64-bit LCG).
-    fn random(state: &mut u64) -> f64 {
-        *state = state
-            .wrapping_mul(6_364_136_223_846_793_005)
-            .wrapping_add(1_442_695_040_888_963_407);
-        (*state >> 11) as f64 / (1u64 << 52) as f64 - 1.0
     }
 
     /// The GC kinematics as they were first written, frame by frame on [`Vector12`]s:
@@ -741,14 +734,14 @@ mod lane_tests {
     #[test]
     fn gradient_kernel_is_grad_bit_for_bit() {
         use crate::kinematics::grad;
-        let mut state = 7;
+        let mut state = SplitMix64::new(7);
         for level in crate::lanes::LEVELS {
             for n in [2, 3, 4, 5, 6, 9, 17] {
                 let x: Vec<Vector12> = (0..n)
-                    .map(|_| Vector12::from_fn(|_, _| random(&mut state) * 3.0))
+                    .map(|_| Vector12::from_fn(|_, _| state.symmetric() * 3.0))
                     .collect();
                 let mut out = vec![Vector12::repeat(f64::NAN); n];
-                let h = 100.0 + random(&mut state);
+                let h = 100.0 + state.symmetric();
                 crate::lanes::with_level(level, || {
                     gradient_kernel(
                         bytemuck::cast_slice(&x),
@@ -764,11 +757,11 @@ mod lane_tests {
 
     #[test]
     fn kinematics_are_the_frame_by_frame_formulation_bit_for_bit() {
-        use crate::synthetic::{ChainSpec, SyntheticTrial};
+        use kid3d_synth::chain::{ChainSpec, chain_trial};
         let filtered = Ctx::new(&crate::Options::default()).unwrap();
         let unfiltered = Ctx::new(&crate::Options::default().with_fc(None)).unwrap();
-        let trial = SyntheticTrial::new(&ChainSpec::default(), 101, 100.0).trial;
-        let mut state = 11;
+        let trial = chain_trial(&ChainSpec::default(), 101, 100.0).trial;
+        let mut state = SplitMix64::new(11);
         for level in crate::lanes::LEVELS {
             crate::lanes::with_level(level, || {
                 for (c, ctx) in [&filtered, &unfiltered].into_iter().enumerate() {
@@ -783,7 +776,7 @@ mod lane_tests {
                             .map(|x| {
                                 let mut a = x.to_array();
                                 for v in a.iter_mut() {
-                                    *v += 0.01 * random(&mut state);
+                                    *v += 0.01 * state.symmetric();
                                 }
                                 NaturalCoordinates::from_array(a)
                             })
@@ -823,12 +816,9 @@ mod lane_tests {
     #[test]
     fn a_singular_frame_is_the_same_error() {
         let unfiltered = Ctx::new(&crate::Options::default().with_fc(None)).unwrap();
-        let trial = crate::synthetic::SyntheticTrial::new(
-            &crate::synthetic::ChainSpec::default(),
-            20,
-            100.0,
-        )
-        .trial;
+        let trial =
+            kid3d_synth::chain::chain_trial(&kid3d_synth::chain::ChainSpec::default(), 20, 100.0)
+                .trial;
         for level in crate::lanes::LEVELS {
             crate::lanes::with_level(level, || {
                 let mut q = trial.segments[2].q.clone();
@@ -960,13 +950,13 @@ mod lane_tests {
 
     #[test]
     fn geometry_sums_are_the_scalar_sums_bit_for_bit() {
-        let mut state = 5;
+        let mut state = SplitMix64::new(5);
         for n in [1, 2, 3, 4, 5, 6, 9, 17, 40] {
             let q: Vec<NaturalCoordinates> = (0..n)
                 .map(|_| {
                     let mut a = [0.0; 12];
                     for v in a.iter_mut() {
-                        *v = random(&mut state);
+                        *v = state.symmetric();
                     }
                     let mut x = NaturalCoordinates::from_array(a);
                     x.u = x.u.normalize();

@@ -353,17 +353,12 @@ lane_kernel! {
 #[cfg(test)]
 mod tests {
     use super::*;
+    use kid3d_synth::rng::SplitMix64;
 
-    /// A deterministic pseudo-random number in `[-1, 1)` (xorshift).
-    fn next(state: &mut u64) -> f64 {
-        *state ^= *state << 13;
-        *state ^= *state >> 7;
-        *state ^= *state << 17;
-        (*state >> 11) as f64 / (1u64 << 52) as f64 - 1.0
-    }
-
-    fn random_vector(state: &mut u64) -> Vector3<f64> {
-        Vector3::new(next(state), next(state), next(state))
+    /// Three uniform deviates of `[−1, 1)`.
+    fn random_vector(rng: &mut SplitMix64) -> Vector3<f64> {
+        let (x, y, z) = (rng.symmetric(), rng.symmetric(), rng.symmetric());
+        Vector3::new(x, y, z)
     }
 
     /// Forces, moments, proximal natural coordinates and distal rotations.
@@ -381,7 +376,7 @@ mod tests {
     /// unit `w` near the ICS `Z`, rotations of at most 0.6 rad about random axes: far from
     /// degenerate).
     fn inputs(n: usize, seed: u64) -> Inputs {
-        let mut s = seed;
+        let mut s = SplitMix64::new(seed);
         let mut f = Vec::new();
         let mut m = Vec::new();
         let mut q = Vec::new();
@@ -393,7 +388,7 @@ mod tests {
             let w = (Vector3::new(0.1, 0.2, 1.0) + random_vector(&mut s) * 0.3).normalize();
             q.push(NaturalCoordinates::new(u, rp, rp - Vector3::z() * 0.4, w));
             let axis = nalgebra::Unit::new_normalize(random_vector(&mut s));
-            let rot = nalgebra::Rotation3::from_axis_angle(&axis, 0.6 * next(&mut s));
+            let rot = nalgebra::Rotation3::from_axis_angle(&axis, 0.6 * s.symmetric());
             r.push(*rot.matrix());
         }
         (f, m, q, r)

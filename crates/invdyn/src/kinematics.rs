@@ -554,8 +554,9 @@ pub(crate) fn check_shape(trial: &Trial, options: &Options) -> Result<usize, Inv
 /// mass; for GC also the checks of [`crate::check_inertial`] on segments 1..=3.
 ///
 /// ```
-/// use kid3d_invdyn::{segment_kinematics, synthetic, Method, Options};
-/// let s = synthetic::SyntheticTrial::new(&synthetic::ChainSpec::default(), 40, 100.0);
+/// use kid3d_invdyn::{segment_kinematics, Method, Options};
+/// use kid3d_synth::chain::{ChainSpec, chain_trial};
+/// let s = chain_trial(&ChainSpec::default(), 40, 100.0);
 /// let k = segment_kinematics(&s.trial, Method::HM, &Options::default()).unwrap();
 /// assert_eq!(k.segments[1].omega.len(), 40);
 /// assert_eq!(k.segments[1].w.len(), 40);

@@ -4,13 +4,14 @@
 //! Dumas, Nicol & Chèze 2007 (*J Biomech Eng* 129(5):786–90) compare them.
 //!
 //! ```
-//! use kid3d_invdyn::{inverse_dynamics, synthetic, Method, Options};
+//! use kid3d_invdyn::{inverse_dynamics, Method, Options};
+//! use kid3d_synth::chain::{ChainSpec, chain_trial};
 //! // a trial with a known answer: a smooth 4-segment chain sampled at 1 kHz
-//! let s = synthetic::SyntheticTrial::new(&synthetic::ChainSpec::default(), 1000, 1000.0);
+//! let s = chain_trial(&ChainSpec::default(), 1000, 1000.0);
 //! let options = Options::default().with_f(1000.0).with_fc(None);
 //! let id = inverse_dynamics(&s.trial, Method::HM, &options).unwrap();
 //! // the hip moment (joint 3) at mid-trial, against the exact Newton–Euler answer
-//! let (got, exact) = (id.joints[3].moment[500], s.joints[3].moment[500]);
+//! let (got, exact) = (id.joints[3].moment[500], s.truth.joints[3].moment[500]);
 //! assert!((got - exact).norm() < 1e-3 * exact.norm().max(1.0));
 //! ```
 //!
@@ -27,7 +28,7 @@
 //! * [`dynamics()`] — the recursive `Dynamics_*` ([`mod@dynamics`]);
 //! * [`inverse_dynamics`] — both, plus the JCS components ([`jcs`]);
 //! * one module per method: [`ve`], [`hm`], [`wq`], [`gc`];
-//! * [`synthetic`] — trials with exact answers.
+//! * trials with exact answers for tests: `kid3d_synth::chain` (a dev-dependency).
 //!
 //! The per-frame work runs four frames at a time: each kernel is written once on a lane
 //! type of four `f64` and compiled three times, for AVX-512 (F and VL: the AVX operations
@@ -53,7 +54,6 @@ mod memory;
 pub mod options;
 pub mod pipeline;
 mod quat_series;
-pub mod synthetic;
 mod trig;
 pub mod ve;
 pub mod wq;

@@ -97,8 +97,9 @@ impl InverseDynamics {
 /// every error names the segment, frame or option at fault.
 ///
 /// ```
-/// use kid3d_invdyn::{inverse_dynamics, synthetic, Method, Options};
-/// let s = synthetic::SyntheticTrial::new(&synthetic::ChainSpec::default(), 60, 100.0);
+/// use kid3d_invdyn::{inverse_dynamics, Method, Options};
+/// use kid3d_synth::chain::{ChainSpec, chain_trial};
+/// let s = chain_trial(&ChainSpec::default(), 60, 100.0);
 /// let id = inverse_dynamics(&s.trial, Method::WQ, &Options::default()).unwrap();
 /// assert_eq!(id.joints.len(), 4);
 /// assert_eq!(id.joints[3].moment_jcs.len(), 60);
@@ -186,7 +187,7 @@ fn run(
 mod tests {
     use super::*;
     use crate::dynamics::dynamics;
-    use crate::synthetic::{ChainSpec, SyntheticTrial};
+    use kid3d_synth::chain::{ChainSpec, chain_trial};
 
     const METHODS: [Method; 4] = [Method::VE, Method::HM, Method::WQ, Method::GC];
 
@@ -196,7 +197,7 @@ mod tests {
     #[test]
     fn tiles_project_as_the_joint_by_joint_path() {
         for n in [40, 1300, PARALLEL_MIN_FRAMES + 77] {
-            let s = SyntheticTrial::new(&ChainSpec::default(), n, 200.0);
+            let s = chain_trial(&ChainSpec::default(), n, 200.0);
             for method in METHODS {
                 let opts = Options::default();
                 let id = inverse_dynamics(&s.trial, method, &opts).unwrap();
@@ -244,7 +245,7 @@ mod tests {
     fn every_copy_of_the_kernels_gives_the_same_bits() {
         // the whole pipeline with the AVX-512, AVX and portable copies of every kernel
         // (each copy the processor has; the others fall back), the GC multipliers included
-        let s = SyntheticTrial::new(&ChainSpec::default(), 157, 200.0);
+        let s = chain_trial(&ChainSpec::default(), 157, 200.0);
         for method in METHODS {
             let opts = Options::default();
             let run = |level| {
@@ -270,7 +271,7 @@ mod tests {
     #[test]
     fn a_degenerate_jcs_is_reported_in_joint_order() {
         let n = 1500;
-        let s = SyntheticTrial::new(&ChainSpec::default(), n, 200.0);
+        let s = chain_trial(&ChainSpec::default(), n, 200.0);
         let opts = Options::default();
         let kin = crate::segment_kinematics(&s.trial, Method::VE, &opts).unwrap();
         let mut trial = s.trial.clone();

@@ -246,6 +246,7 @@ const BLOCKS: usize = 2;
 mod tests {
     use super::*;
     use kid3d_rigid::quaternion::{qinv, r2q, r2q_series_into};
+    use kid3d_synth::rng::SplitMix64;
     use nalgebra::Rotation3;
     use std::f64::consts::PI;
 
@@ -283,14 +284,6 @@ mod tests {
         (1..4).fold(0, |k, j| if m[j] > m[k] { j } else { k })
     }
 
-    /// A deterministic pseudo-random number in `[0, 1)` (64-bit LCG).
-    fn uniform(state: &mut u64) -> f64 {
-        *state = state
-            .wrapping_mul(6364136223846793005)
-            .wrapping_add(1442695040888963407);
-        (*state >> 11) as f64 / (1u64 << 53) as f64
-    }
-
     /// Smooth motion: slowly varying Euler angles.
     fn smooth(n: usize) -> Vec<Matrix3<f64>> {
         (0..n)
@@ -305,10 +298,10 @@ mod tests {
     /// Rotations in any direction: the lanes of a block in different branches, and many
     /// sign flips.
     fn scattered(n: usize, seed: u64) -> Vec<Matrix3<f64>> {
-        let mut s = seed;
+        let mut s = SplitMix64::new(seed);
         (0..n)
             .map(|_| {
-                let (a, b, c) = (uniform(&mut s), uniform(&mut s), uniform(&mut s));
+                let (a, b, c) = (s.uniform(), s.uniform(), s.uniform());
                 Rotation3::from_euler_angles(PI * (2.0 * a - 1.0), PI * (b - 0.5), PI * c)
                     .into_inner()
             })
@@ -348,10 +341,8 @@ mod tests {
             Matrix3::new(z, 1.0, 0.0, 1.0, z, 0.0, 0.0, 0.0, -1.0),
             Matrix3::new(0.0, -1.0, 0.0, -1.0, 0.0, 0.0, 0.0, 0.0, -1.0),
         ];
-        let mut s = seed;
-        (0..n)
-            .map(|_| set[(uniform(&mut s) * set.len() as f64) as usize])
-            .collect()
+        let mut s = SplitMix64::new(seed);
+        (0..n).map(|_| set[s.below(set.len())]).collect()
     }
 
     /// Asserts that the kernel gives bitwise the reference on `r`, both modes, both lanes.

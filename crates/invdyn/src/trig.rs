@@ -207,14 +207,7 @@ pub(crate) fn atan2_lanes<L: Lanes>(y: L, x: L) -> L {
 mod tests {
     use super::{WIDTH, acos, acos_lanes, atan2, atan2_lanes};
     use crate::lanes::{Arr4, lane_kernel};
-
-    /// A deterministic pseudo-random number in `[−1, 1)` (a linear congruential generator).
-    fn random(state: &mut u64) -> f64 {
-        *state = state
-            .wrapping_mul(6_364_136_223_846_793_005)
-            .wrapping_add(1_442_695_040_888_963_407);
-        (*state >> 11) as f64 / (1u64 << 52) as f64 - 1.0
-    }
+    use kid3d_synth::rng::SplitMix64;
 
     lane_kernel! {
         /// `atan2_lanes`, dispatched.
@@ -248,8 +241,8 @@ mod tests {
             ]);
         }
         x.extend([-1.0, 1.0, 0.5, -0.5, 0.0, -0.0, f64::MIN_POSITIVE, 5e-324]);
-        let mut state = 3;
-        x.extend((0..100_000).map(|_| random(&mut state)));
+        let mut rng = SplitMix64::new(3);
+        x.extend((0..100_000).map(|_| rng.symmetric()));
         x
     }
 
@@ -289,13 +282,8 @@ mod tests {
 
     #[test]
     fn four_lanes_are_the_scalar_function_bit_for_bit() {
-        let mut state = 0x9e37_79b9_7f4a_7c15_u64;
-        let mut next = || {
-            state ^= state << 13;
-            state ^= state >> 7;
-            state ^= state << 17;
-            (state >> 11) as f64 / (1u64 << 53) as f64 * 4.0 - 2.0
-        };
+        let mut rng = SplitMix64::new(1);
+        let mut next = || rng.symmetric() * 2.0;
         let specials = [
             0.0,
             -0.0,
@@ -332,13 +320,8 @@ mod tests {
     fn agrees_with_the_c_library() {
         // a deterministic sweep of directions and magnitudes, octant edges included
         let mut worst = 0.0_f64;
-        let mut state = 0x2545_f491_4f6c_dd1d_u64;
-        let mut next = || {
-            state ^= state << 13;
-            state ^= state >> 7;
-            state ^= state << 17;
-            (state >> 11) as f64 / (1u64 << 53) as f64
-        };
+        let mut rng = SplitMix64::new(2);
+        let mut next = || rng.uniform();
         for i in 0..200_000 {
             let angle = (next() * 2.0 - 1.0) * std::f64::consts::PI;
             let scale = 10f64.powf(next() * 12.0 - 6.0);

@@ -1,15 +1,15 @@
 //! Bad input gives a typed error naming the segment, frame or parameter; valid edge cases
 //! (zero ground wrench, NaN in the plate's unused fields) run.
 
-use kid3d_invdyn::synthetic::{ChainSpec, SyntheticTrial};
 use kid3d_invdyn::{
     InvDynError, InverseDynamics, Method, Options, inverse_dynamics, inverse_dynamics_into,
 };
 use kid3d_natcoord::Trial;
+use kid3d_synth::chain::{ChainSpec, chain_trial};
 use nalgebra::{Matrix3, Vector3};
 
 fn trial(n: usize) -> Trial {
-    SyntheticTrial::new(&ChainSpec::default(), n, 100.0).trial
+    chain_trial(&ChainSpec::default(), n, 100.0).trial
 }
 
 fn all_methods(t: &Trial, options: &Options) -> Vec<Result<InverseDynamics, InvDynError>> {

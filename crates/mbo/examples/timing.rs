@@ -3,8 +3,8 @@
 
 use std::time::Instant;
 
-use kid3d_mbo::testing::synthetic_trial;
 use kid3d_mbo::{Chain, LinearSolver, Model, Options, Solver};
+use kid3d_synth::sss::sss_trial;
 
 fn main() {
     // `timing [reduced|sparse|dense] [nnn|sss|uhs|uus] [frames] [par]` restricts what is measured.
@@ -13,7 +13,7 @@ fn main() {
     let only_chain = arg(2);
     let frames = arg(3).and_then(|f| f.parse().ok()).unwrap_or(2000);
     let parallel = arg(4).is_some_and(|p| p == "par");
-    let trial = synthetic_trial(frames, 0.004, 3);
+    let trial = sss_trial(frames, 0.004, 3).trial;
     for chain in [Chain::Nnn, Chain::Sss, Chain::Uhs, Chain::Uus] {
         if only_chain
             .as_ref()

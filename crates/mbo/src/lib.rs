@@ -10,9 +10,10 @@
 //! over frames of the input `Q`).
 //!
 //! ```
-//! use kid3d_mbo::{Chain, LinearSolver, Model, Options, Solver, testing::synthetic_trial};
+//! use kid3d_mbo::{Chain, LinearSolver, Model, Options, Solver};
+//! use kid3d_synth::sss::sss_trial;
 //!
-//! let trial = synthetic_trial(50, 0.003, 1); // 50 frames, 3 mm of marker noise
+//! let trial = sss_trial(50, 0.003, 1).trial; // 50 frames, 3 mm of marker noise
 //! let model = Model::toolbox(&trial, Chain::Sss).unwrap();
 //! let solver = Solver::new(&model, Options::default()).unwrap();
 //! let solution = solver.solve(&trial).unwrap();
@@ -32,8 +33,9 @@
 //! * [`constraints`]: rigid-body constraints, marker term, rigid-motion null space;
 //! * [`solver`]: options, the Newton iterations, the parallel driver;
 //! * [`report`]: per-frame outcome (a failed frame keeps its initial `Q`, never NaN);
-//! * [`error`]: bad input;
-//! * [`testing`]: synthetic trials for tests, examples and benchmarks.
+//! * [`error`]: bad input.
+//!
+//! Trials for tests, examples and benchmarks: `kid3d_synth::sss` (a dev-dependency).
 //!
 //! # Differences from the toolbox, all opt-in or invisible on its data
 //!
@@ -62,7 +64,6 @@ pub mod model;
 mod reduced;
 pub mod report;
 pub mod solver;
-pub mod testing;
 
 pub use error::MboError;
 pub use joint_model::{

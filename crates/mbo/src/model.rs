@@ -118,7 +118,7 @@ pub struct ModelJoint {
 /// A kinematic chain: segment geometry and joint constraints.
 ///
 /// ```
-/// # fn trial() -> kid3d_natcoord::Trial { kid3d_mbo::testing::synthetic_trial(3, 0.0, 1) }
+/// # fn trial() -> kid3d_natcoord::Trial { kid3d_synth::sss::sss_trial(3, 0.0, 1).trial }
 /// use kid3d_mbo::{Chain, Model};
 /// let model = Model::toolbox(&trial(), Chain::Sss).unwrap();
 /// assert_eq!(model.segments().len(), 4);

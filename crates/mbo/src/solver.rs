@@ -788,8 +788,8 @@ impl Solver {
 /// settings: `Multibody_Optimisation_NNN/SSS/UHS/UUS(Segment)`.
 ///
 /// ```
-/// use kid3d_mbo::{Chain, multibody_optimisation, testing::synthetic_trial};
-/// let trial = synthetic_trial(20, 0.002, 7);
+/// use kid3d_mbo::{Chain, multibody_optimisation};
+/// let trial = kid3d_synth::sss::sss_trial(20, 0.002, 7).trial;
 /// let sol = multibody_optimisation(&trial, Chain::Sss).unwrap();
 /// assert!(sol.report.all_converged());
 /// assert!(sol.report.max_constraint_violation() < 1e-12);

@@ -9,34 +9,21 @@ use kid3d_rigid::functional::{
     AxisOfRotation, AxisSign, FunctionalError, SaraOptions, ScoreOptions, SegmentRole, sara,
     sara_with, score, score_with,
 };
+use kid3d_synth::rng::SplitMix64;
 use nalgebra::{
     Isometry3, Matrix4, Matrix6, Point3, Translation3, UnitQuaternion, Vector3, Vector6,
 };
 
-/// SplitMix64 with Box–Muller: a small deterministic generator for the test data.
-struct Rng(u64);
+/// Test-data draws on the project's generator.
+struct Rng(SplitMix64);
 
 impl Rng {
-    fn next_u64(&mut self) -> u64 {
-        self.0 = self.0.wrapping_add(0x9E37_79B9_7F4A_7C15);
-        let mut z = self.0;
-        z = (z ^ (z >> 30)).wrapping_mul(0xBF58_476D_1CE4_E5B9);
-        z = (z ^ (z >> 27)).wrapping_mul(0x94D0_49BB_1331_11EB);
-        z ^ (z >> 31)
-    }
-    /// Uniform in [0, 1).
-    fn uniform(&mut self) -> f64 {
-        (self.next_u64() >> 11) as f64 / (1u64 << 53) as f64
+    fn new(seed: u64) -> Self {
+        Self(SplitMix64::new(seed))
     }
     /// Uniform in [lo, hi).
     fn range(&mut self, lo: f64, hi: f64) -> f64 {
-        lo + (hi - lo) * self.uniform()
-    }
-    /// Standard normal.
-    fn normal(&mut self) -> f64 {
-        let u1 = 1.0 - self.uniform();
-        let u2 = self.uniform();
-        (-2.0 * u1.ln()).sqrt() * (std::f64::consts::TAU * u2).cos()
+        lo + (hi - lo) * (0.5 + 0.5 * self.0.symmetric())
     }
     fn vector(&mut self, half_width: f64) -> Vector3<f64> {
         Vector3::new(
@@ -46,7 +33,7 @@ impl Rng {
         )
     }
     fn normal_vector(&mut self, sigma: f64) -> Vector3<f64> {
-        Vector3::new(self.normal(), self.normal(), self.normal()) * sigma
+        self.0.vector(sigma)
     }
     fn unit(&mut self) -> Vector3<f64> {
         self.normal_vector(1.0).normalize()
@@ -189,7 +176,7 @@ fn line_angle(u: &Vector3<f64>, v: &Vector3<f64>) -> f64 {
 
 #[test]
 fn score_recovers_centre_noiseless_to_1e_10() {
-    let mut rng = Rng(1);
+    let mut rng = Rng::new(1);
     for _ in 0..20 {
         let b = ball(&mut rng, 100);
         let (ti, tj) = (to_h(&b.pi), to_h(&b.pj));
@@ -213,7 +200,7 @@ fn score_recovers_centre_noiseless_to_1e_10() {
 /// asserted with margin at 7.5 mm, 3 mm mean, 10 mm.
 #[test]
 fn score_recovers_centre_with_noise() {
-    let mut rng = Rng(2);
+    let mut rng = Rng::new(2);
     let (mut worst, mut sum, mut worst_ics) = (0.0f64, 0.0, 0.0f64);
     let trials = 50;
     for _ in 0..trials {
@@ -268,7 +255,7 @@ fn check_hinge(aor: &AxisOfRotation, h: &Hinge, pi: &[Isometry3<f64>], tol: f64,
 
 #[test]
 fn sara_recovers_axis_noiseless_to_1e_10() {
-    let mut rng = Rng(3);
+    let mut rng = Rng::new(3);
     for _ in 0..20 {
         let h = hinge(&mut rng, 100);
         let (ti, tj) = (to_h(&h.pi), to_h(&h.pj));
@@ -293,7 +280,7 @@ fn sara_recovers_axis_noiseless_to_1e_10() {
 /// cases are the 10° ranges); asserted with margin at 2.5°, 0.5° mean, 50 mm, 8 mm mean.
 #[test]
 fn sara_recovers_axis_with_noise() {
-    let mut rng = Rng(4);
+    let mut rng = Rng::new(4);
     let trials = 50;
     let (mut worst_angle, mut worst_dist, mut sum_angle, mut sum_dist) = (0.0f64, 0.0f64, 0.0, 0.0);
     for _ in 0..trials {
@@ -375,7 +362,7 @@ impl Oracle {
 
 #[test]
 fn score_and_sara_match_the_normal_equations_oracle() {
-    let mut rng = Rng(5);
+    let mut rng = Rng::new(5);
     for _ in 0..20 {
         // General motion, neither a ball joint nor a hinge: each pose independent.
         let n = 30;
@@ -421,7 +408,7 @@ fn score_and_sara_match_the_normal_equations_oracle() {
 /// SCoRE treats the two segments alike, and a change of the ICS moves only the ICS outputs.
 #[test]
 fn score_is_symmetric_and_invariant_to_the_ics() {
-    let mut rng = Rng(6);
+    let mut rng = Rng::new(6);
     let b = ball(&mut rng, 80);
     let ti: Vec<_> =
         b.pi.iter()
@@ -449,7 +436,7 @@ fn score_is_symmetric_and_invariant_to_the_ics() {
 
 #[test]
 fn pure_translation_is_poor_excitation() {
-    let mut rng = Rng(7);
+    let mut rng = Rng::new(7);
     let (ri, rj) = (rng.rotation(), rng.rotation());
     let (ti, tj): (Vec<_>, Vec<_>) = (0..50)
         .map(|_| {
@@ -486,7 +473,7 @@ fn pure_translation_is_poor_excitation() {
 /// 0.005–0.02° (5e-4), exact data otherwise.
 #[test]
 fn tiny_rotation_is_poor_excitation() {
-    let mut rng = Rng(8);
+    let mut rng = Rng::new(8);
     for scale in [1e-4, 5e-4] {
         let b = ball(&mut rng, 100);
         let pj: Vec<_> =
@@ -522,7 +509,7 @@ fn tiny_rotation_is_poor_excitation() {
 
 #[test]
 fn hinge_is_poor_excitation_for_score() {
-    let mut rng = Rng(9);
+    let mut rng = Rng::new(9);
     let h = hinge(&mut rng, 100);
     let (ti, tj) = (to_h(&h.pi), to_h(&h.pj));
     assert!(matches!(
@@ -567,7 +554,7 @@ fn isotropic_motion_gives_ambiguous_axis() {
 
 #[test]
 fn bad_input_is_rejected() {
-    let mut rng = Rng(10);
+    let mut rng = Rng::new(10);
     let b = ball(&mut rng, 10);
     let (ti, mut tj) = (to_h(&b.pi), to_h(&b.pj));
     assert_eq!(
@@ -650,7 +637,7 @@ fn bad_input_is_rejected() {
 /// sign the axis was built with; the references override it; nothing else changes.
 #[test]
 fn sara_sign_conventions() {
-    let mut rng = Rng(11);
+    let mut rng = Rng::new(11);
     for _ in 0..10 {
         let h = hinge(&mut rng, 60);
         let (ti, tj) = (to_h(&h.pi), to_h(&h.pj));

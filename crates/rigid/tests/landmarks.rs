@@ -8,6 +8,7 @@ use kid3d_rigid::landmarks::{
 };
 use nalgebra::{Matrix3, Vector3};
 use proptest::prelude::*;
+use serde_json::Value;
 
 type V3 = Vector3<f64>;
 
@@ -704,189 +705,31 @@ fn omega_parallel_to_alpha() {
 // ---------------------------------------------------------------------------------------
 // Sommer's published examples.
 
-mod json {
-    //! Just enough JSON for the examples file.
-
-    #[derive(Debug, Clone)]
-    pub enum Json {
-        Null,
-        Bool,
-        Num(f64),
-        Str(String),
-        Arr(Vec<Json>),
-        Obj(Vec<(String, Json)>),
-    }
-
-    impl Json {
-        pub fn get(&self, key: &str) -> &Json {
-            match self {
-                Json::Obj(kv) => kv
-                    .iter()
-                    .find(|(k, _)| k == key)
-                    .map(|(_, v)| v)
-                    .unwrap_or_else(|| panic!("no key {key}")),
-                _ => panic!("not an object looking up {key}"),
-            }
-        }
-        pub fn arr(&self) -> &[Json] {
-            match self {
-                Json::Arr(a) => a,
-                _ => panic!("not an array: {self:?}"),
-            }
-        }
-        pub fn num(&self) -> f64 {
-            match self {
-                Json::Num(x) => *x,
-                _ => panic!("not a number: {self:?}"),
-            }
-        }
-        pub fn str(&self) -> &str {
-            match self {
-                Json::Str(s) => s,
-                _ => panic!("not a string: {self:?}"),
-            }
-        }
-    }
-
-    pub fn parse(text: &str) -> Json {
-        let mut p = Parser {
-            s: text.as_bytes(),
-            i: 0,
-        };
-        let v = p.value();
-        p.ws();
-        assert_eq!(p.i, p.s.len(), "trailing characters");
-        v
-    }
-
-    struct Parser<'a> {
-        s: &'a [u8],
-        i: usize,
-    }
-
-    impl Parser<'_> {
-        fn ws(&mut self) {
-            while self.i < self.s.len() && self.s[self.i].is_ascii_whitespace() {
-                self.i += 1;
-            }
-        }
-        fn eat(&mut self, c: u8) {
-            self.ws();
-            assert_eq!(self.s[self.i], c, "expected {} at {}", c as char, self.i);
-            self.i += 1;
-        }
-        fn lit(&mut self, word: &str, v: Json) -> Json {
-            assert!(self.s[self.i..].starts_with(word.as_bytes()));
-            self.i += word.len();
-            v
-        }
-        fn value(&mut self) -> Json {
-            self.ws();
-            match self.s[self.i] {
-                b'{' => {
-                    self.i += 1;
-                    let mut kv = Vec::new();
-                    self.ws();
-                    if self.s[self.i] == b'}' {
-                        self.i += 1;
-                        return Json::Obj(kv);
-                    }
-                    loop {
-                        self.ws();
-                        let k = self.string();
-                        self.eat(b':');
-                        kv.push((k, self.value()));
-                        self.ws();
-                        self.i += 1;
-                        match self.s[self.i - 1] {
-                            b',' => continue,
-                            b'}' => return Json::Obj(kv),
-                            c => panic!("unexpected {} in object", c as char),
-                        }
-                    }
-                }
-                b'[' => {
-                    self.i += 1;
-                    let mut a = Vec::new();
-                    self.ws();
-                    if self.s[self.i] == b']' {
-                        self.i += 1;
-                        return Json::Arr(a);
-                    }
-                    loop {
-                        a.push(self.value());
-                        self.ws();
-                        self.i += 1;
-                        match self.s[self.i - 1] {
-                            b',' => continue,
-                            b']' => return Json::Arr(a),
-                            c => panic!("unexpected {} in array", c as char),
-                        }
-                    }
-                }
-                b'"' => Json::Str(self.string()),
-                b't' => self.lit("true", Json::Bool),
-                b'f' => self.lit("false", Json::Bool),
-                b'n' => self.lit("null", Json::Null),
-                _ => {
-                    let start = self.i;
-                    while self.i < self.s.len()
-                        && matches!(
-                            self.s[self.i],
-                            b'0'..=b'9' | b'-' | b'+' | b'.' | b'e' | b'E'
-                        )
-                    {
-                        self.i += 1;
-                    }
-                    let t = std::str::from_utf8(&self.s[start..self.i]).unwrap();
-                    Json::Num(t.parse().unwrap_or_else(|_| panic!("bad number {t}")))
-                }
-            }
-        }
-        fn string(&mut self) -> String {
-            assert_eq!(self.s[self.i], b'"');
-            self.i += 1;
-            let mut out = Vec::new();
-            loop {
-                let c = self.s[self.i];
-                self.i += 1;
-                match c {
-                    b'"' => break,
-                    b'\\' => {
-                        let e = self.s[self.i];
-                        self.i += 1;
-                        match e {
-                            b'n' => out.push(b'\n'),
-                            b't' => out.push(b'\t'),
-                            b'r' => out.push(b'\r'),
-                            b'b' => out.push(8),
-                            b'f' => out.push(12),
-                            b'u' => {
-                                let hex = std::str::from_utf8(&self.s[self.i..self.i + 4]).unwrap();
-                                self.i += 4;
-                                let ch = char::from_u32(u32::from_str_radix(hex, 16).unwrap())
-                                    .unwrap_or('\u{fffd}');
-                                let mut buf = [0u8; 4];
-                                out.extend_from_slice(ch.encode_utf8(&mut buf).as_bytes());
-                            }
-                            other => out.push(other),
-                        }
-                    }
-                    other => out.push(other),
-                }
-            }
-            String::from_utf8(out).unwrap()
-        }
-    }
+/// The field `key` of the JSON object `v` (panics naming the key if it is missing).
+fn field<'a>(v: &'a Value, key: &str) -> &'a Value {
+    v.get(key)
+        .unwrap_or_else(|| panic!("sommer_examples.json: no field {key:?}"))
 }
 
-fn read_examples() -> Option<json::Json> {
+/// The JSON array `v` (panics if it is not one).
+fn array(v: &Value) -> &[Value] {
+    v.as_array()
+        .unwrap_or_else(|| panic!("sommer_examples.json: {v} is not an array"))
+}
+
+/// The JSON number `v` (panics if it is not one).
+fn number(v: &Value) -> f64 {
+    v.as_f64()
+        .unwrap_or_else(|| panic!("sommer_examples.json: {v} is not a number"))
+}
+
+fn read_examples() -> Option<Value> {
     let path = concat!(
         env!("CARGO_MANIFEST_DIR"),
         "/../../../shared/lm2kin3d/sommer_examples.json"
     );
     match std::fs::read_to_string(path) {
-        Ok(text) => Some(json::parse(&text)),
+        Ok(text) => Some(serde_json::from_str(&text).expect("sommer_examples.json is valid JSON")),
         Err(e) => {
             if std::env::var("KID3D_REQUIRE_SHARED").as_deref() == Ok("1") {
                 panic!("KID3D_REQUIRE_SHARED=1 but {path} cannot be read: {e}");
@@ -898,11 +741,10 @@ fn read_examples() -> Option<json::Json> {
 }
 
 /// A 3 × n nested list as n vectors.
-fn columns(a: &json::Json) -> Vec<V3> {
-    let rows: Vec<Vec<f64>> = a
-        .arr()
+fn columns(a: &Value) -> Vec<V3> {
+    let rows: Vec<Vec<f64>> = array(a)
         .iter()
-        .map(|row| row.arr().iter().map(json::Json::num).collect())
+        .map(|row| array(row).iter().map(number).collect())
         .collect();
     assert_eq!(rows.len(), 3);
     (0..rows[0].len())
@@ -913,13 +755,15 @@ fn columns(a: &json::Json) -> Vec<V3> {
 #[test]
 fn sommer_published_examples() {
     let Some(doc) = read_examples() else { return };
-    let examples = doc.get("examples").arr();
+    let examples = array(field(&doc, "examples"));
     assert_eq!(examples.len(), 2);
     for ex in examples {
-        let name = ex.get("name").str();
-        let inp = ex.get("inputs");
-        let f: Vec<f64> = inp.get("f").arr().iter().map(json::Json::num).collect();
-        let [r, rd, rdd, rddd] = ["r", "rd", "rdd", "rddd"].map(|key| columns(inp.get(key)));
+        let name = field(ex, "name")
+            .as_str()
+            .expect("the example's name is a string");
+        let inp = field(ex, "inputs");
+        let f: Vec<f64> = array(field(inp, "f")).iter().map(number).collect();
+        let [r, rd, rdd, rddd] = ["r", "rd", "rdd", "rddd"].map(|key| columns(field(inp, key)));
         let k =
             landmark_kinematics(&f, &r, &rd, &rdd, &rddd).unwrap_or_else(|e| panic!("{name}: {e}"));
         let isa = k.isa.unwrap_or_else(|| panic!("{name}: no ISA"));
@@ -938,13 +782,10 @@ fn sommer_published_examples() {
             ),
         ];
         for (block, cols) in got {
-            let expected = columns(ex.get("expected").get(block));
-            let tol: Vec<f64> = ex
-                .get("abs_tol_per_column")
-                .get(block)
-                .arr()
+            let expected = columns(field(field(ex, "expected"), block));
+            let tol: Vec<f64> = array(field(field(ex, "abs_tol_per_column"), block))
                 .iter()
-                .map(json::Json::num)
+                .map(number)
                 .collect();
             for (c, (g, e)) in cols.iter().zip(&expected).enumerate() {
                 let err = (g - e).amax();

@@ -1,12 +1,17 @@
-//! A small deterministic random number generator: SplitMix64 (Steele, Lea & Flood 2014,
+//! The project's one random number generator, for test data and synthetic trials alike:
+//! SplitMix64 (Steele, Lea & Flood 2014,
 //! "Fast splittable pseudorandom number generators", OOPSLA) for uniform 64-bit integers and
 //! the Box–Muller transform (Box & Muller 1958) for standard normal deviates.
 //!
-//! Not for cryptography; chosen because it is tiny, has no dependency and gives the same
-//! sequence on every platform (integer arithmetic; the normals go through `ln`, `sqrt`,
-//! `sin_cos`, whose results may differ by an ulp between math libraries).
+//! Not for cryptography. Written here rather than taken from `rand`: it is twenty lines with
+//! published reference outputs (tested below), has no dependency, gives the same sequence on
+//! every platform and every version (integer arithmetic; the normals go through `ln`,
+//! `sqrt`, `sin_cos`, whose results may differ by an ulp between math libraries), and it is
+//! the generator the committed data files of `data/synthetic_gait/` were drawn with.
 
 use std::f64::consts::PI;
+
+use nalgebra::Vector3;
 
 /// SplitMix64 with a cached second Box–Muller deviate.
 #[derive(Clone, Debug)]
@@ -19,7 +24,7 @@ impl SplitMix64 {
     /// A generator seeded with `seed`.
     ///
     /// ```
-    /// use kid3d::synth::rng::SplitMix64;
+    /// use kid3d_synth::rng::SplitMix64;
     /// let (mut a, mut b) = (SplitMix64::new(7), SplitMix64::new(7));
     /// assert_eq!(a.next_u64(), b.next_u64());
     /// let u = a.uniform();
@@ -46,6 +51,36 @@ impl SplitMix64 {
     /// A uniform deviate in `(0, 1]`: the top 53 bits, plus one, times `2⁻⁵³`.
     pub fn uniform(&mut self) -> f64 {
         ((self.next_u64() >> 11) as f64 + 1.0) * (1.0 / (1u64 << 53) as f64)
+    }
+
+    /// A uniform deviate in `[−1, 1)`: `2 u − 1` with `u` the top 53 bits times `2⁻⁵³`.
+    ///
+    /// ```
+    /// use kid3d_synth::rng::SplitMix64;
+    /// let mut g = SplitMix64::new(3);
+    /// assert!((0..1000).map(|_| g.symmetric()).all(|x| (-1.0..1.0).contains(&x)));
+    /// ```
+    pub fn symmetric(&mut self) -> f64 {
+        (self.next_u64() >> 11) as f64 * (1.0 / (1u64 << 52) as f64) - 1.0
+    }
+
+    /// An index uniform in `0..n` (Lemire's multiply-shift of the next 64-bit value: the
+    /// high word of `x · n`).
+    ///
+    /// # Panics
+    /// If `n` is zero.
+    pub fn below(&mut self, n: usize) -> usize {
+        assert!(n > 0, "SplitMix64::below: empty range");
+        ((u128::from(self.next_u64()) * n as u128) >> 64) as usize
+    }
+
+    /// A vector of three independent normal deviates of standard deviation `sigma`
+    /// (drawn x, y, z in this order).
+    pub fn vector(&mut self, sigma: f64) -> Vector3<f64> {
+        let x = self.normal();
+        let y = self.normal();
+        let z = self.normal();
+        Vector3::new(x, y, z) * sigma
     }
 
     /// A standard normal deviate (Box–Muller: from uniforms `u₁, u₂`,

@@ -45,17 +45,8 @@
 //! plate (`Joint(1).F = −F`, `Joint(1).M = −T`), as the toolbox does; zero in swing.
 //!
 //! # Exact wrenches
-//! Newton–Euler from the foot up (segments `i = 1, 2, 3`), `(F_{i−1}, M_{i−1})` the action
-//! of segment `i` on segment `i − 1` at `r_{P,i−1}` (for `i = 1` the foot on the plate at the
-//! centre of pressure), `g = [0, −9.81, 0]`:
-//!
-//! ```text
-//! F_i = m_i (a_{C,i} − g) + F_{i−1}
-//! M_i = I_i α_i + ω_i × (I_i ω_i) − (r_{P,i} − r_{C,i}) × F_i + M_{i−1}
-//!       + (r_{P,i−1} − r_{C,i}) × F_{i−1},          I_i = R_i Iˢ_i R_iᵀ
-//! ```
-//!
-//! the action of the proximal segment on segment `i` at `r_{P,i}`, in ICS.
+//! Newton–Euler from the foot up with `g = [0, −9.81, 0]` ([`crate::newton_euler`]): the
+//! action of the proximal segment on each segment at its `r_P`, in ICS.
 
 use std::f64::consts::PI;
 
@@ -64,9 +55,12 @@ use nalgebra::{Matrix3, Matrix4, Vector3};
 use kid3d_natcoord::basis::{FrameKind, q2t};
 use kid3d_rigid::homogeneous::tinv;
 
-use super::jet::{Fourier, PoseJet, RotJet, VecJet};
-use super::subject::{Subject, hip_joint_centres};
-use crate::{InertialParameters, NaturalCoordinates};
+use kid3d_natcoord::{InertialParameters, NaturalCoordinates};
+
+use crate::jet::{Fourier, PoseJet, RotJet, VecJet};
+pub use crate::newton_euler::SegmentState;
+use crate::newton_euler::joint_wrenches;
+use crate::subject::{Subject, hip_joint_centres};
 
 /// Gravity `g` (m/s², ICS, Y up), as the toolbox's `Dynamics_*`.
 pub const GRAVITY: [f64; 3] = [0.0, -9.81, 0.0];
@@ -195,25 +189,6 @@ impl Motion {
             },
         }
     }
-}
-
-/// Exact state of one body segment at one instant (ICS).
-#[derive(Clone, Copy, Debug, PartialEq)]
-pub struct SegmentState {
-    /// Natural coordinates `Q`.
-    pub q: NaturalCoordinates,
-    /// Rotation `R` of the `Tuv` frame.
-    pub r: Matrix3<f64>,
-    /// Angular velocity `ω` (rad/s).
-    pub omega: Vector3<f64>,
-    /// Angular acceleration `α` (rad/s²).
-    pub alpha: Vector3<f64>,
-    /// Centre of mass `r_C` (m).
-    pub com: Vector3<f64>,
-    /// Its velocity `v_C` (m/s).
-    pub v_com: Vector3<f64>,
-    /// Its acceleration `a_C` (m/s²).
-    pub a_com: Vector3<f64>,
 }
 
 /// Exact state of the model at one instant.
@@ -383,7 +358,7 @@ impl GaitModel {
     /// kinematics of the `Tuv` frames and the exact joint wrenches (module docs).
     ///
     /// ```
-    /// use kid3d::synth::model::GaitModel;
+    /// use kid3d_synth::model::GaitModel;
     /// let model = GaitModel::standard();
     /// let s = model.state(0.2);
     /// assert!(s.contact);
@@ -397,15 +372,7 @@ impl GaitModel {
     pub fn state(&self, t: f64) -> State {
         let poses = self.design_poses(t);
         let zero = Vector3::zeros();
-        let mut segments = [SegmentState {
-            q: NaturalCoordinates::from_array([0.0; 12]),
-            r: Matrix3::zeros(),
-            omega: zero,
-            alpha: zero,
-            com: zero,
-            v_com: zero,
-            a_com: zero,
-        }; 5];
+        let mut segments = [SegmentState::zeros(); 5];
         let mut markers: [Vec<Vector3<f64>>; 5] = Default::default();
         for i in 1..=4 {
             let a = &poses[i];
@@ -442,22 +409,7 @@ impl GaitModel {
             self.motion.ground.plate_centre,
             Vector3::z(),
         );
-        let mut force = [f0, zero, zero, zero];
-        let mut moment = [m0, zero, zero, zero];
-        let mut rp_prev = cop;
-        for i in 1..=3 {
-            let s = &segments[i];
-            let p = &self.inertial[i];
-            let inertia = s.r * p.inertia * s.r.transpose();
-            let f = (s.a_com - self.gravity) * p.mass + force[i - 1];
-            let m = inertia * s.alpha + s.omega.cross(&(inertia * s.omega))
-                - (s.q.rp - s.com).cross(&f)
-                + moment[i - 1]
-                + (rp_prev - s.com).cross(&force[i - 1]);
-            force[i] = f;
-            moment[i] = m;
-            rp_prev = s.q.rp;
-        }
+        let (force, moment) = joint_wrenches(&segments, &self.inertial, f0, m0, cop, self.gravity);
         let angles = [1, 2, 3].map(|j| {
             let a = self.angle_jets(j, t);
             Vector3::new(a[0][0], a[1][0], a[2][0])

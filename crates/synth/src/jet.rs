@@ -59,7 +59,7 @@ impl Fourier {
     /// `ẋ = s + Σ kΩ (bₖ cos kΩt − aₖ sin kΩt)`, `ẍ = −Σ (kΩ)² (aₖ cos kΩt + bₖ sin kΩt)`.
     ///
     /// ```
-    /// use kid3d::synth::jet::Fourier;
+    /// use kid3d_synth::jet::Fourier;
     /// // x = 0.1 t + 2 sin(2πt/T), T = 2 s
     /// let f = Fourier::metres(&[0.0, 0.0, 2.0], 0.1);
     /// let [x, dx, ddx] = f.eval(0.5, 2.0);
@@ -204,7 +204,7 @@ impl RotJet {
     ///
     /// ```
     /// use nalgebra::Vector3;
-    /// use kid3d::synth::jet::RotJet;
+    /// use kid3d_synth::jet::RotJet;
     /// // Rz(θ) Rx(φ) with constant rates: ω = θ̇ Z + φ̇ Rz(θ) X, α = θ̇ Z × φ̇ Rz(θ) X
     /// let (t, f) = ([0.3, 2.0, 0.0], [0.1, -1.0, 0.0]);
     /// let r = RotJet::elementary(2, t).mul(&RotJet::elementary(0, f));

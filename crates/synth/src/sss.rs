@@ -1,41 +1,29 @@
-//! Synthetic trials for tests, examples and benchmarks: a 4-segment lower limb whose true
-//! poses satisfy the SSS joints exactly, with skin-marker noise and a perturbed initial guess.
+//! A trial for multibody optimisation: a 4-segment lower limb whose true poses satisfy the
+//! SSS joints exactly (spherical hip, knee and ankle), with marker noise and a perturbed
+//! initial guess.
+//!
+//! ```
+//! use kid3d_synth::sss::sss_trial;
+//! let s = sss_trial(20, 0.002, 1);
+//! assert_eq!(s.trial.n_frames(), 20);
+//! // the true knee is spherical: the shank's rP is the thigh's rD
+//! let q = &s.truth.segments;
+//! assert_eq!(q[2].q[5].rp, q[3].q[5].rd);
+//! // the trial's initial guess is not
+//! assert_ne!(s.trial.segments[2].q[5].rp, s.trial.segments[3].q[5].rd);
+//! ```
 
 use nalgebra::{Matrix3, Rotation3, Vector3};
 
 use kid3d_natcoord::{Markers, NaturalCoordinates, Segment, Trial};
 
-/// A small deterministic generator (SplitMix64) with normal deviates (Box–Muller).
-#[derive(Clone, Debug)]
-pub struct Rng(u64);
+use crate::rng::SplitMix64;
+use crate::{SegmentTruth, SyntheticTrial, Truth};
 
-impl Rng {
-    /// Seeded generator.
-    pub fn new(seed: u64) -> Self {
-        Self(seed ^ 0x9E37_79B9_7F4A_7C15)
-    }
-
-    /// Uniform in `[0, 1)`.
-    pub fn uniform(&mut self) -> f64 {
-        self.0 = self.0.wrapping_add(0x9E37_79B9_7F4A_7C15);
-        let mut z = self.0;
-        z = (z ^ (z >> 30)).wrapping_mul(0xBF58_476D_1CE4_E5B9);
-        z = (z ^ (z >> 27)).wrapping_mul(0x94D0_49BB_1331_11EB);
-        z ^= z >> 31;
-        (z >> 11) as f64 / (1u64 << 53) as f64
-    }
-
-    /// Standard normal.
-    pub fn normal(&mut self) -> f64 {
-        let u1 = self.uniform().max(1e-300);
-        let u2 = self.uniform();
-        (-2.0 * u1.ln()).sqrt() * (2.0 * std::f64::consts::PI * u2).cos()
-    }
-
-    /// A vector of independent normal components of standard deviation `sigma`.
-    pub fn vector(&mut self, sigma: f64) -> Vector3<f64> {
-        Vector3::new(self.normal(), self.normal(), self.normal()) * sigma
-    }
+/// `N(n) Q = n₁ u + (1 + n₂) rP − n₂ rD + n₃ w`, the point of non-orthogonal coordinates `n`
+/// in the segment of coordinates `q` (Dumas & Chèze 2007).
+fn interpolate(n: &Vector3<f64>, q: &NaturalCoordinates) -> Vector3<f64> {
+    q.u * n.x + q.rp * (1.0 + n.y) - q.rd * n.y + q.w * n.z
 }
 
 /// Local geometry of a segment: `u`, `v`, `w` in its own frame and the markers'
@@ -98,16 +86,21 @@ fn rotation(a: f64, b: f64, c: f64) -> Matrix3<f64> {
     *Rotation3::from_euler_angles(a, b, c).matrix()
 }
 
-/// A trial of `n_frames` frames (segment 0 is a dummy force plate): true poses of a walking
-/// limb consistent with spherical joints, markers at fixed local coordinates plus Gaussian
-/// noise of standard deviation `noise` (m), and an initial guess `Q` equal to the true poses
-/// perturbed by `noise / 2` (so that neither the rigid-body nor the joint constraints hold).
-pub fn synthetic_trial(n_frames: usize, noise: f64, seed: u64) -> Trial {
-    let mut rng = Rng::new(seed);
+/// A trial of `n_frames` frames at 100 Hz (segment 0 is a dummy force plate; no inertial
+/// parameters, zero ground wrench): true poses of a walking limb consistent with spherical
+/// joints, markers at fixed local coordinates plus Gaussian noise of standard deviation
+/// `noise` (m, [`SplitMix64`] seeded with `seed`), and an initial guess `Q` equal to the true
+/// poses perturbed by `noise / 2` (so that neither the rigid-body nor the joint constraints
+/// hold). The truth holds the true `Q` and markers (no kinematics, no joints).
+pub fn sss_trial(n_frames: usize, noise: f64, seed: u64) -> SyntheticTrial {
+    let mut rng = SplitMix64::new(seed);
     let loc = locals();
     let mut q: Vec<Vec<NaturalCoordinates>> =
         (0..5).map(|_| Vec::with_capacity(n_frames)).collect();
     let mut m: Vec<Vec<Vector3<f64>>> = vec![Vec::new(); 5];
+    let mut true_q: Vec<Vec<NaturalCoordinates>> =
+        (0..5).map(|_| Vec::with_capacity(n_frames)).collect();
+    let mut true_m: Vec<Vec<Vector3<f64>>> = vec![Vec::new(); 5];
     for f in 0..n_frames {
         let t = f as f64 / 100.0;
         let ph = 2.0 * std::f64::consts::PI * t;
@@ -132,16 +125,19 @@ pub fn synthetic_trial(n_frames: usize, noise: f64, seed: u64) -> Trial {
             NaturalCoordinates::new(r * l.u, rp, rp - v, r * l.w)
         };
         truth[3] = make(&rot[3], &loc[3], pelvis_rp);
-        let hip = crate::joint_model::interpolate(&Vector3::from(HIP), &truth[3]);
+        let hip = interpolate(&Vector3::from(HIP), &truth[3]);
         truth[2] = make(&rot[2], &loc[2], hip);
         truth[1] = make(&rot[1], &loc[1], truth[2].rd);
         truth[0] = make(&rot[0], &loc[0], truth[1].rd);
         q[0].push(NaturalCoordinates::from_array([0.0; 12]));
+        true_q[0].push(NaturalCoordinates::from_array([0.0; 12]));
         for i in 0..4 {
             let tq = &truth[i];
+            true_q[i + 1].push(*tq);
             for n in loc[i].markers {
-                let r = crate::joint_model::interpolate(&Vector3::from(*n), tq) + rng.vector(noise);
-                m[i + 1].push(r);
+                let exact = interpolate(&Vector3::from(*n), tq);
+                true_m[i + 1].push(exact);
+                m[i + 1].push(exact + rng.vector(noise));
             }
             let e = noise * 0.5;
             let u = (tq.u + rng.vector(e)).normalize();
@@ -154,24 +150,47 @@ pub fn synthetic_trial(n_frames: usize, noise: f64, seed: u64) -> Trial {
             ));
         }
     }
+    let markers_of = |i: usize, positions: Vec<Vector3<f64>>| {
+        if i == 0 {
+            Markers::empty()
+        } else {
+            Markers {
+                n_markers: loc[i - 1].markers.len(),
+                positions,
+            }
+        }
+    };
     let segments = (0..5)
         .map(|i| Segment {
             q: std::mem::take(&mut q[i]),
             inertial: None,
-            markers: if i == 0 {
-                Markers::empty()
-            } else {
-                Markers {
-                    n_markers: loc[i - 1].markers.len(),
-                    positions: std::mem::take(&mut m[i]),
-                }
-            },
+            markers: markers_of(i, std::mem::take(&mut m[i])),
         })
         .collect();
-    Trial::new(
+    let trial = Trial::new(
         segments,
         vec![Vector3::zeros(); n_frames],
         vec![Vector3::zeros(); n_frames],
     )
-    .expect("consistent synthetic trial")
+    .expect("consistent synthetic trial");
+    let segments = (0..5)
+        .map(|i| SegmentTruth {
+            q: std::mem::take(&mut true_q[i]),
+            markers: markers_of(i, std::mem::take(&mut true_m[i])),
+            omega: Vec::new(),
+            alpha: Vec::new(),
+            v_com: Vec::new(),
+            a_com: Vec::new(),
+        })
+        .collect();
+    SyntheticTrial {
+        trial,
+        truth: Truth {
+            seed,
+            rate: 100.0,
+            time: (0..n_frames).map(|k| k as f64 / 100.0).collect(),
+            segments,
+            joints: Vec::new(),
+        },
+    }
 }

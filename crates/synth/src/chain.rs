@@ -1,22 +1,29 @@
-//! Synthetic trials with known answers: a 4-segment chain (foot, shank, thigh, pelvis) plus
-//! a force plate, moving by smooth analytic functions of time, with the exact kinematics
-//! and the exact Newton–Euler joint wrenches. For validating the methods (the truth test)
-//! and for examples.
+//! A 4-segment chain (foot, shank, thigh, pelvis) plus a force plate, moving by smooth
+//! analytic functions of time, with the exact kinematics and the exact Newton–Euler joint
+//! wrenches ([`crate::newton_euler`]): for validating the inverse-dynamics methods against
+//! the truth, on trials of any length and any geometry.
 //!
 //! Each body segment has a constant geometry `(L, α, β, γ)` (its `Buv`) and attitude
 //! `R(t) = Rx(ψ(t)) Ry(θ(t)) Rz(φ(t))` (fixed ZYX); the pelvis' `rP(t)` is given and the
 //! chain is closed (`rP` of segment `i − 1` = `rD` of segment `i`). Velocities and
 //! accelerations are analytic: `ω̃ = Ṙ Rᵀ`, `α` the axial vector of the antisymmetric part
-//! of `R̈ Rᵀ`, `r̈D = r̈P − α × v − ω × (ω × v)` down the chain. The exact wrenches come from
-//! Euler's equation about each centre of mass,
+//! of `R̈ Rᵀ` (second-order jets, [`crate::jet`]), `r̈D = r̈P − α × v − ω × (ω × v)` down the
+//! chain. The exact wrenches follow from the ground wrench `(F_0, M_0)` at the centre of
+//! pressure `r_{P,0}` by Euler's equation about each centre of mass.
 //!
-//! ```text
-//! F_i = m_i (a_{C,i} − g) + F_{i−1}
-//! M_i = I_i α_i + ω_i × (I_i ω_i) − (r_{P,i} − r_{C,i}) × F_i + M_{i−1}
-//!       + (r_{P,i−1} − r_{C,i}) × F_{i−1}              (I_i = R_i Iˢ R_iᵀ)
 //! ```
-//!
-//! from the ground wrench `(F_0, M_0)` at the centre of pressure `r_{P,0}`.
+//! use kid3d_synth::chain::{ChainSpec, chain_trial};
+//! let s = chain_trial(&ChainSpec::default(), 200, 100.0);
+//! assert_eq!(s.trial.n_frames(), 200);
+//! // the chain is closed: the foot's rP is the shank's rD
+//! let q = &s.trial.segments;
+//! assert_eq!(q[1].q[17].rp, q[2].q[17].rd);
+//! // Newton for the foot: F_ankle = m (a_C − g) + F_0
+//! let m = q[1].inertial.unwrap().mass;
+//! let (f, a) = (s.truth.joints[1].force[17], s.truth.segments[1].a_com[17]);
+//! let f0 = s.truth.joints[0].force[17];
+//! approx::assert_relative_eq!(f, (a - ChainSpec::default().gravity) * m + f0, epsilon = 1e-12);
+//! ```
 
 use std::f64::consts::PI;
 
@@ -24,10 +31,10 @@ use nalgebra::{Matrix3, Vector3};
 
 use kid3d_natcoord::basis::SegmentParameters;
 use kid3d_natcoord::{InertialParameters, Markers, NaturalCoordinates, Segment, Trial};
-use kid3d_rigid::vector::skew;
 
-use crate::dynamics::JointWrench;
-use crate::kinematics::SegmentKinematics;
+use crate::jet::RotJet;
+use crate::newton_euler::{SegmentState, joint_wrenches};
+use crate::{JointTruth, SegmentTruth, SyntheticTrial, Truth};
 
 /// `x(t) = offset + drift t + amplitude sin(2π frequency t + phase)`.
 #[derive(Clone, Copy, Debug, Default, PartialEq)]
@@ -203,152 +210,115 @@ impl ChainSpec {
     }
 }
 
-/// Rotation about axis `k` (0 = X, 1 = Y, 2 = Z) and its first and second derivatives for
-/// an angle `[a, ȧ, ä]`: `R' = ȧ R K`, `R'' = ä R K + ȧ² R K²`.
-fn elementary(k: usize, a: [f64; 3]) -> [Matrix3<f64>; 3] {
-    let axis = Vector3::ith(k, 1.0);
-    let r = nalgebra::Rotation3::from_axis_angle(&nalgebra::Unit::new_unchecked(axis), a[0])
-        .into_inner();
-    let kk = skew(&axis);
-    [
-        r,
-        r * kk * a[1],
-        r * kk * a[2] + r * kk * kk * (a[1] * a[1]),
-    ]
+/// The rotation jet of `Rx(ψ) Ry(θ) Rz(φ)` for angle harmonics `[φ, θ, ψ]`.
+fn attitude(h: &[Harmonic; 3], t: f64) -> RotJet {
+    RotJet::elementary(0, h[2].eval(t))
+        .mul(&RotJet::elementary(1, h[1].eval(t)))
+        .mul(&RotJet::elementary(2, h[0].eval(t)))
 }
 
-/// `[R, Ṙ, R̈]` of `Rx(ψ) Ry(θ) Rz(φ)` for angle harmonics `[φ, θ, ψ]`.
-fn attitude(h: &[Harmonic; 3], t: f64) -> [Matrix3<f64>; 3] {
-    let x = elementary(0, h[2].eval(t));
-    let y = elementary(1, h[1].eval(t));
-    let z = elementary(2, h[0].eval(t));
-    let r = x[0] * y[0] * z[0];
-    let dr = x[1] * y[0] * z[0] + x[0] * y[1] * z[0] + x[0] * y[0] * z[1];
-    let ddr = x[2] * y[0] * z[0]
-        + x[0] * y[2] * z[0]
-        + x[0] * y[0] * z[2]
-        + (x[1] * y[1] * z[0] + x[1] * y[0] * z[1] + x[0] * y[1] * z[1]) * 2.0;
-    [r, dr, ddr]
-}
-
-fn vee(m: &Matrix3<f64>) -> Vector3<f64> {
-    Vector3::new(
-        (m[(2, 1)] - m[(1, 2)]) / 2.0,
-        (m[(0, 2)] - m[(2, 0)]) / 2.0,
-        (m[(1, 0)] - m[(0, 1)]) / 2.0,
-    )
-}
-
-/// A synthetic trial and its exact answers.
-#[derive(Clone, Debug, PartialEq)]
-#[non_exhaustive]
-pub struct SyntheticTrial {
-    /// The trial (plate `u = X`, `w = Z`, `rD = 0`; no markers).
-    pub trial: Trial,
-    /// Exact joint wrenches, entry `j` = joint `j` (0 = the ground wrench), ICS, at the
-    /// distal segment's `rP` (only `force`, `moment`).
-    pub joints: Vec<JointWrench>,
-    /// Exact kinematics, entry `i` = segment `i` (1..=4: `r`, `rp`, `omega`, `alpha`, `v`,
-    /// `a`; 0: `rp`).
-    pub segments: Vec<SegmentKinematics>,
-}
-
-impl SyntheticTrial {
-    /// Samples `spec` at `n` frames `t_k = k/f`.
-    ///
-    /// # Panics
-    /// If `spec` gives a degenerate segment geometry.
-    pub fn new(spec: &ChainSpec, n: usize, f: f64) -> Self {
-        let mut segq: Vec<Vec<NaturalCoordinates>> =
-            (0..5).map(|_| Vec::with_capacity(n)).collect();
-        let mut kin: Vec<SegmentKinematics> =
-            (0..5).map(|_| SegmentKinematics::default()).collect();
-        let mut joints: Vec<JointWrench> = (0..4).map(|_| JointWrench::default()).collect();
-        let bases: Vec<Matrix3<f64>> = spec.segments.iter().map(|s| s.geometry.buv()).collect();
-        assert!(
-            bases.iter().all(|b| b.iter().all(|x| x.is_finite())),
-            "degenerate geometry"
-        );
-        for k in 0..n {
-            let t = k as f64 / f;
-            // pelvis down to the foot
-            let [mut rp, mut vp, mut ap] = eval3(&spec.pelvis_origin, t);
-            let mut state = [(
-                Vector3::zeros(),
-                Vector3::zeros(),
-                Vector3::zeros(),
-                Vector3::zeros(),
-                Matrix3::zeros(),
-            ); 5];
-            for i in (1..=4).rev() {
-                let s = &spec.segments[i - 1];
-                let [r, dr, ddr] = attitude(&s.attitude, t);
-                let w = vee(&(dr * r.transpose()));
-                let al = vee(&(ddr * r.transpose()));
-                let b = bases[i - 1];
-                let (u, v, wz) = (r * b.column(0), r * b.column(1), r * b.column(2));
-                let rd = rp - v;
-                segq[i].push(NaturalCoordinates::new(u, rp, rd, wz));
-                let c = r * s.inertial.com;
-                let rc = rp + c;
-                let vc = vp + w.cross(&c);
-                let ac = ap + al.cross(&c) + w.cross(&w.cross(&c));
-                let sk = &mut kin[i];
-                sk.r.push(r);
-                sk.rp.push(rp);
-                sk.omega.push(w);
-                sk.alpha.push(al);
-                sk.v.push(vc);
-                sk.a.push(ac);
-                state[i] = (rp, rc, ac, w, r);
-                // next (distal) segment's rP = this rD
-                let vd = vp - w.cross(&v);
-                let ad = ap - al.cross(&v) - w.cross(&w.cross(&v));
-                rp = rd;
-                vp = vd;
-                ap = ad;
-            }
-            let [cop, _, _] = eval3(&spec.cop, t);
-            let [f0, _, _] = eval3(&spec.force, t);
-            let [m0, _, _] = eval3(&spec.moment, t);
-            segq[0].push(NaturalCoordinates::new(
-                Vector3::x(),
-                cop,
-                Vector3::zeros(),
-                Vector3::z(),
-            ));
-            kin[0].rp.push(cop);
-            joints[0].force.push(f0);
-            joints[0].moment.push(m0);
-            let (mut fd, mut md, mut pd) = (f0, m0, cop);
-            for i in 1..=3 {
-                let p = &spec.segments[i - 1].inertial;
-                let (rp, rc, ac, w, r) = state[i];
-                let al = kin[i].alpha[k];
-                let ic = r * p.inertia * r.transpose();
-                let f = (ac - spec.gravity) * p.mass + fd;
-                let m =
-                    ic * al + w.cross(&(ic * w)) - (rp - rc).cross(&f) + md + (pd - rc).cross(&fd);
-                joints[i].force.push(f);
-                joints[i].moment.push(m);
-                (fd, md, pd) = (f, m, rp);
-            }
+/// Samples `spec` at `n` frames `t_k = k/f`: the trial (plate `u = X`, `w = Z`, `rD = 0`,
+/// `rP` the centre of pressure; no markers) and its truth (per segment `q`, `ω`, `α`, the
+/// velocity and acceleration of the centre of mass; per joint the force and moment;
+/// no JCS angles; seed 0).
+///
+/// # Panics
+/// If `spec` gives a degenerate segment geometry.
+pub fn chain_trial(spec: &ChainSpec, n: usize, f: f64) -> SyntheticTrial {
+    let bases: Vec<Matrix3<f64>> = spec.segments.iter().map(|s| s.geometry.buv()).collect();
+    assert!(
+        bases.iter().all(|b| b.iter().all(|x| x.is_finite())),
+        "degenerate geometry"
+    );
+    let inertial: Vec<InertialParameters> = std::iter::once(InertialParameters {
+        mass: 0.0,
+        com: Vector3::zeros(),
+        inertia: Matrix3::zeros(),
+    })
+    .chain(spec.segments.iter().map(|s| s.inertial))
+    .collect();
+    let time: Vec<f64> = (0..n).map(|k| k as f64 / f).collect();
+    let mut states: Vec<[SegmentState; 5]> = Vec::with_capacity(n);
+    let mut wrenches = Vec::with_capacity(n);
+    for &t in &time {
+        // pelvis down to the foot
+        let [mut rp, mut vp, mut ap] = eval3(&spec.pelvis_origin, t);
+        let mut state = [SegmentState::zeros(); 5];
+        for i in (1..=4).rev() {
+            let s = &spec.segments[i - 1];
+            let rot = attitude(&s.attitude, t);
+            let (r, w, al) = (rot.r, rot.omega(), rot.alpha());
+            let b = bases[i - 1];
+            let (u, v, wz) = (r * b.column(0), r * b.column(1), r * b.column(2));
+            let rd = rp - v;
+            let c = r * s.inertial.com;
+            state[i] = SegmentState {
+                q: NaturalCoordinates::new(u, rp, rd, wz),
+                r,
+                omega: w,
+                alpha: al,
+                com: rp + c,
+                v_com: vp + w.cross(&c),
+                a_com: ap + al.cross(&c) + w.cross(&w.cross(&c)),
+            };
+            // next (distal) segment's rP = this rD
+            let vd = vp - w.cross(&v);
+            let ad = ap - al.cross(&v) - w.cross(&w.cross(&v));
+            rp = rd;
+            vp = vd;
+            ap = ad;
         }
-        let segments = segq
-            .into_iter()
-            .enumerate()
-            .map(|(i, q)| Segment {
-                q,
-                inertial: (i > 0).then(|| spec.segments[i - 1].inertial),
+        let [cop, _, _] = eval3(&spec.cop, t);
+        let [f0, _, _] = eval3(&spec.force, t);
+        let [m0, _, _] = eval3(&spec.moment, t);
+        state[0].q = NaturalCoordinates::new(Vector3::x(), cop, Vector3::zeros(), Vector3::z());
+        wrenches.push(joint_wrenches(&state, &inertial, f0, m0, cop, spec.gravity));
+        states.push(state);
+    }
+    let segments = (0..5)
+        .map(|i| Segment {
+            q: states.iter().map(|s| s[i].q).collect(),
+            inertial: (i > 0).then(|| inertial[i]),
+            markers: Markers::empty(),
+        })
+        .collect();
+    let joints: Vec<JointTruth> = (0..4)
+        .map(|j| JointTruth {
+            angles: Vec::new(),
+            displacements: Vec::new(),
+            force: wrenches.iter().map(|w| w.0[j]).collect(),
+            moment: wrenches.iter().map(|w| w.1[j]).collect(),
+        })
+        .collect();
+    let trial = Trial::new(segments, joints[0].force.clone(), joints[0].moment.clone())
+        .expect("consistent synthetic trial");
+    let segments = (0..5)
+        .map(|i| {
+            let pick = |f: fn(&SegmentState) -> Vector3<f64>| -> Vec<Vector3<f64>> {
+                if i == 0 {
+                    Vec::new()
+                } else {
+                    states.iter().map(|s| f(&s[i])).collect()
+                }
+            };
+            SegmentTruth {
+                q: states.iter().map(|s| s[i].q).collect(),
                 markers: Markers::empty(),
-            })
-            .collect();
-        let trial = Trial::new(segments, joints[0].force.clone(), joints[0].moment.clone())
-            .expect("consistent synthetic trial");
-        Self {
-            trial,
+                omega: pick(|s| s.omega),
+                alpha: pick(|s| s.alpha),
+                v_com: pick(|s| s.v_com),
+                a_com: pick(|s| s.a_com),
+            }
+        })
+        .collect();
+    SyntheticTrial {
+        trial,
+        truth: Truth {
+            seed: 0,
+            rate: f,
+            time,
+            segments,
             joints,
-            segments: kin,
-        }
+        },
     }
 }

@@ -38,7 +38,7 @@
 
 use nalgebra::{Matrix3, Vector3};
 
-use crate::{InertialParameters, NaturalCoordinates};
+use kid3d_natcoord::{InertialParameters, NaturalCoordinates};
 
 /// de Leva (1996), Table 1, males: stature (mm).
 const DE_LEVA_STATURE: f64 = 1741.0;
@@ -104,7 +104,7 @@ impl ScalingCoefficients {
     /// `Is = m L² [r_ab |r_ab| / 100²]` (signed squares).
     ///
     /// ```
-    /// use kid3d::synth::subject::DUMAS_2007_MALE;
+    /// use kid3d_synth::subject::DUMAS_2007_MALE;
     /// let thigh = DUMAS_2007_MALE[3].inertial(75.0, 0.4244);
     /// approx::assert_relative_eq!(thigh.mass, 9.225, epsilon = 1e-12);
     /// approx::assert_relative_eq!(thigh.com.y, -0.429 * 0.4244, epsilon = 1e-15);
@@ -168,7 +168,7 @@ pub struct Subject {
 ///
 /// ```
 /// use nalgebra::Vector3;
-/// use kid3d::synth::subject::hip_joint_centres;
+/// use kid3d_synth::subject::hip_joint_centres;
 /// let v = Vector3::new;
 /// let pelvis = [v(0.0, 0.0, 0.12), v(0.0, 0.0, -0.12), v(-0.16, 0.0, 0.045), v(-0.16, 0.0, -0.045)];
 /// let (r, l) = hip_joint_centres(&pelvis);
@@ -209,7 +209,7 @@ pub fn hip_joint_centres(pelvis: &[Vector3<f64>]) -> (Vector3<f64>, Vector3<f64>
 ///
 /// ```
 /// use nalgebra::Vector3;
-/// use kid3d::synth::subject::construct_q;
+/// use kid3d_synth::subject::construct_q;
 /// let v = Vector3::new;
 /// // thigh: GT, LE, ME; hip joint centre 0.42 m above the knee
 /// let q = construct_q(3, &[v(0.0, 0.4, 0.08), v(0.0, 0.0, 0.05), v(0.0, 0.0, -0.05)], &v(0.0, 0.42, 0.0));
