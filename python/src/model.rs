@@ -112,9 +112,7 @@ pub fn options(
     vertical: Option<&str>,
     ics: bool,
 ) -> PyResult<Options> {
-    let mut o = Options::default();
-    o.body_mass = mass;
-    o.sex = match sex.map(|s| s.to_ascii_lowercase()) {
+    let sex = match sex.map(|s| s.to_ascii_lowercase()) {
         None => None,
         Some(s) if s == "male" || s == "m" => Some(Sex::Male),
         Some(s) if s == "female" || s == "f" => Some(Sex::Female),
@@ -129,8 +127,7 @@ pub fn options(
             "{what}: hip = {hip:?}: expected one of harrington, harrington-ll, bell, hara, davis, dumas"
         ))
     })?;
-    o.hip = HipMethod::Regression(r);
-    o.orientation = if ics {
+    let orientation = if ics {
         Orientation::Ics
     } else if let Some(v) = vertical {
         let axis = LabAxis::parse(v).ok_or_else(|| {
@@ -143,7 +140,13 @@ pub fn options(
     } else {
         Orientation::Auto
     };
-    Ok(o)
+    Ok(Options {
+        body_mass: mass,
+        sex,
+        hip: HipMethod::Regression(r),
+        orientation,
+        ..Options::default()
+    })
 }
 
 /// Parses `side`.
