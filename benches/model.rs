@@ -32,6 +32,37 @@ fn bench(c: &mut Criterion) {
         }
     }
     g.finish();
+    // The same frames through the model and through the inverse dynamics, measured side by
+    // side (the target: building is never the slow step).
+    let mut g = c.benchmark_group("model_vs_inverse_dynamics");
+    g.sample_size(10);
+    let n = 100_000;
+    let markers = walk(n, false).markers;
+    let options = Options::default();
+    let built =
+        kid3d::model::build_side(&markers, &set, kid3d::model::Side::Right, &options).unwrap();
+    g.throughput(Throughput::Elements(n as u64));
+    g.bench_function("build_one_side/100000", |b| {
+        b.iter(|| {
+            black_box(
+                kid3d::model::build_side(&markers, &set, kid3d::model::Side::Right, &options)
+                    .unwrap(),
+            )
+        })
+    });
+    g.bench_function("inverse_dynamics_gc_one_side/100000", |b| {
+        b.iter(|| {
+            black_box(
+                kid3d::invdyn::inverse_dynamics(
+                    &built.trial,
+                    kid3d::invdyn::Method::GC,
+                    &kid3d::invdyn::Options::default(),
+                )
+                .unwrap(),
+            )
+        })
+    });
+    g.finish();
 }
 
 criterion_group!(benches, bench);
