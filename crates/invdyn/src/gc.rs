@@ -22,7 +22,8 @@
 //! (F_i; M_i)     = [Zᵀ Nᴾᵀ, Zᵀ N*ᵀ]⁻¹ Zᵀ b               (GcSolver::NullSpace)
 //! ```
 //!
-//! `Z` a basis of the null space of `Kʳ`. `J_P` is the second moment of mass about `rP`,
+//! `Z` a basis of the null space of `Kʳ` (`Kʳ` and its rigid-motion null space are
+//! [`kid3d_natcoord::constraints`]'s; the solution does not depend on the basis). `J_P` is the second moment of mass about `rP`,
 //! `tr(I_P)/2 E − I_P` with `I_P = Iˢ + m (rCˢᵀ rCˢ E − rCˢ rCˢᵀ)` the inertia about `rP`;
 //! with [`Compat::Toolbox2016`] `J_P = I_P`, as the toolbox (defect 2).
 //!
@@ -33,9 +34,9 @@
 use nalgebra::{Matrix3, Matrix4, SMatrix, SVector, Vector3};
 
 use kid3d_natcoord::basis::SegmentParameters;
+use kid3d_natcoord::constraints::{block, rigid_jacobian};
 use kid3d_natcoord::{InertialParameters, NaturalCoordinates};
 use kid3d_rigid::Compat;
-use kid3d_rigid::vector::skew;
 
 use crate::kinematics::{Ctx, SegmentKinematics, SegmentScratch, axial};
 use crate::lanes::{self, Lanes, M3, V3, WIDTH, lane_kernel};
@@ -43,8 +44,8 @@ use crate::memory::FrameBuffer;
 use crate::trig::acos_lanes;
 use crate::{GcSolver, InvDynError};
 
-/// 12-vector of natural coordinates (or their derivatives).
-pub type Vector12 = SVector<f64, 12>;
+/// 12-vector of natural coordinates (or their derivatives): [`kid3d_natcoord`]'s.
+pub use kid3d_natcoord::constraints::Vector12;
 
 /// The same 12 contiguous values (`NaturalCoordinates` is `#[repr(C)]` `[u, rP, rD, w]`).
 #[inline]
@@ -57,11 +58,6 @@ fn to12(q: &NaturalCoordinates) -> Vector12 {
 #[inline]
 fn from12(x: &Vector12) -> NaturalCoordinates {
     *bytemuck::cast_ref::<Vector12, NaturalCoordinates>(x)
-}
-
-#[inline]
-fn block(x: &Vector12, b: usize) -> Vector3<f64> {
-    Vector3::new(x[3 * b], x[3 * b + 1], x[3 * b + 2])
 }
 
 #[inline]
@@ -197,44 +193,11 @@ impl SegmentModel {
     }
 }
 
-/// Transpose of the Jacobian of the rigid-body constraints, `Kʳᵀ` (12×6):
-/// `[2u, v, w, 0, 0, 0; 0, u, 0, 2v, w, 0; 0, −u, 0, −2v, −w, 0; 0, 0, u, 0, v, 2w]`.
-pub fn constraint_jacobian_t(q: &NaturalCoordinates) -> SMatrix<f64, 12, 6> {
-    let (u, v, w) = (q.u, q.v(), q.w);
-    let z = Vector3::zeros();
-    let cols: [[Vector3<f64>; 4]; 6] = [
-        [u * 2.0, z, z, z],
-        [v, u, -u, z],
-        [w, z, z, u],
-        [z, v * 2.0, -v * 2.0, z],
-        [z, w, -w, v],
-        [z, z, z, w * 2.0],
-    ];
-    let mut k = SMatrix::<f64, 12, 6>::zeros();
-    for (c, col) in cols.iter().enumerate() {
-        for (b, x) in col.iter().enumerate() {
-            k.fixed_view_mut::<3, 1>(3 * b, c).copy_from(x);
-        }
-    }
-    k
-}
-
-/// A basis of the null space of `Kʳ` (12×6): the velocities of the rigid motions,
-/// translation `[0; E; E; 0]` and rotation `[−ũ; −r̃P; −r̃D; −w̃]` (`Kʳ Z = 0` for any `Q`;
-/// full rank unless `u`, `v`, `w` are coplanar).
-pub fn null_space(q: &NaturalCoordinates) -> SMatrix<f64, 12, 6> {
-    let mut z = SMatrix::<f64, 12, 6>::zeros();
-    let e = Matrix3::identity();
-    z.fixed_view_mut::<3, 3>(3, 0).copy_from(&e);
-    z.fixed_view_mut::<3, 3>(6, 0).copy_from(&e);
-    for (b, x) in [q.u, q.rp, q.rd, q.w].iter().enumerate() {
-        z.fixed_view_mut::<3, 3>(3 * b, 3).copy_from(&(-skew(x)));
-    }
-    z
-}
-
-/// `Zᵀ y` for the basis of [`null_space`]: `[y_P + y_D; u × y_u + rP × y_P + rD × y_D +
-/// w × y_w]`, the resultant force and moment (about the origin) of generalized forces.
+/// `Zₒᵀ y` for `Zₒ` the rigid motions as rotations about the origin and translations
+/// (columns `(t, ω)`: `Zₒ = [0, −ũ; E, −r̃P; E, −r̃D; 0, −w̃]`, the null space of
+/// [`rigid_null_space`](kid3d_natcoord::constraints::rigid_null_space)'s `Z` in another basis, `Zₒ = Z [0, E; E, −r̃P]`):
+/// `[y_P + y_D; u × y_u + rP × y_P + rD × y_D + w × y_w]`, the resultant force and moment
+/// (about the origin) of generalized forces.
 #[inline]
 fn zt(q: &NaturalCoordinates, y: &Vector12) -> SVector<f64, 6> {
     let (yu, yp, yd, yw) = (block(y, 0), block(y, 1), block(y, 2), block(y, 3));
@@ -514,11 +477,13 @@ pub type StepResult = (Vector3<f64>, Vector3<f64>, Option<SVector<f64, 6>>);
 /// moment at `q.rp` (ICS) from the model, `Q`, `Q̈`, the distal wrench `(f_d, m_d)` (action
 /// of this segment on the distal one, at `rp_d`) and gravity `g`.
 ///
-/// [`GcSolver::NullSpace`] uses the null-space basis `Z` of [`null_space`], for which
-/// `Zᵀ y` is the resultant force and moment about the origin of the generalized forces `y`:
-/// `Zᵀ Nᴾᵀ = [E; r̃P]` and `Zᵀ N*ᵀ = [0; B* B*⁻¹] = [0; E]` identically, so the 6×6 system
-/// is solved in closed form, `F = (Zᵀ b)_F`, `M = (Zᵀ b)_M − rP × F`, with
-/// `Zᵀ b = Zᵀ (G Q̈ − N^Cᵀ m g) + [F_{i−1}; r_{P,i−1} × F_{i−1} + M_{i−1}]`
+/// [`GcSolver::NullSpace`] uses the null-space basis `Zₒ = [0, −ũ; E, −r̃P; E, −r̃D; 0, −w̃]`
+/// of the rigid motions as translations and rotations about the origin (the basis
+/// [`kid3d_natcoord::constraints::rigid_null_space`] times `[0, E; E, −r̃P]`), for which `Zₒᵀ y` is the
+/// resultant force and moment about the origin of the generalized forces `y`:
+/// `Zₒᵀ Nᴾᵀ = [E; r̃P]` and `Zₒᵀ N*ᵀ = [0; B* B*⁻¹] = [0; E]` identically, so the 6×6 system
+/// is solved in closed form, `F = (Zₒᵀ b)_F`, `M = (Zₒᵀ b)_M − rP × F`, with
+/// `Zₒᵀ b = Zₒᵀ (G Q̈ − N^Cᵀ m g) + [F_{i−1}; r_{P,i−1} × F_{i−1} + M_{i−1}]`
 /// (no `B*⁻¹` needed). [`GcSolver::Direct`] forms `Nᴾᵀ`, `N*ᵀ` and `Kʳᵀ` and solves the
 /// 12×12 system by LU.
 ///
@@ -560,7 +525,7 @@ pub fn wrench_step(
                 .copy_from(&Matrix3::identity());
             a.fixed_view_mut::<12, 3>(0, 3).copy_from(&nstar);
             a.fixed_view_mut::<12, 6>(0, 6)
-                .copy_from(&(-constraint_jacobian_t(q)));
+                .copy_from(&(-rigid_jacobian(q).transpose()));
             let x = a.lu().solve(&b).ok_or("[Nᴾᵀ, N*ᵀ, −Kʳᵀ]")?;
             Ok((
                 Vector3::new(x[0], x[1], x[2]),
@@ -736,6 +701,33 @@ mod lane_tests {
             assert_eq!(got.gc, expected.gc, "{what}: model");
         }
         result
+    }
+
+    #[test]
+    fn zt_is_the_projection_on_natcoords_null_space() {
+        use kid3d_natcoord::constraints::rigid_null_space;
+        // Zₒ = Z [0, E; E, −r̃P]: the same space, rotations about the origin
+        let q = NaturalCoordinates::new(
+            Vector3::new(0.9, 0.3, -0.2),
+            Vector3::new(0.1, 0.9, 0.2),
+            Vector3::new(0.15, 0.5, 0.25),
+            Vector3::new(0.2, -0.1, 0.95),
+        );
+        let mut t = SMatrix::<f64, 6, 6>::zeros();
+        t.fixed_view_mut::<3, 3>(0, 3)
+            .copy_from(&Matrix3::identity());
+        t.fixed_view_mut::<3, 3>(3, 0)
+            .copy_from(&Matrix3::identity());
+        t.fixed_view_mut::<3, 3>(3, 3)
+            .copy_from(&(-q.rp.cross_matrix()));
+        let zo = rigid_null_space(&q) * t;
+        assert!((rigid_jacobian(&q) * zo).amax() < 1e-15);
+        let mut state = 3;
+        for _ in 0..5 {
+            let y = Vector12::from_fn(|_, _| random(&mut state) * 10.0);
+            let (got, want) = (zt(&q, &y), zo.transpose() * y);
+            assert!((got - want).amax() < 1e-13, "{got} vs {want}");
+        }
     }
 
     #[test]

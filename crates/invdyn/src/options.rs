@@ -53,7 +53,9 @@ pub enum GcSolver {
     /// Projection on the null space of the rigid-body constraint Jacobian `Kʳ`
     /// (`(F; M) = [Zᵀ Nᴾᵀ, Zᵀ N*ᵀ]⁻¹ Zᵀ b`, a 6×6 system per frame), as the toolbox since
     /// 2010. The null-space basis `Z` is the rigid-body velocity basis
-    /// `[0, −ũ; E, −r̃P; E, −r̃D; 0, −w̃]`, exact for any `Q`; the toolbox takes the
+    /// `[0, −ũ; E, −r̃P; E, −r̃D; 0, −w̃]` (translations and rotations about the origin: the
+    /// rigid motions of [`kid3d_natcoord::constraints::rigid_null_space`] in another
+    /// basis), exact for any `Q`; the toolbox takes the
     /// eigenvectors of `Kʳᵀ Kʳ` of null eigenvalue, which span the same space. No Lagrange
     /// multipliers are computed. The default.
     #[default]

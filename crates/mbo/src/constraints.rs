@@ -1,17 +1,10 @@
-//! The rigid-body constraints of a segment, the marker (driving) term, and the rigid-motion
-//! basis of the null space of the rigid-body Jacobian.
+//! The rigid-body constraints of a segment as the optimisation uses them (their products
+//! with multipliers and with the rigid-motion basis of the null space, in closed form), and
+//! the marker (driving) term.
 //!
-//! With `P = [u v w]` (`v = rP − rD`) and the segment parameters `(L, α, β, γ)`, the six
-//! rigid-body constraints (Dumas & Chèze 2007) are the entries of the Gram matrix
-//! `PᵀP − G₀ = 0`,
-//!
-//! ```text
-//! Φʳ = [u·u − 1, u·v − L cos γ, u·w − cos β, v·v − L², v·w − L cos α, w·w − 1],
-//! ```
-//!
-//! in that order (the toolbox's `phiri`). Their Jacobian `Kʳ` (6 × 12, columns
-//! `[u, rP, rD, w]`) has the rows `[2u,0,0,0]`, `[v,u,−u,0]`, `[w,0,0,u]`, `[0,2v,−2v,0]`,
-//! `[0,w,−w,v]`, `[0,0,0,2w]`, and `Σ λ_k ∂²Φʳ_k = Λ(λ) ⊗ E₃` with
+//! The constraints `Φʳ`, their Jacobian `Kʳ` and the rigid-motion basis `Z` of its null
+//! space are [`kid3d_natcoord::constraints`]'s, re-exported here (`nullspace` is its
+//! `rigid_null_space`). With `P = [u v w]` (`v = rP − rD`), `Σ λ_k ∂²Φʳ_k = Λ(λ) ⊗ E₃` with
 //!
 //! ```text
 //! Λ = [[2λ₁, λ₂, −λ₂, λ₃], [λ₂, 2λ₄, −2λ₄, λ₅], [−λ₂, −2λ₄, 2λ₄, −λ₅], [λ₃, λ₅, −λ₅, 2λ₆]].
@@ -23,15 +16,19 @@
 //! gradient `(C ⊗ E₃) Q − b`, `b = Σ_j w_j c_j ⊗ r_j`.
 //!
 //! Rigid motions `(ω, t)` (`du = ω × u`, `drP = t`, `drD = t + v × ω`, `dw = ω × w`) span the
-//! null space of `Kʳ` whenever `P` is invertible: [`nullspace`] is that 12 × 6 basis `Z`.
+//! null space of `Kʳ` whenever `P` is invertible: [`nullspace`] is that 12 × 6 basis `Z`, and
+//! [`nullspace_mul`], [`nullspace_tmul`], [`reduced_kron`] its products in closed form.
 
-use nalgebra::{Matrix3, Matrix4, Matrix6, SMatrix, SVector, Vector3, Vector6};
+use nalgebra::{Matrix3, Matrix4, Matrix6, Vector3, Vector6};
 
 use kid3d_natcoord::NaturalCoordinates;
-use kid3d_natcoord::basis::SegmentParameters;
 
-/// A 12-vector over the coordinates `[u, rP, rD, w]` of one segment.
-pub type Vector12 = SVector<f64, 12>;
+/// The rigid-body constraints, their Jacobian and its null space, defined once in
+/// [`kid3d_natcoord::constraints`] (`nullspace` is its `rigid_null_space`).
+pub use kid3d_natcoord::constraints::{
+    RIGID_JACOBIAN_BLOCKS, Vector12, block, rigid_jacobian, rigid_null_space as nullspace,
+    rigid_residual, rigid_targets,
+};
 
 /// The natural coordinates as a 12-vector.
 #[inline]
@@ -45,30 +42,10 @@ pub fn from_vector(x: &Vector12) -> NaturalCoordinates {
     NaturalCoordinates::from_slice(x.as_slice())
 }
 
-/// The 3-block `b` (0 = u, 1 = rP, 2 = rD, 3 = w) of a 12-vector.
-#[inline]
-pub(crate) fn block(x: &Vector12, b: usize) -> Vector3<f64> {
-    Vector3::new(x[3 * b], x[3 * b + 1], x[3 * b + 2])
-}
-
 /// `P = [u v w]`.
 #[inline]
 pub fn basis_matrix(q: &NaturalCoordinates) -> Matrix3<f64> {
     Matrix3::from_columns(&[q.u, q.v(), q.w])
-}
-
-/// The targets of the rigid-body constraints, `[1, L cos γ, cos β, L², L cos α, 1]`.
-#[inline]
-pub fn rigid_targets(p: &SegmentParameters) -> [f64; 6] {
-    let l = p.length;
-    [
-        1.0,
-        l * p.cos_gamma,
-        p.cos_beta,
-        l * l,
-        l * p.cos_alpha,
-        1.0,
-    ]
 }
 
 /// The Gram matrix `G₀` the rigid-body constraints hold `PᵀP` to.
@@ -76,61 +53,6 @@ pub fn rigid_targets(p: &SegmentParameters) -> [f64; 6] {
 pub fn target_gram(t: &[f64; 6]) -> Matrix3<f64> {
     Matrix3::new(t[0], t[1], t[2], t[1], t[3], t[4], t[2], t[4], t[5])
 }
-
-/// `Φʳ(Q)` (module docs).
-#[inline]
-pub fn rigid_residual(q: &NaturalCoordinates, t: &[f64; 6]) -> [f64; 6] {
-    let (u, v, w) = (q.u, q.v(), q.w);
-    [
-        u.dot(&u) - t[0],
-        u.dot(&v) - t[1],
-        u.dot(&w) - t[2],
-        v.dot(&v) - t[3],
-        v.dot(&w) - t[4],
-        w.dot(&w) - t[5],
-    ]
-}
-
-/// `Kʳ(Q) = ∂Φʳ/∂Q` (6 × 12, module docs).
-pub fn rigid_jacobian(q: &NaturalCoordinates) -> SMatrix<f64, 6, 12> {
-    let (u, v, w) = (q.u, q.v(), q.w);
-    let mut k = SMatrix::<f64, 6, 12>::zeros();
-    let mut set = |row: usize, b: usize, x: Vector3<f64>| {
-        for i in 0..3 {
-            k[(row, 3 * b + i)] += x[i];
-        }
-    };
-    set(0, 0, 2.0 * u);
-    set(1, 0, v);
-    set(1, 1, u);
-    set(1, 2, -u);
-    set(2, 0, w);
-    set(2, 3, u);
-    set(3, 1, 2.0 * v);
-    set(3, 2, -2.0 * v);
-    set(4, 1, w);
-    set(4, 2, -w);
-    set(4, 3, v);
-    set(5, 3, 2.0 * w);
-    k
-}
-
-/// The structurally non-zero 3-blocks of [`rigid_jacobian`]: `(row, block, kind)` with
-/// `kind` the vector written (0 = u, 1 = v, 2 = w) and its factor.
-pub(crate) const RIGID_JACOBIAN_BLOCKS: [(usize, usize, usize, f64); 12] = [
-    (0, 0, 0, 2.0),
-    (1, 0, 1, 1.0),
-    (1, 1, 0, 1.0),
-    (1, 2, 0, -1.0),
-    (2, 0, 2, 1.0),
-    (2, 3, 0, 1.0),
-    (3, 1, 1, 2.0),
-    (3, 2, 1, -2.0),
-    (4, 1, 2, 1.0),
-    (4, 2, 2, -1.0),
-    (4, 3, 1, 1.0),
-    (5, 3, 2, 2.0),
-];
 
 /// `Λ(λ)`: `Σ_k λ_k ∂²Φʳ_k = Λ ⊗ E₃` (module docs).
 #[inline]
@@ -198,21 +120,6 @@ pub fn kron_mul(a: &Matrix4<f64>, x: &Vector12) -> Vector12 {
     ])
 }
 
-/// The rigid-motion basis `Z` (12 × 6) of the null space of `Kʳ(Q)`, columns `(ω, t)`:
-/// `Z = [[−[u]×, 0], [0, E₃], [[v]×, E₃], [−[w]×, 0]]`.
-pub fn nullspace(q: &NaturalCoordinates) -> SMatrix<f64, 12, 6> {
-    let mut z = SMatrix::<f64, 12, 6>::zeros();
-    let sk = |a: &Vector3<f64>| a.cross_matrix();
-    z.fixed_view_mut::<3, 3>(0, 0).copy_from(&(-sk(&q.u)));
-    z.fixed_view_mut::<3, 3>(3, 3)
-        .copy_from(&Matrix3::identity());
-    z.fixed_view_mut::<3, 3>(6, 0).copy_from(&sk(&q.v()));
-    z.fixed_view_mut::<3, 3>(6, 3)
-        .copy_from(&Matrix3::identity());
-    z.fixed_view_mut::<3, 3>(9, 0).copy_from(&(-sk(&q.w)));
-    z
-}
-
 /// `Z y` (the coordinate change of the rigid motion `y = (ω, t)`).
 #[inline]
 pub fn nullspace_mul(
@@ -276,6 +183,7 @@ pub fn reduced_kron(
 mod tests {
     use super::*;
     use approx::assert_relative_eq;
+    use nalgebra::{SMatrix, SVector};
 
     fn sample() -> NaturalCoordinates {
         NaturalCoordinates::new(
@@ -290,23 +198,6 @@ mod tests {
         let mut x = to_vector(q);
         x[i] += h;
         from_vector(&x)
-    }
-
-    #[test]
-    fn rigid_jacobian_matches_central_differences() {
-        let q = sample();
-        let t = [1.0, 0.1, 0.2, 0.16, 0.05, 1.0];
-        let k = rigid_jacobian(&q);
-        let h = 1e-6;
-        for i in 0..12 {
-            let (a, b) = (
-                rigid_residual(&perturbed(&q, i, h), &t),
-                rigid_residual(&perturbed(&q, i, -h), &t),
-            );
-            for r in 0..6 {
-                assert_relative_eq!(k[(r, i)], (a[r] - b[r]) / (2.0 * h), epsilon = 1e-8);
-            }
-        }
     }
 
     #[test]

@@ -4,6 +4,7 @@
 //! and the trial data model.
 
 pub mod basis;
+pub mod constraints;
 pub mod coordinates;
 pub mod error;
 pub mod fields;
