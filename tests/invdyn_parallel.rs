@@ -6,6 +6,7 @@
 use kid3d::invdyn::kinematics::PARALLEL_MIN_FRAMES;
 use kid3d::invdyn::synthetic::{ChainSpec, SyntheticTrial};
 use kid3d::invdyn::{InvDynError, Method, Options, dynamics, inverse_dynamics, segment_kinematics};
+use kid3d::natcoord::NatCoordError;
 
 fn long_trial() -> SyntheticTrial {
     SyntheticTrial::new(&ChainSpec::default(), PARALLEL_MIN_FRAMES + 1500, 1000.0)
@@ -110,10 +111,12 @@ fn the_first_error_in_segment_order_is_reported() {
         let e = inverse_dynamics(&trial, method, &Options::default().with_f(1000.0)).unwrap_err();
         assert_eq!(
             e,
-            InvDynError::NonFinite {
-                segment: 1,
-                frame: 3100,
-                field: "rD"
+            InvDynError::Coordinates {
+                source: NatCoordError::NonFinite {
+                    segment: 1,
+                    frame: 3100,
+                    field: "rD"
+                }
             },
             "{}",
             method.name()

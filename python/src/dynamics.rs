@@ -26,6 +26,8 @@ pub fn invdyn_error(ctx: &str, e: &InvDynError) -> PyErr {
         InvDynError::TooFewFrames { .. }
         | InvDynError::SegmentCount { .. }
         | InvDynError::FrameCount { .. } => Kind::Shape,
+        // natcoord's check of a segment's Q: its own class
+        InvDynError::Coordinates { source } => errors::natcoord_kind(source),
         InvDynError::NonFinite { .. }
         | InvDynError::NonFiniteWrench { .. }
         | InvDynError::NonFiniteResult { .. } => Kind::NonFinite,

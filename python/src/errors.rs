@@ -134,17 +134,21 @@ where
     }
 }
 
-/// A `NatCoordError` with the context `ctx` (the function, or the argument).
-pub fn natcoord(ctx: &str, e: &NatCoordError) -> PyErr {
-    let kind = match e {
+/// The Python class of a `NatCoordError`.
+pub fn natcoord_kind(e: &NatCoordError) -> Kind {
+    match e {
         NatCoordError::NonFinite { .. } => Kind::NonFinite,
         NatCoordError::DegenerateBasis { .. } | NatCoordError::GimbalLock { .. } => {
             Kind::Degenerate
         }
         NatCoordError::FrameCount { .. } | NatCoordError::SegmentCount { .. } => Kind::Shape,
         _ => Kind::Base,
-    };
-    err(kind, format!("{ctx}: {e}"))
+    }
+}
+
+/// A `NatCoordError` with the context `ctx` (the function, or the argument).
+pub fn natcoord(ctx: &str, e: &NatCoordError) -> PyErr {
+    err(natcoord_kind(e), format!("{ctx}: {e}"))
 }
 
 /// A `RigidError` about the argument `arg`.

@@ -10,9 +10,10 @@ use kid3d_natcoord::{InertialParameters, Trial};
 use rayon::prelude::*;
 
 use crate::kinematics::{Kinematics, PARALLEL_MIN_FRAMES, check_shape};
-use crate::lanes::{self, Lanes, M3, V3, WIDTH, lane_kernel};
+use crate::lanes::{self, Lanes, M3, V3, WIDTH};
 use crate::memory::FrameBuffer;
 use crate::{InvDynError, Method, gc, hm, ve, wq};
+use kid3d_simd::kernel;
 
 /// The wrench at one joint over frames: the action of the proximal segment on the distal
 /// one, at the distal segment's proximal endpoint `rP`, in ICS (joint 0: the ground wrench,
@@ -301,7 +302,7 @@ pub(crate) fn dynamics_jcs_into(
             &mut j3.moment[..n],
         ];
         let lagrange = [&mut j1.lagrange, &mut j2.lagrange, &mut j3.lagrange];
-        recurse_dispatch(&frames, 0, out_f, out_m, Some(lagrange))?;
+        recurse_dispatch(opts.level, &frames, 0, out_f, out_m, Some(lagrange))?;
         return Ok(false);
     }
     // tile by tile (in parallel on long trials): the recursion, then the projections
@@ -314,6 +315,7 @@ pub(crate) fn dynamics_jcs_into(
             moment_jcs,
         } = t;
         recurse_dispatch(
+            opts.level,
             &frames,
             start,
             [&mut *f1, &mut *f2, &mut *f3],
@@ -328,6 +330,7 @@ pub(crate) fn dynamics_jcs_into(
         for (j, (fj, mj)) in force_jcs.into_iter().zip(moment_jcs).enumerate() {
             let joint = j + 1;
             let projected = crate::jcs::project_blocks(
+                opts.level,
                 joint,
                 force[j],
                 moment[j],
@@ -356,17 +359,16 @@ pub(crate) fn dynamics_jcs_into(
     Ok(complete)
 }
 
-lane_kernel! {
-    /// [`recurse`] in the best copy the processor runs (AVX-512, AVX or portable,
-    /// [`lane_kernel!`]).
-    fn recurse_dispatch<L>(
-        fr: &Frames,
+kernel! {
+    /// [`recurse`] in the copy `level` picks (AVX-512, AVX or portable,
+    /// [`kid3d_simd::kernel!`]).
+    fn recurse_dispatch<L>(t; fr: &Frames<'_>,
         start: usize,
         out_f: [&mut [Vector3<f64>]; 3],
         out_m: [&mut [Vector3<f64>]; 3],
         lagrange: Option<[&mut Vec<SVector<f64, 6>>; 3]>,
     ) -> Result<(), InvDynError> {
-        recurse::<L>(fr, start, out_f, out_m, lagrange)
+        recurse::<L>(t, fr, start, out_f, out_m, lagrange)
     }
 }
 
@@ -386,6 +388,7 @@ struct Frames<'a> {
 /// (indexed from `start`); the GC multipliers are appended to `lagrange` when given.
 #[inline(always)]
 fn recurse<L: Lanes>(
+    t: L::Token,
     fr: &Frames,
     start: usize,
     mut out_f: [&mut [Vector3<f64>]; 3],
@@ -416,8 +419,8 @@ fn recurse<L: Lanes>(
             for i in 0..3 {
                 let (fd, md, pd, of, om) = stage(i, &mut out_f, &mut out_m, ground, seg);
                 let si = s[i];
-                let pl = ve::InertiaLanes::<L>::new(p[i]);
-                let gl = V3::<L>::splat(&g);
+                let pl = ve::InertiaLanes::<L>::new(t, p[i]);
+                let gl = V3::<L>::splat(t, &g);
                 for o in (0..n).step_by(WIDTH) {
                     let k = start + o;
                     if ve {
@@ -432,20 +435,20 @@ fn recurse<L: Lanes>(
                     lanes::prefetch_ahead(md, o);
                     // VE uses the rotation of the Tuv frame, WQ the one of its quaternion
                     let r = if ve {
-                        M3::<L>::load(&si.r, k)
+                        M3::<L>::load(t, &si.r, k)
                     } else {
-                        wq::rotation_lanes(&si.q, k)
+                        wq::rotation_lanes(t, &si.q, k)
                     };
                     let (f, m) = ve::newton_euler_lanes(
                         &pl,
                         &r,
-                        &V3::load(&si.rp, k),
-                        &V3::load(&si.omega, k),
-                        &V3::load(&si.alpha, k),
-                        &V3::load(&si.a, k),
-                        &V3::load(fd, o),
-                        &V3::load(md, o),
-                        &V3::load(pd, k),
+                        &V3::load(t, &si.rp, k),
+                        &V3::load(t, &si.omega, k),
+                        &V3::load(t, &si.alpha, k),
+                        &V3::load(t, &si.a, k),
+                        &V3::load(t, fd, o),
+                        &V3::load(t, md, o),
+                        &V3::load(t, pd, k),
                         &gl,
                     );
                     f.store(of, o);
@@ -463,13 +466,13 @@ fn recurse<L: Lanes>(
                 let js = &js[i];
                 let j3s = M3::<L> {
                     cols: [
-                        V3::splat(&js.fixed_view::<3, 1>(0, 0).into_owned()),
-                        V3::splat(&js.fixed_view::<3, 1>(0, 1).into_owned()),
-                        V3::splat(&js.fixed_view::<3, 1>(0, 2).into_owned()),
+                        V3::splat(t, &js.fixed_view::<3, 1>(0, 0).into_owned()),
+                        V3::splat(t, &js.fixed_view::<3, 1>(0, 1).into_owned()),
+                        V3::splat(t, &js.fixed_view::<3, 1>(0, 2).into_owned()),
                     ],
                 };
-                let jv = V3::<L>::splat(&js.fixed_view::<3, 1>(0, 3).into_owned());
-                let (m, gl) = (L::splat(js[(3, 3)]), V3::<L>::splat(&g));
+                let jv = V3::<L>::splat(t, &js.fixed_view::<3, 1>(0, 3).into_owned());
+                let (m, gl) = (L::splat(t, js[(3, 3)]), V3::<L>::splat(t, &g));
                 // four frames at a time (`hm::phi_step_lanes`, bitwise `hm::phi_step`)
                 for o in (0..n).step_by(WIDTH) {
                     let k = start + o;
@@ -479,15 +482,23 @@ fn recurse<L: Lanes>(
                     lanes::prefetch_ahead(pd, k);
                     lanes::prefetch_ahead(fd, o);
                     lanes::prefetch_ahead(md, o);
-                    let rp = V3::load(&si.rp, k);
+                    let rp = V3::load(t, &si.rp, k);
                     let phi = hm::OriginWrenchLanes::at(
-                        &V3::load(fd, o),
-                        &V3::load(md, o),
-                        &V3::load(pd, k),
+                        &V3::load(t, fd, o),
+                        &V3::load(t, md, o),
+                        &V3::load(t, pd, k),
                     );
-                    let h = hm::load_h(&si.h, k);
-                    let phi =
-                        hm::phi_step_lanes(&phi, &j3s, &jv, m, &M3::load(&si.r, k), &rp, &h, &gl);
+                    let h = hm::load_h(t, &si.h, k);
+                    let phi = hm::phi_step_lanes(
+                        &phi,
+                        &j3s,
+                        &jv,
+                        m,
+                        &M3::load(t, &si.r, k),
+                        &rp,
+                        &h,
+                        &gl,
+                    );
                     let (f, mo) = phi.about(&rp);
                     f.store(of, o);
                     mo.store(om, o);
@@ -521,9 +532,9 @@ fn recurse<L: Lanes>(
                             &models[i],
                             lanes::block(q, k),
                             lanes::block(qdd, k),
-                            &V3::load(fd, o),
-                            &V3::load(md, o),
-                            &V3::load(pd, k),
+                            &V3::load(t, fd, o),
+                            &V3::load(t, md, o),
+                            &V3::load(t, pd, k),
                             &g,
                         );
                         f.store(of, o);

@@ -2,6 +2,8 @@
 
 use thiserror::Error;
 
+use kid3d_natcoord::NatCoordError;
+
 /// What went wrong, and where: segment and frame indices are 0-based (segment 0 = force
 /// plate / wheel, 1 = foot / hand, ..., 4 = pelvis / thorax; MATLAB index = index + 1).
 #[derive(Debug, Error, Clone, PartialEq)]
@@ -45,14 +47,24 @@ pub enum InvDynError {
         /// The series' length.
         got: usize,
     },
-    /// A natural coordinate the method needs is NaN or infinite.
+    /// The natural coordinates of a body segment fail natcoord's check (NaN or infinity in
+    /// `Q`, a degenerate basis): that error, whole (its [`source`](std::error::Error::source)),
+    /// with its message.
+    #[error("{source}")]
+    Coordinates {
+        /// natcoord's error, naming segment, frame and field or reason.
+        #[from]
+        source: NatCoordError,
+    },
+    /// A value the method reads besides a body segment's `Q` (the centre of pressure, `rP`
+    /// of segment 0) is NaN or infinite.
     #[error("segment {segment}, frame {frame}: non-finite value in {field}")]
     NonFinite {
         /// Segment index.
         segment: usize,
         /// Frame index.
         frame: usize,
-        /// The field (`"u"`, `"rP"`, `"rD"`, `"w"`).
+        /// The field (`"rP"`).
         field: &'static str,
     },
     /// The ground (or wheel) wrench is NaN or infinite at a frame. (A zero wrench, as in
@@ -64,7 +76,9 @@ pub enum InvDynError {
         /// `"force"` or `"moment"`.
         field: &'static str,
     },
-    /// The basis `(u, rP − rD, w)` of a segment is degenerate at a frame.
+    /// The basis `(u, rP − rD, w)` of a segment is degenerate at a frame in a way natcoord's
+    /// per-frame check accepts (the mean geometry of the GC model, a frame no orthonormal
+    /// basis comes from).
     #[error("segment {segment}, frame {frame}: degenerate basis ({reason})")]
     DegenerateBasis {
         /// Segment index.

@@ -39,10 +39,11 @@ use kid3d_natcoord::{InertialParameters, NaturalCoordinates};
 use kid3d_rigid::Compat;
 
 use crate::kinematics::{Ctx, SegmentKinematics, SegmentScratch, axial};
-use crate::lanes::{self, Lanes, M3, V3, WIDTH, lane_kernel};
+use crate::lanes::{self, Lanes, M3, V3, WIDTH};
 use crate::memory::FrameBuffer;
 use crate::trig::acos_lanes;
 use crate::{GcSolver, InvDynError};
+use kid3d_simd::{Level, kernel};
 
 /// 12-vector of natural coordinates (or their derivatives): [`kid3d_natcoord`]'s.
 pub use kid3d_natcoord::constraints::Vector12;
@@ -105,8 +106,20 @@ impl SegmentModel {
         compat: Compat,
         segment: usize,
     ) -> Result<Self, InvDynError> {
+        Self::new_at(Level::Best, q, p, compat, segment)
+    }
+
+    /// [`SegmentModel::new`], its sums over the frames computed by the copy of the kernel
+    /// `level` picks (the same bits whichever).
+    pub(crate) fn new_at(
+        level: Level,
+        q: &[NaturalCoordinates],
+        p: &InertialParameters,
+        compat: Compat,
+        segment: usize,
+    ) -> Result<Self, InvDynError> {
         let n = q.len() as f64;
-        let [l, a, b, c] = geometry_sums(q);
+        let [l, a, b, c] = geometry_sums(level, q);
         let (l, a, b, c) = (l / n, a / n, b / n, c / n);
         let buv = SegmentParameters::from_angles(l, a, b, c).buv();
         let buv_inv = buv
@@ -236,13 +249,14 @@ pub(crate) fn kinematics(
 ) -> Result<(), InvDynError> {
     let n = q.len();
     let h = ctx.inv_dt;
-    let model = SegmentModel::new(q, p, ctx.compat, segment)?;
+    let model = SegmentModel::new_at(ctx.level, q, p, ctx.compat, segment)?;
     let dq = &mut scratch.v12;
     let work = &mut scratch.filter;
     // every value is written by the gradient: resizing a reused buffer of the same length
     // fills nothing
     dq.resize_frames(n, Vector12::zeros());
     gradient_kernel(
+        ctx.level,
         NaturalCoordinates::as_flat(q),
         bytemuck::cast_slice_mut(dq.as_mut_slice()),
         h,
@@ -251,6 +265,7 @@ pub(crate) fn kinematics(
     k.qdd.resize_frames(n, bytemuck::Zeroable::zeroed());
     let qdd: &mut [Vector12] = bytemuck::cast_slice_mut(k.qdd.as_mut_slice());
     gradient_kernel(
+        ctx.level,
         bytemuck::cast_slice(dq.as_slice()),
         bytemuck::cast_slice_mut(&mut *qdd),
         h,
@@ -259,7 +274,15 @@ pub(crate) fn kinematics(
     k.alpha.resize_frames(n, Vector3::zeros());
     k.a.resize_frames(n, Vector3::zeros());
     let nc = model.nc_coefficients();
-    let singular = alpha_kernel(q, qdd, &model.buv_inv, &nc, &mut k.alpha, &mut k.a);
+    let singular = alpha_kernel(
+        ctx.level,
+        q,
+        qdd,
+        &model.buv_inv,
+        &nc,
+        &mut k.alpha,
+        &mut k.a,
+    );
     if singular != usize::MAX {
         return Err(InvDynError::Singular {
             segment,
@@ -274,7 +297,7 @@ pub(crate) fn kinematics(
 /// Values a frame of natural coordinates (or their derivatives).
 const STRIDE: usize = 12;
 
-lane_kernel! {
+kernel! {
     /// MATLAB's `gradient` over frames ([`crate::kinematics::grad`], element by element)
     /// of a series of frames of [`STRIDE`] contiguous values, `x` flat, into `out` (as
     /// long): one-sided `(x₁ − x₀) f` and `(x_{n−1} − x_{n−2}) f` at the ends,
@@ -283,7 +306,7 @@ lane_kernel! {
     ///
     /// # Panics
     /// When the lengths differ or are not a multiple of [`STRIDE`], or for a single frame.
-    fn gradient_kernel<L>(x: &[f64], out: &mut [f64], inv_dt: f64) {
+    fn gradient_kernel<L>(t; x: &[f64], out: &mut [f64], inv_dt: f64) {
         let (xs, x_rest) = x.as_chunks::<STRIDE>();
         let (os, out_rest) = out.as_chunks_mut::<STRIDE>();
         let n = xs.len();
@@ -295,10 +318,10 @@ lane_kernel! {
             return;
         }
         assert!(n >= 2, "a gradient needs two frames");
-        let f = L::splat(inv_dt);
+        let f = L::splat(t, inv_dt);
         frame_difference(&mut os[0], &xs[1], &xs[0], f);
         frame_difference(&mut os[n - 1], &xs[n - 1], &xs[n - 2], f);
-        let h2 = L::splat(0.5 * inv_dt);
+        let h2 = L::splat(t, 0.5 * inv_dt);
         let inside = os[1..n - 1].iter_mut().zip(&xs[2..]).zip(&xs[..n - 2]);
         for ((o, next), previous) in inside {
             frame_difference(o, next, previous, h2);
@@ -309,34 +332,36 @@ lane_kernel! {
 /// `out = (a − b) k` for the [`STRIDE`] values of one frame, in three blocks of four lanes.
 #[inline(always)]
 fn frame_difference<L: Lanes>(out: &mut [f64; STRIDE], a: &[f64; STRIDE], b: &[f64; STRIDE], k: L) {
+    let t = k.token();
     for j in [0, WIDTH, 2 * WIDTH] {
-        ((L::load(a, j) - L::load(b, j)) * k).store(out, j);
+        ((L::load(t, a, j) - L::load(t, b, j)) * k).store(out, j);
     }
 }
 
 /// `min(max(x, −1), 1)` in lanes (`f64::clamp`'s comparisons; NaN stays NaN).
 #[inline(always)]
 fn clamp_unit<L: Lanes>(x: L) -> L {
-    let (lo, hi) = (L::splat(-1.0), L::splat(1.0));
+    let t = x.token();
+    let (lo, hi) = (L::splat(t, -1.0), L::splat(t, 1.0));
     let x = L::select(x.lt(lo), lo, x);
     L::select(hi.lt(x), hi, x)
 }
 
-lane_kernel! {
+kernel! {
     /// The sums over the frames of `L = |rP − rD|` and of the angles `α = acos(v̂·w)`,
     /// `β = acos(w·u)`, `γ = acos(u·v̂)` (`v̂ = (rP − rD)/L`), four frames at a time (one
     /// partial sum a lane, added up at the end), with [`acos_lanes`] (so the sums of
     /// [`acos`], within a few units of 1e-16 a frame of [`f64::acos`]).
-    fn geometry_sums<L>(q: &[NaturalCoordinates]) -> [f64; 4] {
+    fn geometry_sums<L>(t; q: &[NaturalCoordinates]) -> [f64; 4] {
         let n = q.len();
-        let zero = L::splat(0.0);
+        let zero = L::splat(t, 0.0);
         let mut sums = [zero; 4];
         for first in (0..n).step_by(WIDTH) {
             lanes::prefetch_ahead(q, first);
             let b = lanes::block(q, first);
-            let u = V3::<L>::of_block(b, |q| &q.u);
-            let w = V3::<L>::of_block(b, |q| &q.w);
-            let v = V3::<L>::of_block(b, |q| &q.rp) - V3::<L>::of_block(b, |q| &q.rd);
+            let u = V3::<L>::of_block(t, b, |q| &q.u);
+            let w = V3::<L>::of_block(t, b, |q| &q.w);
+            let v = V3::<L>::of_block(t, b, |q| &q.rp) - V3::<L>::of_block(t, b, |q| &q.rd);
             let len = v.norm_squared().sqrt();
             let vn = v.div(len);
             let terms = [
@@ -346,7 +371,7 @@ lane_kernel! {
                 acos_lanes(clamp_unit(u.dot(&vn))),
             ];
             // the spare lanes of a last, partial block count nothing
-            let real = L::from_fn(|l| if first + l < n { 1.0 } else { 0.0 });
+            let real = L::from_fn(t, |l| if first + l < n { 1.0 } else { 0.0 });
             let keep = zero.lt(real);
             for (s, t) in sums.iter_mut().zip(terms) {
                 *s = *s + L::select(keep, t, zero);
@@ -384,44 +409,44 @@ fn alpha_frame(
 /// `((a_i0 b_0j + a_i1 b_1j) + a_i2 b_2j)` (nalgebra's order).
 #[inline(always)]
 fn times_constant<L: Lanes>(a: &M3<L>, b: &Matrix3<f64>) -> M3<L> {
+    let t = a.cols[0].x.token();
     let (b0, b1, b2) = (
-        V3::splat(&b.column(0).into_owned()),
-        V3::splat(&b.column(1).into_owned()),
-        V3::splat(&b.column(2).into_owned()),
+        V3::splat(t, &b.column(0).into_owned()),
+        V3::splat(t, &b.column(1).into_owned()),
+        V3::splat(t, &b.column(2).into_owned()),
     );
     M3 {
         cols: [a.mul_vec(&b0), a.mul_vec(&b1), a.mul_vec(&b2)],
     }
 }
 
-lane_kernel! {
+kernel! {
     /// [`alpha_frame`] of every frame into `alpha` and the centre of mass's acceleration
     /// `N^C Q̈` ([`SegmentModel::com_of`], its order: `((c₀ ü + c₁ r̈P) + c₂ r̈D) + c₃ ẅ`,
     /// `nc` the coefficients of [`SegmentModel::nc_coefficients`]) into `a`, four frames at
     /// a time (nalgebra's operations in its order: cofactor inverse, products); the first
     /// frame whose `R` is singular (determinant zero), or `usize::MAX`.
-    fn alpha_kernel<L>(
-        q: &[NaturalCoordinates],
+    fn alpha_kernel<L>(t; q: &[NaturalCoordinates],
         qdd: &[Vector12],
         buv_inv: &Matrix3<f64>,
         nc: &[f64; 4],
         alpha: &mut [Vector3<f64>],
         a: &mut [Vector3<f64>],
     ) -> usize {
-        let (c0, c1, c2, c3) = (L::splat(nc[0]), L::splat(nc[1]), L::splat(nc[2]), L::splat(nc[3]));
+        let (c0, c1, c2, c3) = (L::splat(t, nc[0]), L::splat(t, nc[1]), L::splat(t, nc[2]), L::splat(t, nc[3]));
         for first in (0..q.len()).step_by(WIDTH) {
             lanes::prefetch_ahead(q, first);
             lanes::prefetch_ahead(qdd, first);
             let b = lanes::block(q, first);
             let x = lanes::block(qdd, first);
-            let u = V3::<L>::of_block(b, |q| &q.u);
-            let rp = V3::<L>::of_block(b, |q| &q.rp);
-            let rd = V3::<L>::of_block(b, |q| &q.rd);
-            let w = V3::<L>::of_block(b, |q| &q.w);
-            let xu = V3::new(L::from_fn(|l| x[l][0]), L::from_fn(|l| x[l][1]), L::from_fn(|l| x[l][2]));
-            let xp = V3::new(L::from_fn(|l| x[l][3]), L::from_fn(|l| x[l][4]), L::from_fn(|l| x[l][5]));
-            let xd = V3::new(L::from_fn(|l| x[l][6]), L::from_fn(|l| x[l][7]), L::from_fn(|l| x[l][8]));
-            let xw = V3::new(L::from_fn(|l| x[l][9]), L::from_fn(|l| x[l][10]), L::from_fn(|l| x[l][11]));
+            let u = V3::<L>::of_block(t, b, |q| &q.u);
+            let rp = V3::<L>::of_block(t, b, |q| &q.rp);
+            let rd = V3::<L>::of_block(t, b, |q| &q.rd);
+            let w = V3::<L>::of_block(t, b, |q| &q.w);
+            let xu = V3::new(L::from_fn(t, |l| x[l][0]), L::from_fn(t, |l| x[l][1]), L::from_fn(t, |l| x[l][2]));
+            let xp = V3::new(L::from_fn(t, |l| x[l][3]), L::from_fn(t, |l| x[l][4]), L::from_fn(t, |l| x[l][5]));
+            let xd = V3::new(L::from_fn(t, |l| x[l][6]), L::from_fn(t, |l| x[l][7]), L::from_fn(t, |l| x[l][8]));
+            let xw = V3::new(L::from_fn(t, |l| x[l][9]), L::from_fn(t, |l| x[l][10]), L::from_fn(t, |l| x[l][11]));
             (((xu.scale(c0) + xp.scale(c1)) + xd.scale(c2)) + xw.scale(c3)).store(a, first);
             let r = times_constant(&M3 { cols: [u, rp - rd, w] }, buv_inv);
             let rdd = times_constant(&M3 { cols: [xu, xp - xd, xw] }, buv_inv);
@@ -550,31 +575,32 @@ pub(crate) fn null_space_step_lanes<L: Lanes>(
     rp_d: &V3<L>,
     g: &Vector3<f64>,
 ) -> (V3<L>, V3<L>) {
+    let t = f_d.x.token();
     let x = [
-        V3::<L>::of_block(qdd, |q| &q.u),
-        V3::<L>::of_block(qdd, |q| &q.rp),
-        V3::<L>::of_block(qdd, |q| &q.rd),
-        V3::<L>::of_block(qdd, |q| &q.w),
+        V3::<L>::of_block(t, qdd, |q| &q.u),
+        V3::<L>::of_block(t, qdd, |q| &q.rp),
+        V3::<L>::of_block(t, qdd, |q| &q.rd),
+        V3::<L>::of_block(t, qdd, |q| &q.w),
     ];
     let c = model.nc_coefficients();
     let mg = g * model.mass;
-    let zero = V3::splat(&Vector3::zeros());
+    let zero = V3::splat(t, &Vector3::zeros());
     // y = G Q̈ − N^Cᵀ m g, block by block (`mass_times`, then the weight)
     let mut y = [zero; 4];
     for (a, ya) in y.iter_mut().enumerate() {
         let (g0, g1, g2, g3) = (
-            L::splat(model.g[(a, 0)]),
-            L::splat(model.g[(a, 1)]),
-            L::splat(model.g[(a, 2)]),
-            L::splat(model.g[(a, 3)]),
+            L::splat(t, model.g[(a, 0)]),
+            L::splat(t, model.g[(a, 1)]),
+            L::splat(t, model.g[(a, 2)]),
+            L::splat(t, model.g[(a, 3)]),
         );
         let s = ((x[0].scale(g0) + x[1].scale(g1)) + x[2].scale(g2)) + x[3].scale(g3);
-        *ya = (zero + s) + V3::splat(&(-mg * c[a]));
+        *ya = (zero + s) + V3::splat(t, &(-mg * c[a]));
     }
-    let u = V3::<L>::of_block(q, |q| &q.u);
-    let rp = V3::<L>::of_block(q, |q| &q.rp);
-    let rd = V3::<L>::of_block(q, |q| &q.rd);
-    let w = V3::<L>::of_block(q, |q| &q.w);
+    let u = V3::<L>::of_block(t, q, |q| &q.u);
+    let rp = V3::<L>::of_block(t, q, |q| &q.rp);
+    let rd = V3::<L>::of_block(t, q, |q| &q.rd);
+    let w = V3::<L>::of_block(t, q, |q| &q.w);
     // Zᵀ y (`zt`)
     let f = y[1] + y[2];
     let m = ((u.cross(&y[0]) + rp.cross(&y[1])) + rd.cross(&y[2])) + w.cross(&y[3]);
@@ -637,7 +663,7 @@ mod lane_tests {
         use crate::kinematics::grad;
         let n = q.len();
         let h = ctx.inv_dt;
-        let model = SegmentModel::new(q, p, ctx.compat, segment)?;
+        let model = SegmentModel::new_at(ctx.level, q, p, ctx.compat, segment)?;
         let mut work = Vec::new();
         let aq = |j: usize| to12(&q[j]);
         let mut dq: Vec<Vector12> = (0..n).map(|i| grad(n, i, h, aq)).collect();
@@ -734,20 +760,19 @@ mod lane_tests {
     fn gradient_kernel_is_grad_bit_for_bit() {
         use crate::kinematics::grad;
         let mut state = 7;
-        for level in crate::lanes::LEVELS {
+        for level in kid3d_simd::Level::ALL {
             for n in [2, 3, 4, 5, 6, 9, 17] {
                 let x: Vec<Vector12> = (0..n)
                     .map(|_| Vector12::from_fn(|_, _| random(&mut state) * 3.0))
                     .collect();
                 let mut out = vec![Vector12::repeat(f64::NAN); n];
                 let h = 100.0 + random(&mut state);
-                crate::lanes::with_level(level, || {
-                    gradient_kernel(
-                        bytemuck::cast_slice(&x),
-                        bytemuck::cast_slice_mut(&mut out),
-                        h,
-                    )
-                });
+                gradient_kernel(
+                    level,
+                    bytemuck::cast_slice(&x),
+                    bytemuck::cast_slice_mut(&mut out),
+                    h,
+                );
                 let expected: Vec<Vector12> = (0..n).map(|i| grad(n, i, h, |j| x[j])).collect();
                 assert!(same_series(&out, &expected), "n {n}, {level:?}");
             }
@@ -757,12 +782,13 @@ mod lane_tests {
     #[test]
     fn kinematics_are_the_frame_by_frame_formulation_bit_for_bit() {
         use crate::synthetic::{ChainSpec, SyntheticTrial};
-        let filtered = Ctx::new(&crate::Options::default()).unwrap();
-        let unfiltered = Ctx::new(&crate::Options::default().with_fc(None)).unwrap();
         let trial = SyntheticTrial::new(&ChainSpec::default(), 101, 100.0).trial;
         let mut state = 11;
-        for level in crate::lanes::LEVELS {
-            crate::lanes::with_level(level, || {
+        for level in kid3d_simd::Level::ALL {
+            {
+                let options = crate::Options::default().with_level(level);
+                let filtered = Ctx::new(&options).unwrap();
+                let unfiltered = Ctx::new(&options.with_fc(None)).unwrap();
                 for (c, ctx) in [&filtered, &unfiltered].into_iter().enumerate() {
                     for (i, s) in trial.segments.iter().enumerate().take(4).skip(1) {
                         let what = format!("synthetic segment {i}, ctx {c}, {level:?}");
@@ -808,21 +834,22 @@ mod lane_tests {
                 // without filtering, a Q̈ of only two frames
                 let q = &trial.segments[3].q[..2];
                 check_against_reference(q, &unfiltered, false, "two frames").unwrap();
-            });
+            };
         }
     }
 
     #[test]
     fn a_singular_frame_is_the_same_error() {
-        let unfiltered = Ctx::new(&crate::Options::default().with_fc(None)).unwrap();
         let trial = crate::synthetic::SyntheticTrial::new(
             &crate::synthetic::ChainSpec::default(),
             20,
             100.0,
         )
         .trial;
-        for level in crate::lanes::LEVELS {
-            crate::lanes::with_level(level, || {
+        for level in kid3d_simd::Level::ALL {
+            {
+                let options = crate::Options::default().with_fc(None).with_level(level);
+                let unfiltered = Ctx::new(&options).unwrap();
                 let mut q = trial.segments[2].q.clone();
                 // `u = w = 0` at frame 9: the first column of `R` is zero, its determinant
                 // exactly zero (`Buv⁻¹` is upper triangular)
@@ -850,13 +877,14 @@ mod lane_tests {
                     "{err:?}"
                 );
                 check_against_reference(&q, &unfiltered, false, "singular").unwrap_err();
-            });
+            };
         }
     }
 
     #[test]
     fn lane_null_space_step_is_the_scalar_step_bit_for_bit() {
-        use crate::lanes::Arr4;
+        use kid3d_simd::{Arr4, Portable};
+        let t = Portable;
         let q: Vec<NaturalCoordinates> = (0..6)
             .map(|i| {
                 let t = i as f64 * 0.29;
@@ -895,9 +923,9 @@ mod lane_tests {
                 &model,
                 lanes::block(&q, first),
                 lanes::block(&qdd, first),
-                &V3::load(&fd, first),
-                &V3::load(&md, first),
-                &V3::load(&pd, first),
+                &V3::load(t, &fd, first),
+                &V3::load(t, &md, first),
+                &V3::load(t, &pd, first),
                 &g,
             );
             let (mut fo, mut mo) = (vec![Vector3::zeros(); 6], vec![Vector3::zeros(); 6]);
@@ -967,8 +995,8 @@ mod lane_tests {
                 })
                 .collect();
             let expected = geometry_sums_reference(&q);
-            for level in crate::lanes::LEVELS {
-                let sums = crate::lanes::with_level(level, || geometry_sums(&q));
+            for level in kid3d_simd::Level::ALL {
+                let sums = geometry_sums(level, &q);
                 for (s, e) in sums.iter().zip(expected) {
                     assert_eq!(s.to_bits(), e.to_bits(), "n {n}: {s} vs {e}");
                 }
@@ -1002,8 +1030,8 @@ mod lane_tests {
                 expected[2] += qi.w.dot(&qi.u).clamp(-1.0, 1.0).acos();
                 expected[3] += qi.u.dot(&vn).clamp(-1.0, 1.0).acos();
             }
-            for level in crate::lanes::LEVELS {
-                let sums = crate::lanes::with_level(level, || geometry_sums(&q));
+            for level in kid3d_simd::Level::ALL {
+                let sums = geometry_sums(level, &q);
                 for (s, e) in sums.iter().zip(expected) {
                     assert!(
                         (s - e).abs() <= 1e-14 * e.abs().max(1.0),
@@ -1017,8 +1045,8 @@ mod lane_tests {
     #[test]
     fn lane_alpha_is_the_frame_formula_bit_for_bit() {
         // the AVX-512, AVX and portable kernels
-        for level in crate::lanes::LEVELS {
-            crate::lanes::with_level(level, || {
+        for level in kid3d_simd::Level::ALL {
+            {
                 for n in [1, 3, 4, 5, 9, 14] {
                     let q: Vec<NaturalCoordinates> = (0..n)
                         .map(|i| {
@@ -1038,7 +1066,7 @@ mod lane_tests {
                     let nc = model.nc_coefficients();
                     let mut alpha = vec![Vector3::zeros(); n];
                     let mut a = vec![Vector3::zeros(); n];
-                    let singular = alpha_kernel(&q, &qdd, &buv_inv, &nc, &mut alpha, &mut a);
+                    let singular = alpha_kernel(level, &q, &qdd, &buv_inv, &nc, &mut alpha, &mut a);
                     assert_eq!(singular, usize::MAX);
                     for i in 0..n {
                         let expected = alpha_frame(&q[i], &qdd[i], &buv_inv);
@@ -1052,11 +1080,12 @@ mod lane_tests {
                         bad[n - 2].w = Vector3::zeros();
                         bad[n - 2].rd = bad[n - 2].rp;
                         assert_eq!(alpha_frame(&bad[n - 2], &qdd[n - 2], &buv_inv), None);
-                        let singular = alpha_kernel(&bad, &qdd, &buv_inv, &nc, &mut alpha, &mut a);
+                        let singular =
+                            alpha_kernel(level, &bad, &qdd, &buv_inv, &nc, &mut alpha, &mut a);
                         assert_eq!(singular, n - 2);
                     }
                 }
-            });
+            };
         }
     }
 }

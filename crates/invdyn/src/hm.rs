@@ -25,8 +25,9 @@ use kid3d_rigid::vector::skew;
 
 use crate::InvDynError;
 use crate::kinematics::{Ctx, SegmentKinematics, SegmentScratch, axial, grad, grad2};
-use crate::lanes::{self, Lanes, M3, V3, WIDTH, lane_kernel};
+use crate::lanes::{self, Lanes, M3, V3, WIDTH};
 use crate::memory::FrameBuffer;
+use kid3d_simd::kernel;
 
 /// Pseudo-inertia matrix about `rP` in SCS:
 ///
@@ -118,12 +119,11 @@ fn times_tinv_lanes<L: Lanes>(
     [a[0], a[1], a[2], *xt - arp]
 }
 
-lane_kernel! {
+kernel! {
     /// `W = Ṫ T⁻¹` and `H = T̈ T⁻¹` (their top rows) of every frame from `R` and `rP`
     /// ([`velocity_frame`]): four frames at a time inside, from the component series of
     /// `R` (by columns) and `rP`, frame by frame at the ends.
-    fn velocity_kernel<L>(
-        r: &[Matrix3<f64>],
+    fn velocity_kernel<L>(t; r: &[Matrix3<f64>],
         rp: &[Vector3<f64>],
         h: f64,
         w: &mut [Matrix3x4<f64>],
@@ -134,24 +134,24 @@ lane_kernel! {
         for i in edges {
             (w[i], hh[i]) = velocity_frame(n, i, h, r, rp);
         }
-        let k = L::splat(0.5 * h);
+        let k = L::splat(t, 0.5 * h);
         for i in (2..inner_end).step_by(WIDTH) {
             lanes::prefetch_ahead(r, i + 2);
             lanes::prefetch_ahead(rp, i + 2);
             // T at frames i − 2 ..= i + 2 (four frames each), straight from the series
             let m = [
-                M3::<L>::load(r, i - 2),
-                M3::load(r, i - 1),
-                M3::load(r, i),
-                M3::load(r, i + 1),
-                M3::load(r, i + 2),
+                M3::<L>::load(t, r, i - 2),
+                M3::load(t, r, i - 1),
+                M3::load(t, r, i),
+                M3::load(t, r, i + 1),
+                M3::load(t, r, i + 2),
             ];
             let p = [
-                V3::<L>::load(rp, i - 2),
-                V3::load(rp, i - 1),
-                V3::load(rp, i),
-                V3::load(rp, i + 1),
-                V3::load(rp, i + 2),
+                V3::<L>::load(t, rp, i - 2),
+                V3::load(t, rp, i - 1),
+                V3::load(t, rp, i),
+                V3::load(t, rp, i + 1),
+                V3::load(t, rp, i + 2),
             ];
             // `gradient` and `gradient(gradient)` inside the series, column by column
             let (d0, dd0) = V3::central_differences([&m[0].cols[0], &m[1].cols[0], &m[2].cols[0], &m[3].cols[0], &m[4].cols[0]], k);
@@ -184,7 +184,7 @@ pub(crate) fn kinematics(
     let n = k.r.len();
     k.w.resize_frames(n, Matrix3x4::zeros());
     k.h.resize_frames(n, Matrix3x4::zeros());
-    velocity_kernel(&k.r, &k.rp, ctx.inv_dt, &mut k.w, &mut k.h);
+    velocity_kernel(ctx.level, &k.r, &k.rp, ctx.inv_dt, &mut k.w, &mut k.h);
     let (wr, hr) = (&mut k.w, &mut k.h);
     ctx.smooth(
         [wr, hr],
@@ -203,6 +203,7 @@ pub(crate) fn kinematics(
     }
     let [c0, c1, c2] = &scratch.columns.rc;
     rates_kernel(
+        ctx.level,
         &k.w,
         &k.h,
         &k.rp,
@@ -240,12 +241,11 @@ fn axial_lanes<L: Lanes>(m: &M3<L>) -> V3<L> {
     )
 }
 
-lane_kernel! {
+kernel! {
     /// [`rates_frame`] of every frame, four frames at a time (the same operations, in
     /// nalgebra's order for the products): `rp`, `rc` the component series of `rP` and
     /// `R rCˢ`; `v`, `a` written only `with_com`.
-    fn rates_kernel<L>(
-        w: &[Matrix3x4<f64>],
+    fn rates_kernel<L>(t; w: &[Matrix3x4<f64>],
         h: &[Matrix3x4<f64>],
         rp: &[Vector3<f64>],
         rc: [&[f64]; 3],
@@ -265,22 +265,22 @@ lane_kernel! {
                     lanes::prefetch_ahead(c, first);
                 }
             }
-            let (w3, w4) = load_h::<L>(w, first);
-            let (h3, h4) = load_h::<L>(h, first);
+            let (w3, w4) = load_h::<L>(t, w, first);
+            let (h3, h4) = load_h::<L>(t, h, first);
             axial_lanes(&w3).store(omega, first);
             axial_lanes(&h3).store(alpha, first);
             if with_com {
                 // R rCˢ + rP; a last, partial block repeats its last frame
                 let centre = if first + WIDTH <= n {
-                    V3::<L>::load_columns(&rc, first) + V3::load(rp, first)
+                    V3::<L>::load_columns(t, &rc, first) + V3::load(t, rp, first)
                 } else {
                     let at = |c: &[f64], l: usize| c[(first + l).min(n - 1)];
                     let gather = |s: &[&[f64]; 3], c: usize| {
                         [at(s[c], 0), at(s[c], 1), at(s[c], 2), at(s[c], 3)]
                     };
                     let q = [gather(&rc, 0), gather(&rc, 1), gather(&rc, 2)];
-                    V3::new(L::from_array(q[0]), L::from_array(q[1]), L::from_array(q[2]))
-                        + V3::load(rp, first)
+                    V3::new(L::from_array(t, q[0]), L::from_array(t, q[1]), L::from_array(t, q[2]))
+                        + V3::load(t, rp, first)
                 };
                 (w3.mul_vec(&centre) + w4).store(v, first);
                 (h3.mul_vec(&centre) + h4).store(a, first);
@@ -419,8 +419,8 @@ impl<L: Lanes> OriginWrenchLanes<L> {
 /// Frames `first..first + 4` of a series of `H` (top rows) in lanes: the 3×3 block and the
 /// fourth column (the last frame repeated past the end).
 #[inline(always)]
-pub(crate) fn load_h<L: Lanes>(h: &[Matrix3x4<f64>], first: usize) -> (M3<L>, V3<L>) {
-    let m = lanes::load_m34::<L>(h, first);
+pub(crate) fn load_h<L: Lanes>(t: L::Token, h: &[Matrix3x4<f64>], first: usize) -> (M3<L>, V3<L>) {
+    let m = lanes::load_m34::<L>(t, h, first);
     (
         M3 {
             cols: [
@@ -470,7 +470,8 @@ mod lane_tests {
 
     #[test]
     fn lane_phi_step_is_the_scalar_step_bit_for_bit() {
-        use crate::lanes::Arr4;
+        use kid3d_simd::{Arr4, Portable};
+        let t = Portable;
         let p = InertialParameters {
             mass: 3.7,
             com: Vector3::new(0.01, -0.21, 0.02),
@@ -493,25 +494,25 @@ mod lane_tests {
         let j3s: Matrix3<f64> = js.fixed_view::<3, 3>(0, 0).into_owned();
         let jv: Vector3<f64> = js.fixed_view::<3, 1>(0, 3).into_owned();
         let j3l = M3::<Arr4> {
-            cols: [0, 1, 2].map(|c| V3::splat(&j3s.column(c).into_owned())),
+            cols: [0, 1, 2].map(|c| V3::splat(t, &j3s.column(c).into_owned())),
         };
         for first in [0, 4] {
             let phi = OriginWrenchLanes::at(
-                &V3::<Arr4>::load(&fd, first),
-                &V3::load(&md, first),
-                &V3::load(&pd, first),
+                &V3::<Arr4>::load(t, &fd, first),
+                &V3::load(t, &md, first),
+                &V3::load(t, &pd, first),
             );
             let out = phi_step_lanes(
                 &phi,
                 &j3l,
-                &V3::splat(&jv),
-                Arr4::splat(js[(3, 3)]),
-                &M3::load(&r, first),
-                &V3::load(&rp, first),
-                &load_h(&h, first),
-                &V3::splat(&g),
+                &V3::splat(t, &jv),
+                Arr4::splat(t, js[(3, 3)]),
+                &M3::load(t, &r, first),
+                &V3::load(t, &rp, first),
+                &load_h(t, &h, first),
+                &V3::splat(t, &g),
             );
-            let (f, m) = out.about(&V3::load(&rp, first));
+            let (f, m) = out.about(&V3::load(t, &rp, first));
             let (mut fo, mut mo) = (vec![Vector3::zeros(); 6], vec![Vector3::zeros(); 6]);
             f.store(&mut fo, first);
             m.store(&mut mo, first);
@@ -539,13 +540,22 @@ mod lane_tests {
             let rp: Vec<Vector3<f64>> = (0..n)
                 .map(|i| Vector3::new(rp[0][i], rp[1][i], rp[2][i]))
                 .collect();
-            for level in crate::lanes::LEVELS {
+            for level in kid3d_simd::Level::ALL {
                 let zeros = vec![Vector3::zeros(); n];
                 let mut out = [zeros.clone(), zeros.clone(), zeros.clone(), zeros];
                 let [o0, o1, o2, o3] = &mut out;
-                crate::lanes::with_level(level, || {
-                    rates_kernel(&w, &h, &rp, [&rc[0], &rc[1], &rc[2]], true, o0, o1, o2, o3)
-                });
+                rates_kernel(
+                    level,
+                    &w,
+                    &h,
+                    &rp,
+                    [&rc[0], &rc[1], &rc[2]],
+                    true,
+                    o0,
+                    o1,
+                    o2,
+                    o3,
+                );
                 for i in 0..n {
                     // rC = R rCˢ + rP, in that order
                     let centre = Vector3::new(rc[0][i], rc[1][i], rc[2][i]) + rp[i];
@@ -563,8 +573,8 @@ mod lane_tests {
     #[test]
     fn lane_kernel_is_the_frame_formula_bit_for_bit() {
         // the AVX-512, AVX and portable kernels
-        for level in crate::lanes::LEVELS {
-            crate::lanes::with_level(level, || {
+        for level in kid3d_simd::Level::ALL {
+            {
                 for n in [2, 3, 4, 5, 8, 9, 13, 30] {
                     let r: Vec<Matrix3<f64>> = (0..n)
                         .map(|i| {
@@ -578,7 +588,7 @@ mod lane_tests {
                         .collect();
                     let (mut w, mut hh) =
                         (vec![Matrix3x4::zeros(); n], vec![Matrix3x4::zeros(); n]);
-                    velocity_kernel(&r, &rp, 100.0, &mut w, &mut hh);
+                    velocity_kernel(level, &r, &rp, 100.0, &mut w, &mut hh);
                     for i in 0..n {
                         assert_eq!(
                             (w[i], hh[i]),
@@ -587,7 +597,7 @@ mod lane_tests {
                         );
                     }
                 }
-            });
+            };
         }
     }
 }

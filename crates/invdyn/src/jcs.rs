@@ -18,8 +18,9 @@ use kid3d_natcoord::NaturalCoordinates;
 use kid3d_rigid::vector::vnop;
 
 use crate::InvDynError;
-use crate::lanes::{self, Lanes, V3, WIDTH, lane_kernel};
+use crate::lanes::{self, Lanes, V3, WIDTH};
 use crate::memory::FrameBuffer;
+use kid3d_simd::{Level, kernel};
 
 /// Below this norm of `e1 × e3` (unit vectors; `|e1 × e3| ≤ 1e-9 |e1| |e3|`, tested on the
 /// squares) the floating axis is undefined.
@@ -177,6 +178,7 @@ pub fn express_into(
 /// # Errors
 /// As [`express`]; at a degenerate frame, the outputs hold the frames before it.
 pub(crate) fn project_pair_into(
+    level: Level,
     joint: usize,
     v: [&[Vector3<f64>]; 2],
     proximal_q: &[NaturalCoordinates],
@@ -195,7 +197,7 @@ pub(crate) fn project_pair_into(
     let [o0, o1] = out;
     o0.resize_frames(n, Vector3::zeros());
     o1.resize_frames(n, Vector3::zeros());
-    let result = project_blocks(joint, v[0], v[1], proximal_q, distal_r, o0, o1);
+    let result = project_blocks(level, joint, v[0], v[1], proximal_q, distal_r, o0, o1);
     if let Err(InvDynError::DegenerateJcs { frame, .. }) = result {
         o0.truncate(frame);
         o1.truncate(frame);
@@ -243,22 +245,23 @@ fn project_lanes<L: Lanes, const ANKLE: bool>(
     a: V3<L>,
     b: V3<L>,
 ) -> Option<[V3<L>; 2]> {
+    let t = a.x.token();
     let c = if ANKLE { 0 } else { 1 };
-    let e1 = V3::<L>::of_block(q, |q| &q.w);
+    let e1 = V3::<L>::of_block(t, q, |q| &q.w);
     let e3 = V3::new(
-        L::from_array([r[0][(0, c)], r[1][(0, c)], r[2][(0, c)], r[3][(0, c)]]),
-        L::from_array([r[0][(1, c)], r[1][(1, c)], r[2][(1, c)], r[3][(1, c)]]),
-        L::from_array([r[0][(2, c)], r[1][(2, c)], r[2][(2, c)], r[3][(2, c)]]),
+        L::from_array(t, [r[0][(0, c)], r[1][(0, c)], r[2][(0, c)], r[3][(0, c)]]),
+        L::from_array(t, [r[0][(1, c)], r[1][(1, c)], r[2][(1, c)], r[3][(1, c)]]),
+        L::from_array(t, [r[0][(2, c)], r[1][(2, c)], r[2][(2, c)], r[3][(2, c)]]),
     );
     let e2 = if ANKLE { e1.cross(&e3) } else { e3.cross(&e1) };
     let n2 = e2.norm_squared();
-    let bound = L::splat(TOLERANCE_SQUARED) * (e1.norm_squared() * e3.norm_squared());
+    let bound = L::splat(t, TOLERANCE_SQUARED) * (e1.norm_squared() * e3.norm_squared());
     if any_degenerate(n2, bound) {
         return None;
     }
-    let e2 = e2.scale(L::splat(1.0) / n2.sqrt());
+    let e2 = e2.scale(L::splat(t, 1.0) / n2.sqrt());
     let c3 = e1.cross(&e2);
-    let inv_d = L::splat(1.0) / c3.dot(&e3);
+    let inv_d = L::splat(t, 1.0) / c3.dot(&e3);
     let (c1, c2, c3) = (
         e2.cross(&e3).scale(inv_d),
         e3.cross(&e1).scale(inv_d),
@@ -297,6 +300,7 @@ fn project_block_scalar(
 #[inline(always)]
 #[allow(clippy::too_many_arguments)]
 fn project_blocks_of<L: Lanes, const ANKLE: bool>(
+    t: L::Token,
     joint: usize,
     a: &[Vector3<f64>],
     b: &[Vector3<f64>],
@@ -315,8 +319,8 @@ fn project_blocks_of<L: Lanes, const ANKLE: bool>(
         let result = project_lanes::<L, ANKLE>(
             lanes::block(proximal_q, first),
             lanes::block(distal_r, first),
-            V3::load(a, first),
-            V3::load(b, first),
+            V3::load(t, a, first),
+            V3::load(t, b, first),
         );
         match result {
             Some([va, vb]) => {
@@ -329,12 +333,11 @@ fn project_blocks_of<L: Lanes, const ANKLE: bool>(
     Ok(())
 }
 
-lane_kernel! {
+kernel! {
     /// [`project_frame`] over all frames into `oa` and `ob` (of the frames' length), four
     /// frames at a time in the same operation order; a block with a degenerate frame goes
     /// frame by frame, to report the first one.
-    pub(crate) fn project_blocks<L>(
-        joint: usize,
+    pub(crate) fn project_blocks<L>(t; joint: usize,
         a: &[Vector3<f64>],
         b: &[Vector3<f64>],
         proximal_q: &[NaturalCoordinates],
@@ -343,9 +346,9 @@ lane_kernel! {
         ob: &mut [Vector3<f64>],
     ) -> Result<(), InvDynError> {
         if joint == 1 {
-            project_blocks_of::<L, true>(joint, a, b, proximal_q, distal_r, oa, ob)
+            project_blocks_of::<L, true>(t, joint, a, b, proximal_q, distal_r, oa, ob)
         } else {
-            project_blocks_of::<L, false>(joint, a, b, proximal_q, distal_r, oa, ob)
+            project_blocks_of::<L, false>(t, joint, a, b, proximal_q, distal_r, oa, ob)
         }
     }
 }
@@ -425,8 +428,8 @@ mod tests {
     #[test]
     fn blocks_match_frames_bitwise() {
         // the AVX-512, AVX and portable kernels
-        for level in crate::lanes::LEVELS {
-            crate::lanes::with_level(level, || {
+        for level in kid3d_simd::Level::ALL {
+            {
                 for n in [1, 3, 4, 5, 17] {
                     for joint in 1..=3 {
                         let (f, m, q, r) =
@@ -440,20 +443,21 @@ mod tests {
                         }
                         // `a` reused (longer than the series), `b` empty
                         let (mut a, mut b) = (vec![Vector3::x(); 20], Vec::new());
-                        project_pair_into(joint, [&f, &m], &q, &r, [&mut a, &mut b]).unwrap();
+                        project_pair_into(level, joint, [&f, &m], &q, &r, [&mut a, &mut b])
+                            .unwrap();
                         assert_eq!(bits(&a), bits(&ea), "force, joint {joint}, {n} frames");
                         assert_eq!(bits(&b), bits(&eb), "moment, joint {joint}, {n} frames");
                     }
                 }
-            });
+            };
         }
     }
 
     #[test]
     fn degenerate_frame_reported_as_per_frame() {
         // the AVX-512, AVX and portable kernels
-        for level in crate::lanes::LEVELS {
-            crate::lanes::with_level(level, || {
+        for level in kid3d_simd::Level::ALL {
+            {
                 for joint in 1..=3 {
                     for bad in [5, 6, 16] {
                         let (f, m, mut q, r) = inputs(17, 42 + joint as u64);
@@ -468,8 +472,9 @@ mod tests {
                             matches!(expected, InvDynError::DegenerateJcs { frame, .. } if frame == bad)
                         );
                         let (mut a, mut b) = (Vec::new(), Vec::new());
-                        let got = project_pair_into(joint, [&f, &m], &q, &r, [&mut a, &mut b])
-                            .unwrap_err();
+                        let got =
+                            project_pair_into(level, joint, [&f, &m], &q, &r, [&mut a, &mut b])
+                                .unwrap_err();
                         assert_eq!(got, expected);
                         let (ea, eb) =
                             scalar(joint, &f[..bad], &m[..bad], &q[..bad], &r[..bad]).unwrap();
@@ -481,9 +486,10 @@ mod tests {
                 let (f, m, mut q, r) = inputs(9, 7);
                 q[2].w.y = f64::NAN;
                 let (mut a, mut b) = (Vec::new(), Vec::new());
-                let got = project_pair_into(2, [&f, &m], &q, &r, [&mut a, &mut b]).unwrap_err();
+                let got =
+                    project_pair_into(level, 2, [&f, &m], &q, &r, [&mut a, &mut b]).unwrap_err();
                 assert_eq!(got, InvDynError::DegenerateJcs { joint: 2, frame: 2 });
-            });
+            };
         }
     }
 }

@@ -19,12 +19,13 @@ use nalgebra::{Matrix3, Matrix3x4, SMatrix, Vector3};
 
 use rayon::prelude::*;
 
-use crate::lanes::{Lanes, M3, V3, WIDTH, block, lane_kernel};
+use crate::lanes::{Lanes, M3, V3, WIDTH, block};
 use kid3d_natcoord::basis::{FrameKind, check, q2tuv};
-use kid3d_natcoord::{NatCoordError, NaturalCoordinates, Trial};
+use kid3d_natcoord::{NaturalCoordinates, Trial};
 use kid3d_rigid::quaternion::Quat;
 use kid3d_rigid::signal::{Butterworth, FILTFILT_PAD};
 use kid3d_rigid::{Compat, RigidError};
+use kid3d_simd::{Level, kernel};
 
 use crate::memory::FrameBuffer;
 use crate::{InvDynError, Method, Options, gc, hm, ve, wq};
@@ -181,6 +182,8 @@ pub(crate) struct Ctx {
     pub inv_dt: f64,
     pub filter: Option<Butterworth>,
     pub compat: Compat,
+    /// The copies of the kernels that may run.
+    pub level: Level,
 }
 
 impl Ctx {
@@ -189,6 +192,7 @@ impl Ctx {
             inv_dt: 1.0 / options.dt(),
             filter: options.filter()?,
             compat: options.compat,
+            level: options.level,
         })
     }
 
@@ -277,34 +281,6 @@ pub(crate) fn frames_needed(options: &Options) -> (usize, &'static str) {
     }
 }
 
-pub(crate) fn map_natcoord(e: NatCoordError, segment: usize, frame: usize) -> InvDynError {
-    match e {
-        NatCoordError::NonFinite {
-            segment,
-            frame,
-            field,
-        } => InvDynError::NonFinite {
-            segment,
-            frame,
-            field,
-        },
-        NatCoordError::DegenerateBasis {
-            segment,
-            frame,
-            reason,
-        } => InvDynError::DegenerateBasis {
-            segment,
-            frame,
-            reason,
-        },
-        _ => InvDynError::DegenerateBasis {
-            segment,
-            frame,
-            reason: "invalid natural coordinates",
-        },
-    }
-}
-
 /// What [`tuv_frames`] writes besides `R` and `rP`: the series of components of
 /// [`Columns`] the method's kernels read.
 pub(crate) struct ColumnsFor<'a> {
@@ -324,6 +300,7 @@ pub(crate) struct ColumnsFor<'a> {
 /// the segment and frame. With `columns`, also the series of components of [`Columns`]
 /// the method's kernels read. Four frames at a time ([`tuv_lanes`]).
 pub(crate) fn tuv_frames(
+    level: Level,
     q: &[NaturalCoordinates],
     segment: usize,
     r: &mut Vec<Matrix3<f64>>,
@@ -353,6 +330,7 @@ pub(crate) fn tuv_frames(
             let [a0, a1, a2] = angles;
             let [c0, c1, c2] = rc;
             tuv_columns_kernel(
+                level,
                 q,
                 r,
                 rp,
@@ -364,7 +342,7 @@ pub(crate) fn tuv_frames(
                 with_rc,
             )
         }
-        None => tuv_kernel(q, r, rp),
+        None => tuv_kernel(level, q, r, rp),
     };
     if bad == usize::MAX {
         return Ok(());
@@ -375,8 +353,7 @@ pub(crate) fn tuv_frames(
     for (frame, qi) in q.iter().enumerate().skip(bad) {
         let t = q2tuv(qi);
         if t.iter().fold(0.0, |acc, x| acc + x * 0.0) != 0.0 {
-            check(qi, FrameKind::Uv, segment, frame)
-                .map_err(|e| map_natcoord(e, segment, frame))?;
+            check(qi, FrameKind::Uv, segment, frame)?;
             return Err(InvDynError::DegenerateBasis {
                 segment,
                 frame,
@@ -392,20 +369,20 @@ pub(crate) fn tuv_frames(
 /// `[u, (v − u L cos γ)/(L sin γ), (w − u cos β − Y b₂₃)/b₃₃]` with `v = rP − rD`, and the
 /// origin `rP`.
 #[inline(always)]
-fn tuv_lanes<L: Lanes>(q: &[NaturalCoordinates], first: usize) -> (M3<L>, V3<L>) {
+fn tuv_lanes<L: Lanes>(t: L::Token, q: &[NaturalCoordinates], first: usize) -> (M3<L>, V3<L>) {
     let b = block(q, first);
-    let u = V3::<L>::of_block(b, |q| &q.u);
-    let rp = V3::<L>::of_block(b, |q| &q.rp);
-    let rd = V3::<L>::of_block(b, |q| &q.rd);
-    let w = V3::<L>::of_block(b, |q| &q.w);
+    let u = V3::<L>::of_block(t, b, |q| &q.u);
+    let rp = V3::<L>::of_block(t, b, |q| &q.rp);
+    let rd = V3::<L>::of_block(t, b, |q| &q.rd);
+    let w = V3::<L>::of_block(t, b, |q| &q.w);
     let v = rp - rd;
     let l = v.norm_squared().sqrt();
     let ca = v.dot(&w) / l;
     let cb = u.dot(&w);
     let cg = u.dot(&v) / l;
-    let one = L::splat(1.0);
+    let one = L::splat(t, 1.0);
     let one_minus = one - cg * cg;
-    let sg = L::select(one_minus.lt(L::splat(0.0)), L::splat(0.0), one_minus).sqrt();
+    let sg = L::select(one_minus.lt(L::splat(t, 0.0)), L::splat(t, 0.0), one_minus).sqrt();
     let b23 = (ca - cb * cg) / sg;
     let b33 = ((one - cb * cb) - b23 * b23).sqrt();
     let y = (v - u.scale(l * cg)).div(l * sg);
@@ -417,12 +394,13 @@ fn tuv_lanes<L: Lanes>(q: &[NaturalCoordinates], first: usize) -> (M3<L>, V3<L>)
 /// finite (`None`, nothing stored, otherwise).
 #[inline(always)]
 fn tuv_block<L: Lanes>(
+    t: L::Token,
     q: &[NaturalCoordinates],
     first: usize,
     r: &mut [Matrix3<f64>],
     rp: &mut [Vector3<f64>],
 ) -> Option<(M3<L>, V3<L>)> {
-    let (rot, origin) = tuv_lanes::<L>(q, first);
+    let (rot, origin) = tuv_lanes::<L>(t, q, first);
     let nan = rot.cols[0].nan_if_not_finite()
         + rot.cols[1].nan_if_not_finite()
         + rot.cols[2].nan_if_not_finite()
@@ -435,17 +413,16 @@ fn tuv_block<L: Lanes>(
     Some((rot, origin))
 }
 
-lane_kernel! {
+kernel! {
     /// [`tuv_lanes`] over all frames into `r`, `rp` (of `q`'s length); the first frame of
     /// the first block holding a non-finite value, or `usize::MAX`.
-    fn tuv_kernel<L>(
-        q: &[NaturalCoordinates],
+    fn tuv_kernel<L>(t; q: &[NaturalCoordinates],
         r: &mut [Matrix3<f64>],
         rp: &mut [Vector3<f64>],
     ) -> usize {
         for first in (0..q.len()).step_by(WIDTH) {
             crate::lanes::prefetch_ahead(q, first);
-            if tuv_block::<L>(q, first, r, rp).is_none() {
+            if tuv_block::<L>(t, q, first, r, rp).is_none() {
                 return first;
             }
         }
@@ -453,12 +430,11 @@ lane_kernel! {
     }
 }
 
-lane_kernel! {
+kernel! {
     /// [`tuv_kernel`], and (`with_rc`, VE and HM) `R rCˢ` and (`with_angles`, VE) the
     /// fixed-ZYX Euler angles of each rotation ([`ve::fixed_zyx_angles_lanes`]; unwrapped
     /// over frames with `unwrap`, [`ve::unwrap`]) into series of components.
-    fn tuv_columns_kernel<L>(
-        q: &[NaturalCoordinates],
+    fn tuv_columns_kernel<L>(t; q: &[NaturalCoordinates],
         r: &mut [Matrix3<f64>],
         rp: &mut [Vector3<f64>],
         angles: [&mut [f64]; 3],
@@ -469,11 +445,11 @@ lane_kernel! {
         with_rc: bool,
     ) -> usize {
         let (mut angles, mut rcs) = (angles, rcs);
-        let c = V3::splat(com);
+        let c = V3::splat(t, com);
         let mut unwrapping = [ve::Unwrapping::default(); 3];
         for first in (0..q.len()).step_by(WIDTH) {
             crate::lanes::prefetch_ahead(q, first);
-            let Some((rot, _)) = tuv_block::<L>(q, first, r, rp) else {
+            let Some((rot, _)) = tuv_block::<L>(t, q, first, r, rp) else {
                 return first;
             };
             if with_rc {
@@ -549,7 +525,10 @@ pub(crate) fn check_shape(trial: &Trial, options: &Options) -> Result<usize, Inv
 /// # Errors
 /// [`InvDynError::InvalidOption`], [`InvDynError::SegmentCount`],
 /// [`InvDynError::FrameCount`], [`InvDynError::TooFewFrames`] (fewer than 13 frames with
-/// filtering, 2 without), [`InvDynError::NonFinite`] / [`InvDynError::DegenerateBasis`]
+/// filtering, 2 without), [`InvDynError::Coordinates`] (natcoord's
+/// [`NonFinite`](kid3d_natcoord::NatCoordError::NonFinite) /
+/// [`DegenerateBasis`](kid3d_natcoord::NatCoordError::DegenerateBasis) check of a body
+/// segment's `Q`), [`InvDynError::NonFinite`] (the centre of pressure)
 /// naming segment and frame, [`InvDynError::InvalidInertia`] for a non-finite centre of
 /// mass; for GC also the checks of [`crate::check_inertial`] on segments 1..=3.
 ///
@@ -657,7 +636,7 @@ fn segment_job(
         method,
         unwrap: ctx.compat == Compat::Correct,
     });
-    tuv_frames(&seg.q, i, &mut k.r, &mut k.rp, columns)?;
+    tuv_frames(ctx.level, &seg.q, i, &mut k.r, &mut k.rp, columns)?;
     let last_kinematic = if method == Method::GC { 3 } else { 4 };
     if i > last_kinematic {
         return Ok(());
@@ -692,6 +671,7 @@ pub(crate) fn axial<const R: usize, const C: usize>(m: &SMatrix<f64, R, C>) -> V
 #[cfg(test)]
 mod tests {
     use super::*;
+    use kid3d_natcoord::NatCoordError;
 
     /// Natural coordinates of a slightly non-orthogonal segment turning over frames.
     fn coordinates(n: usize) -> Vec<NaturalCoordinates> {
@@ -715,14 +695,15 @@ mod tests {
     #[test]
     fn lane_tuv_is_q2tuv_bit_for_bit_and_reports_the_first_bad_frame() {
         // the AVX-512, AVX and portable kernels
-        for level in crate::lanes::LEVELS {
-            crate::lanes::with_level(level, || {
+        for level in kid3d_simd::Level::ALL {
+            {
                 for n in [1, 3, 4, 5, 9, 14] {
                     let q = coordinates(n);
                     let (mut r, mut rp) = (Vec::new(), Vec::new());
                     let mut lanes = Columns::default();
                     let com = Vector3::new(0.01, -0.2, 0.02);
                     tuv_frames(
+                        level,
                         &q,
                         2,
                         &mut r,
@@ -749,45 +730,51 @@ mod tests {
                         }
                     }
                     let (mut r2, mut rp2) = (Vec::new(), Vec::new());
-                    tuv_frames(&q, 2, &mut r2, &mut rp2, None).unwrap();
+                    tuv_frames(level, &q, 2, &mut r2, &mut rp2, None).unwrap();
                     assert_eq!((r2, rp2), (r, rp));
                 }
                 let mut q = coordinates(11);
                 q[6].u.y = f64::NAN;
                 q[9].rd = q[9].rp;
-                let err = tuv_frames(&q, 3, &mut Vec::new(), &mut Vec::new(), None).unwrap_err();
+                let err =
+                    tuv_frames(level, &q, 3, &mut Vec::new(), &mut Vec::new(), None).unwrap_err();
                 assert!(
                     matches!(
                         err,
-                        InvDynError::NonFinite {
-                            segment: 3,
-                            frame: 6,
-                            field: "u"
+                        InvDynError::Coordinates {
+                            source: NatCoordError::NonFinite {
+                                segment: 3,
+                                frame: 6,
+                                field: "u"
+                            }
                         }
                     ),
                     "{err:?}"
                 );
                 q[6].u.y = 0.0;
-                let err = tuv_frames(&q, 3, &mut Vec::new(), &mut Vec::new(), None).unwrap_err();
+                let err =
+                    tuv_frames(level, &q, 3, &mut Vec::new(), &mut Vec::new(), None).unwrap_err();
                 assert!(
                     matches!(
                         err,
-                        InvDynError::DegenerateBasis {
-                            segment: 3,
-                            frame: 9,
-                            ..
+                        InvDynError::Coordinates {
+                            source: NatCoordError::DegenerateBasis {
+                                segment: 3,
+                                frame: 9,
+                                ..
+                            }
                         }
                     ),
                     "{err:?}"
                 );
-            });
+            };
         }
     }
 
     #[test]
     fn lane_angles_are_unwrapped_as_the_series_bit_for_bit() {
-        for level in crate::lanes::LEVELS {
-            crate::lanes::with_level(level, || {
+        for level in kid3d_simd::Level::ALL {
+            {
                 // fast enough to wrap φ and ψ in most blocks of four frames, and slow
                 // enough for most blocks to have no wrap (unwrapped in lanes)
                 for (n, rate) in [1, 2, 5, 8, 13, 40, 200]
@@ -804,7 +791,7 @@ mod tests {
                             method: Method::VE,
                             unwrap,
                         };
-                        tuv_frames(&q, 1, &mut r, &mut rp, Some(columns)).unwrap();
+                        tuv_frames(level, &q, 1, &mut r, &mut rp, Some(columns)).unwrap();
                         let mut expected: [Vec<f64>; 3] = Default::default();
                         for ri in &r {
                             let e = ve::fixed_zyx_angles(ri);
@@ -826,7 +813,7 @@ mod tests {
                         }
                     }
                 }
-            });
+            };
         }
     }
 }

@@ -29,13 +29,14 @@
 //! * one module per method: [`ve`], [`hm`], [`wq`], [`gc`];
 //! * [`synthetic`] — trials with exact answers.
 //!
-//! The per-frame work runs four frames at a time: each kernel is written once on a lane
-//! type of four `f64` and compiled three times, for AVX-512 (F and VL: the AVX operations
+//! The per-frame work runs four frames at a time: each kernel is written once on the lanes
+//! of [`kid3d_simd`] and compiled three times, for AVX-512 (F and VL: the AVX operations
 //! with 32 registers), for AVX (one 256-bit register a lane set) and for the baseline
-//! target, the best copy the processor runs chosen at run time. All use the same IEEE
-//! operations in the same order as the per-frame formulas the modules document (no fused
-//! multiply-add), so the results are bitwise those of the scalar definitions, whichever
-//! copy runs; the unit tests check each kernel against its scalar definition on each.
+//! target; [`Options::level`] says which may run (by default the best the processor has).
+//! All use the same IEEE operations in the same order as the per-frame formulas the
+//! modules document (no fused multiply-add), so the results are bitwise those of the
+//! scalar definitions, whichever copy runs; the unit tests check each kernel against its
+//! scalar definition on each level, and `tests/simd_levels.rs` the whole pipeline.
 //!
 //! The per-frame buffers of long trials are allocated once and reused by the `*_into`
 //! functions; on Linux those of several MiB are backed by transparent huge pages where the
@@ -61,6 +62,8 @@ pub mod wq;
 pub use dynamics::{JointWrench, check_inertial, dynamics, dynamics_into};
 pub use error::InvDynError;
 pub use jcs::Expression;
+/// Which copies of the kernels may run ([`Options::level`]).
+pub use kid3d_simd::Level;
 pub use kinematics::{Kinematics, SegmentKinematics, segment_kinematics, segment_kinematics_into};
 pub use options::{GcSolver, Method, Options};
 pub use pipeline::{ForceMoment, InverseDynamics, inverse_dynamics, inverse_dynamics_into};

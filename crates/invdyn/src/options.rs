@@ -4,6 +4,7 @@ use nalgebra::Vector3;
 
 use kid3d_rigid::Compat;
 use kid3d_rigid::signal::Butterworth;
+use kid3d_simd::Level;
 
 use crate::InvDynError;
 
@@ -67,7 +68,7 @@ pub enum GcSolver {
 
 /// Settings of [`crate::inverse_dynamics`], with documented defaults
 /// ([`Options::default`]): `f = 100` Hz, `fc = Some(6)` Hz, `g = [0, −9.81, 0]` m/s²,
-/// [`Compat::Correct`], [`GcSolver::NullSpace`].
+/// [`Compat::Correct`], [`GcSolver::NullSpace`], [`Level::Best`].
 ///
 /// Fields are public; [`Options::validate`] (called by every entry point) checks them.
 ///
@@ -94,6 +95,10 @@ pub struct Options {
     pub compat: Compat,
     /// The per-frame solver of [`Method::GC`].
     pub gc_solver: GcSolver,
+    /// Which copies of the four-frame kernels may run (AVX-512, AVX, portable: the same
+    /// bits whichever runs; [`Level::Best`], the fastest the processor has, by default).
+    /// Tests pick a copy here; the work done on rayon's threads follows it.
+    pub level: Level,
 }
 
 impl Default for Options {
@@ -104,6 +109,7 @@ impl Default for Options {
             gravity: Vector3::from(DEFAULT_GRAVITY),
             compat: Compat::Correct,
             gc_solver: GcSolver::NullSpace,
+            level: Level::Best,
         }
     }
 }
@@ -141,6 +147,12 @@ impl Options {
     /// Sets the solver of the generalized-coordinates method.
     pub fn with_gc_solver(mut self, solver: GcSolver) -> Self {
         self.gc_solver = solver;
+        self
+    }
+
+    /// Sets which copies of the kernels may run.
+    pub fn with_level(mut self, level: Level) -> Self {
+        self.level = level;
         self
     }
 
@@ -186,7 +198,7 @@ impl Options {
                     });
                 }
                 Butterworth::lowpass(self.f, fc)
-                    .map(Some)
+                    .map(|bw| Some(bw.with_level(self.level)))
                     .map_err(|_| InvDynError::InvalidOption {
                         name: "fc",
                         value: fc,

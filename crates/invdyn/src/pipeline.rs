@@ -161,6 +161,7 @@ fn run(
             ..
         } = w;
         project_pair_into(
+            options.level,
             j,
             [force, moment],
             &trial.segments[j + 1].q,
@@ -210,6 +211,7 @@ mod tests {
                     }
                     let (mut f, mut m) = (Vec::new(), Vec::new());
                     project_pair_into(
+                        opts.level,
                         j,
                         [&w.force, &w.moment],
                         &s.trial.segments[j + 1].q,
@@ -246,13 +248,12 @@ mod tests {
         // (each copy the processor has; the others fall back), the GC multipliers included
         let s = SyntheticTrial::new(&ChainSpec::default(), 157, 200.0);
         for method in METHODS {
-            let opts = Options::default();
             let run = |level| {
-                crate::lanes::with_level(level, || inverse_dynamics(&s.trial, method, &opts))
-                    .unwrap()
+                let opts = Options::default().with_level(level);
+                inverse_dynamics(&s.trial, method, &opts).unwrap()
             };
-            let best = run(crate::lanes::Level::Best);
-            for level in crate::lanes::LEVELS {
+            let best = run(kid3d_simd::Level::Best);
+            for level in kid3d_simd::Level::ALL {
                 let other = run(level);
                 for (j, (a, b)) in best.joints.iter().zip(&other.joints).enumerate() {
                     assert_eq!(a.force, b.force, "{method:?} {level:?} joint {j} force");

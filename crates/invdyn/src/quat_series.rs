@@ -27,7 +27,8 @@ use kid3d_rigid::quaternion::Quat;
 use kid3d_rigid::quaternion::{qinv, r2q_series_into};
 use nalgebra::{Matrix3, Vector4};
 
-use crate::lanes::{Lanes, M3, WIDTH, lane_kernel};
+use crate::lanes::{Lanes, M3, WIDTH};
+use kid3d_simd::kernel;
 
 /// The four components `[s, x, y, z]` of a quaternion, each in lanes.
 type Components<L> = [L; 4];
@@ -56,10 +57,11 @@ fn dot4<L: Lanes>(a: &Components<L>, b: &Components<L>) -> L {
 /// ```
 #[inline(always)]
 fn shepperd_lanes<L: Lanes>(m: &M3<L>, m0: Option<&[f64; 4]>) -> Components<L> {
+    let t = m.cols[0].x.token();
     let (r11, r12, r13) = (m.at(0, 0), m.at(0, 1), m.at(0, 2));
     let (r21, r22, r23) = (m.at(1, 0), m.at(1, 1), m.at(1, 2));
     let (r31, r32, r33) = (m.at(2, 0), m.at(2, 1), m.at(2, 2));
-    let zero = L::splat(0.0);
+    let zero = L::splat(t, 0.0);
     // nalgebra's trace: 0 + r11 + r22 + r33, left to right
     let tr = ((zero + r11) + r22) + r33;
     let terms = [tr, r11, r22, r33];
@@ -72,33 +74,33 @@ fn shepperd_lanes<L: Lanes>(m: &M3<L>, m0: Option<&[f64; 4]>) -> Components<L> {
     let mut branch = zero;
     let mut num = slots[0];
     let mut pivot_term = match m0 {
-        Some(m0) => L::splat(m0[0]),
+        Some(m0) => L::splat(t, m0[0]),
         None => tr,
     };
     for k in 1..4 {
         let take = best.lt(terms[k]);
         best = L::select(take, terms[k], best);
-        branch = L::select(take, L::splat(k as f64), branch);
+        branch = L::select(take, L::splat(t, k as f64), branch);
         for j in 0..3 {
             num[j] = L::select(take, slots[k][j], num[j]);
         }
         if let Some(m0) = m0 {
-            pivot_term = L::select(take, L::splat(m0[k]), pivot_term);
+            pivot_term = L::select(take, L::splat(t, m0[k]), pivot_term);
         }
     }
     if m0.is_none() {
         pivot_term = best;
     }
-    let arg = L::splat(1.0) + L::splat(2.0) * pivot_term - tr;
+    let arg = L::splat(t, 1.0) + L::splat(t, 2.0) * pivot_term - tr;
     let p = match m0 {
         None => arg.sqrt().abs(),
         Some(_) => arg.abs().sqrt(),
     };
     let (a, b, c) = (num[0] / p, num[1] / p, num[2] / p);
     // k ≥ 1, k ≥ 2, k = 3 (k a whole number)
-    let ge1 = L::splat(0.5).lt(branch);
-    let ge2 = L::splat(1.5).lt(branch);
-    let is3 = L::splat(2.5).lt(branch);
+    let ge1 = L::splat(t, 0.5).lt(branch);
+    let ge2 = L::splat(t, 1.5).lt(branch);
+    let is3 = L::splat(t, 2.5).lt(branch);
     let half = 0.5;
     let mut q = [
         L::select(ge1, a, p) * half,
@@ -128,6 +130,7 @@ fn signed_block<L: Lanes>(
     q: &mut [Quat],
     out_inv: &mut [&mut [f64]; 4],
 ) {
+    let t = raw[0].token();
     // q⁻¹ = [s, −x, −y, −z] / (0 + q·q) (0 + x is x for x ≥ 0), of the unsigned
     // quaternion: negating q negates q⁻¹ exactly, so it is signed with q below and
     // the divisions do not wait for the signs
@@ -140,12 +143,12 @@ fn signed_block<L: Lanes>(
         raw[3].to_array(),
     ];
     // lane l: the unsigned quaternion of frame first + l − 1
-    let mut shifted = [L::splat(0.0); 4];
+    let mut shifted = [L::splat(t, 0.0); 4];
     for c in 0..4 {
-        shifted[c] = L::from_array([prev[c], a[c][0], a[c][1], a[c][2]]);
+        shifted[c] = L::from_array(t, [prev[c], a[c][0], a[c][1], a[c][2]]);
     }
     let d = dot4(&shifted, raw);
-    let zero = L::splat(0.0);
+    let zero = L::splat(t, 0.0);
     let (pos, neg) = (L::mask_array(zero.lt(d)), L::mask_array(d.lt(zero)));
     let mut flip = [0.0; WIDTH];
     for l in 0..WIDTH {
@@ -156,7 +159,7 @@ fn signed_block<L: Lanes>(
     for c in 0..4 {
         prev[c] = a[c][WIDTH - 1];
     }
-    let flip = L::splat(0.5).lt(L::from_array(flip));
+    let flip = L::splat(t, 0.5).lt(L::from_array(t, flip));
     let mut s = *raw;
     let mut inv = inv_raw;
     for c in 0..4 {
@@ -183,7 +186,7 @@ fn signed_block<L: Lanes>(
     }
 }
 
-lane_kernel! {
+kernel! {
     /// [`r2q_series_into`] of `r` under `compat` into `q`, and the components `s, x, y, z`
     /// of each `q⁻¹` into `out_inv` (module docs), four frames
     /// at a time: Shepperd's quaternions in lanes ([`shepperd_lanes`], two blocks of four
@@ -196,8 +199,7 @@ lane_kernel! {
     ///
     /// # Panics
     /// When `q` or a component series is not as long as `r`.
-    pub(crate) fn quaternion_columns_kernel<L>(
-        r: &[Matrix3<f64>],
+    pub(crate) fn quaternion_columns_kernel<L>(t; r: &[Matrix3<f64>],
         compat: Compat,
         q: &mut [Quat],
         out_inv: [&mut [f64]; 4],
@@ -220,12 +222,12 @@ lane_kernel! {
         // BLOCKS blocks at a time, their Shepperd quaternions first: the divisions of one
         // overlap the latencies of the other
         for group in (0..n).step_by(BLOCKS * WIDTH) {
-            let mut raw = [[L::splat(0.0); 4]; BLOCKS];
+            let mut raw = [[L::splat(t, 0.0); 4]; BLOCKS];
             for (b, raw) in raw.iter_mut().enumerate() {
                 let first = group + b * WIDTH;
                 crate::lanes::prefetch_ahead(r, first);
                 if first < n {
-                    *raw = shepperd_lanes(&M3::<L>::load(r, first), m0.as_ref());
+                    *raw = shepperd_lanes(&M3::<L>::load(t, r, first), m0.as_ref());
                 }
             }
             for (b, raw) in raw.iter().enumerate() {
@@ -246,6 +248,7 @@ const BLOCKS: usize = 2;
 mod tests {
     use super::*;
     use kid3d_rigid::quaternion::{qinv, r2q, r2q_series_into};
+    use kid3d_simd::Level;
     use nalgebra::Rotation3;
     use std::f64::consts::PI;
 
@@ -262,13 +265,13 @@ mod tests {
     }
 
     /// The kernel's quaternions and component series of `r`.
-    fn kernel(r: &[Matrix3<f64>], compat: Compat) -> (Vec<Quat>, [Vec<f64>; 8]) {
+    fn kernel(level: Level, r: &[Matrix3<f64>], compat: Compat) -> (Vec<Quat>, [Vec<f64>; 8]) {
         let n = r.len();
         let mut q = vec![Quat::zeros(); n];
         let mut cols: [Vec<f64>; 8] = std::array::from_fn(|_| vec![f64::NAN; n]);
         {
             let [_, _, _, _, i0, i1, i2, i3] = &mut cols;
-            quaternion_columns_kernel(r, compat, &mut q, [i0, i1, i2, i3]);
+            quaternion_columns_kernel(level, r, compat, &mut q, [i0, i1, i2, i3]);
         }
         // the components of q, from the quaternions written
         for (c, col) in cols.iter_mut().take(4).enumerate() {
@@ -358,8 +361,8 @@ mod tests {
     fn assert_bitwise(r: &[Matrix3<f64>], what: &str) {
         for compat in [Compat::Correct, Compat::Toolbox2016] {
             let (qr, cr) = reference(r, compat);
-            for level in crate::lanes::LEVELS {
-                let (qk, ck) = crate::lanes::with_level(level, || kernel(r, compat));
+            for level in kid3d_simd::Level::ALL {
+                let (qk, ck) = kernel(level, r, compat);
                 let ctx = format!("{what}, n {}, {compat:?}, {level:?}", r.len());
                 for i in 0..r.len() {
                     for c in 0..4 {
@@ -442,8 +445,8 @@ mod tests {
         for compat in [Compat::Correct, Compat::Toolbox2016] {
             let (qr, cr) = reference(&r, compat);
             assert!(qr.iter().any(|q| q.iter().any(|x| x.is_nan())));
-            for level in crate::lanes::LEVELS {
-                let (qk, ck) = crate::lanes::with_level(level, || kernel(&r, compat));
+            for level in kid3d_simd::Level::ALL {
+                let (qk, ck) = kernel(level, &r, compat);
                 let same = |a: f64, b: f64| a.to_bits() == b.to_bits() || a.is_nan() && b.is_nan();
                 for i in 0..r.len() {
                     for c in 0..4 {

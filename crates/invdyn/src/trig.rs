@@ -100,10 +100,11 @@ fn asin_poly(z: f64) -> f64 {
 /// [`asin_poly`] on four lanes (the same operations).
 #[inline(always)]
 fn asin_poly_lanes<L: Lanes>(z: L) -> L {
+    let t = z.token();
     // aₖ by index (no closure: lane operations stay in the caller's AVX code)
-    let mut a = [L::splat(0.0); 13];
+    let mut a = [L::splat(t, 0.0); 13];
     for (ak, &c) in a.iter_mut().zip(ASIN_POLY.iter().rev()) {
-        *ak = L::splat(c);
+        *ak = L::splat(t, c);
     }
     let (z2, z4) = (z * z, (z * z) * (z * z));
     let z8 = z4 * z4;
@@ -142,17 +143,22 @@ pub(crate) fn acos(x: f64) -> f64 {
 /// [`acos`] on four lanes: the same operations lane by lane, the branches as selects.
 #[inline(always)]
 pub(crate) fn acos_lanes<L: Lanes>(x: L) -> L {
-    let one = L::splat(1.0);
+    let tk = x.token();
+    let one = L::splat(tk, 1.0);
     let a = x.abs();
-    let big = L::splat(0.5).lt(a);
+    let big = L::splat(tk, 0.5).lt(a);
     let z = L::select(big, (one - a) * 0.5, a * a);
     let s = L::select(big, z.sqrt(), a);
     let r = s + s * (z * asin_poly_lanes(z));
-    let negative = x.lt(L::splat(0.0));
+    let negative = x.lt(L::splat(tk, 0.0));
     let t = r + r;
-    let above = L::select(negative, (L::splat(std::f64::consts::PI) - t) + PI_LO, t);
+    let above = L::select(
+        negative,
+        (L::splat(tk, std::f64::consts::PI) - t) + PI_LO,
+        t,
+    );
     let y = L::select(negative, -r, r);
-    let below = (L::splat(std::f64::consts::FRAC_PI_2) - y) + FRAC_PI_2_LO;
+    let below = (L::splat(tk, std::f64::consts::FRAC_PI_2) - y) + FRAC_PI_2_LO;
     L::select(big, above, below)
 }
 
@@ -161,6 +167,7 @@ pub(crate) fn acos_lanes<L: Lanes>(x: L) -> L {
 /// (zeros, infinities, NaN) are passed to it here too, one by one.
 #[inline(always)]
 pub(crate) fn atan2_lanes<L: Lanes>(y: L, x: L) -> L {
+    let tk = y.token();
     let (ax, ay) = (x.abs(), y.abs());
     let swap = ax.lt(ay);
     let num = L::select(swap, ax, ay);
@@ -169,27 +176,38 @@ pub(crate) fn atan2_lanes<L: Lanes>(y: L, x: L) -> L {
     // k = ⌊8t + ½⌋ (the scalar truncation: 8t + ½ > 0), then atan(k/8) by selects
     let k = (t * 8.0 + 0.5).floor();
     let c = k * 0.125;
-    let r = (t - c) / (L::splat(1.0) + t * c);
+    let r = (t - c) / (L::splat(tk, 1.0) + t * c);
     let r2 = r * r;
-    let s = L::splat;
     let series = r + r
         * r2
-        * (s(-1.0 / 3.0)
-            + r2 * (s(1.0 / 5.0)
-                + r2 * (s(-1.0 / 7.0)
-                    + r2 * (s(1.0 / 9.0) + r2 * (s(-1.0 / 11.0) + r2 * (1.0 / 13.0))))));
-    let mut base = s(ATAN_EIGHTHS[0]);
+        * (L::splat(tk, -1.0 / 3.0)
+            + r2 * (L::splat(tk, 1.0 / 5.0)
+                + r2 * (L::splat(tk, -1.0 / 7.0)
+                    + r2 * (L::splat(tk, 1.0 / 9.0)
+                        + r2 * (L::splat(tk, -1.0 / 11.0) + r2 * (1.0 / 13.0))))));
+    let mut base = L::splat(tk, ATAN_EIGHTHS[0]);
     for (j, &v) in ATAN_EIGHTHS.iter().enumerate().skip(1) {
-        base = L::select(k.lt(s(j as f64)), base, s(v));
+        base = L::select(k.lt(L::splat(tk, j as f64)), base, L::splat(tk, v));
     }
     let mut a = base + series;
-    a = L::select(swap, (s(std::f64::consts::FRAC_PI_2) - a) + FRAC_PI_2_LO, a);
-    a = L::select(x.lt(s(0.0)), (s(std::f64::consts::PI) - a) + PI_LO, a);
-    a = L::select(y.lt(s(0.0)), -a, a);
+    a = L::select(
+        swap,
+        (L::splat(tk, std::f64::consts::FRAC_PI_2) - a) + FRAC_PI_2_LO,
+        a,
+    );
+    a = L::select(
+        x.lt(L::splat(tk, 0.0)),
+        (L::splat(tk, std::f64::consts::PI) - a) + PI_LO,
+        a,
+    );
+    a = L::select(y.lt(L::splat(tk, 0.0)), -a, a);
     // the lanes the scalar function hands to the C library: den not in (0, ∞) or num = 0
     let regular = L::and(
-        L::and(s(0.0).lt(den), den.lt(s(f64::INFINITY))),
-        s(0.0).lt(num),
+        L::and(
+            L::splat(tk, 0.0).lt(den),
+            den.lt(L::splat(tk, f64::INFINITY)),
+        ),
+        L::splat(tk, 0.0).lt(num),
     );
     if !L::all(regular) {
         let (mut out, ya, xa) = (a.to_array(), y.to_array(), x.to_array());
@@ -198,7 +216,7 @@ pub(crate) fn atan2_lanes<L: Lanes>(y: L, x: L) -> L {
                 out[l] = ya[l].atan2(xa[l]);
             }
         }
-        a = L::from_array(out);
+        a = L::from_array(tk, out);
     }
     a
 }
@@ -206,7 +224,8 @@ pub(crate) fn atan2_lanes<L: Lanes>(y: L, x: L) -> L {
 #[cfg(test)]
 mod tests {
     use super::{WIDTH, acos, acos_lanes, atan2, atan2_lanes};
-    use crate::lanes::{Arr4, lane_kernel};
+    use kid3d_simd::kernel;
+    use kid3d_simd::{Arr4, Level};
 
     /// A deterministic pseudo-random number in `[−1, 1)` (a linear congruential generator).
     fn random(state: &mut u64) -> f64 {
@@ -216,17 +235,17 @@ mod tests {
         (*state >> 11) as f64 / (1u64 << 52) as f64 - 1.0
     }
 
-    lane_kernel! {
+    kernel! {
         /// `atan2_lanes`, dispatched.
-        fn dispatched<L>(y: [f64; 4], x: [f64; 4]) -> [f64; 4] {
-            atan2_lanes(L::from_array(y), L::from_array(x)).to_array()
+        fn dispatched<L>(t; y: [f64; 4], x: [f64; 4]) -> [f64; 4] {
+            atan2_lanes(L::from_array(t, y), L::from_array(t, x)).to_array()
         }
     }
 
-    lane_kernel! {
+    kernel! {
         /// [`acos_lanes`] of four values, dispatched.
-        fn acos_dispatched<L>(x: [f64; 4]) -> [f64; 4] {
-            acos_lanes(L::from_array(x)).to_array()
+        fn acos_dispatched<L>(t; x: [f64; 4]) -> [f64; 4] {
+            acos_lanes(L::from_array(t, x)).to_array()
         }
     }
 
@@ -273,11 +292,11 @@ mod tests {
     fn lane_acos_is_the_scalar_acos_bit_for_bit() {
         let mut x = acos_arguments();
         x.extend([f64::NAN, -f64::NAN, 0.3, f64::NAN]);
-        for level in crate::lanes::LEVELS {
+        for level in kid3d_simd::Level::ALL {
             for chunk in x.chunks(4) {
                 let mut a = [chunk[0]; 4];
                 a[..chunk.len()].copy_from_slice(chunk);
-                let got = crate::lanes::with_level(level, || acos_dispatched(a));
+                let got = acos_dispatched(level, a);
                 for (g, v) in got.iter().zip(a) {
                     // NaN for NaN (its sign and payload left to the operations)
                     let same = g.to_bits() == acos(v).to_bits() || (g.is_nan() && v.is_nan());
@@ -312,7 +331,7 @@ mod tests {
                 y[i % WIDTH] = specials[i % specials.len()];
                 x[(i / 7) % WIDTH] = specials[(i / 3) % specials.len()];
             }
-            let a = dispatched(y, x);
+            let a = dispatched(Level::Best, y, x);
             let p = atan2_lanes(Arr4(y), Arr4(x)).0;
             for l in 0..WIDTH {
                 let s = atan2(y[l], x[l]);

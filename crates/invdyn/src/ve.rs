@@ -31,9 +31,10 @@ use kid3d_rigid::Compat;
 
 use crate::InvDynError;
 use crate::kinematics::{Ctx, SegmentKinematics, SegmentScratch, grad, grad2};
-use crate::lanes::{self, Lanes, M3, V3, WIDTH, block, lane_kernel};
+use crate::lanes::{self, Lanes, M3, V3, WIDTH, block};
 use crate::memory::FrameBuffer;
 use crate::trig::{atan2, atan2_lanes};
+use kid3d_simd::kernel;
 
 /// Unwraps an angle series in place as MATLAB's `unwrap`: wherever consecutive values
 /// differ by more than π, a multiple of 2π is added to that value and all later ones so
@@ -94,17 +95,18 @@ impl Unwrapping {
     /// value is `raw + correction`, computed in lanes; otherwise one value at a time.
     #[inline(always)]
     pub(crate) fn lanes<L: Lanes>(&mut self, raw: L, count: usize) -> L {
+        let t = raw.token();
         let a = raw.to_array();
         if let Some(prev) = self.prev
             && count == WIDTH
         {
-            let before = L::from_array([prev, a[0], a[1], a[2]]);
-            if L::all((raw - before).abs().lt(L::splat(std::f64::consts::PI))) {
+            let before = L::from_array(t, [prev, a[0], a[1], a[2]]);
+            if L::all((raw - before).abs().lt(L::splat(t, std::f64::consts::PI))) {
                 self.prev = Some(a[3]);
                 return raw + self.correction;
             }
         }
-        L::from_array(self.block(a, count))
+        L::from_array(t, self.block(a, count))
     }
 }
 
@@ -231,17 +233,18 @@ impl<L: Lanes> TrigLanes<L> {
     /// [`Trig::of_rotation`] from `R₁₃, R₂₃, R₃₃`.
     #[inline(always)]
     fn of_rotation(r13: L, r23: L, r33: L) -> Self {
+        let t = r13.token();
         // clamp(x, −1, 1) with clamp's NaN (kept) and order (max then min)
-        let (lo, hi) = (L::splat(-1.0), L::splat(1.0));
+        let (lo, hi) = (L::splat(t, -1.0), L::splat(t, 1.0));
         let st = L::select(r13.lt(lo), lo, r13);
         let st = L::select(hi.lt(st), hi, st);
         let ct = (r23 * r23 + r33 * r33).sqrt();
-        let pos = L::splat(0.0).lt(ct);
+        let pos = L::splat(t, 0.0).lt(ct);
         Self {
             st,
             ct,
-            ss: L::select(pos, -r23 / ct, L::splat(0.0)),
-            cs: L::select(pos, r33 / ct, L::splat(1.0)),
+            ss: L::select(pos, -r23 / ct, L::splat(t, 0.0)),
+            cs: L::select(pos, r33 / ct, L::splat(t, 1.0)),
         }
     }
 
@@ -316,6 +319,7 @@ pub(crate) fn kinematics(
     }
     k.euler.resize_frames(n, Matrix3::zeros());
     rates_kernel(
+        ctx.level,
         [phi, theta, psi],
         &k.r,
         ctx.inv_dt,
@@ -337,6 +341,7 @@ pub(crate) fn kinematics(
         }
         let [c0, c1, c2] = &scratch.columns.rc;
         com_kernel(
+            ctx.level,
             &k.rp,
             [c0, c1, c2],
             &k.omega,
@@ -386,12 +391,11 @@ fn rates_frame(
     (omega, alpha, euler)
 }
 
-lane_kernel! {
+kernel! {
     /// `ω`, `α` and `Segment.Euler` of every frame from the angle series `e` (`φ, θ, ψ`)
     /// and the rotations `r`: four frames at a time inside, where the central differences
     /// apply ([`rates_frame`]'s arithmetic in lanes), frame by frame at the ends.
-    fn rates_kernel<L>(
-        e: [&[f64]; 3],
+    fn rates_kernel<L>(t; e: [&[f64]; 3],
         r: &[Matrix3<f64>],
         h: f64,
         correct: bool,
@@ -414,14 +418,14 @@ lane_kernel! {
                 lanes::prefetch_ahead(c, i + 2);
             }
             lanes::prefetch_ahead(r, i);
-            let x0 = V3::<L>::load_columns(&e, i);
-            let (d1, d2) = V3::<L>::differences(&e, i, h2);
+            let x0 = V3::<L>::load_columns(t, &e, i);
+            let (d1, d2) = V3::<L>::differences(t, &e, i, h2);
             let (ei, de, dde) = ([x0.x, x0.y, x0.z], [d1.x, d1.y, d1.z], [d2.x, d2.y, d2.z]);
             let (w, a) = if correct {
                 let b = block(r, i);
-                let r13 = L::from_fn(|l| b[l][(0, 2)]);
-                let r23 = L::from_fn(|l| b[l][(1, 2)]);
-                let r33 = L::from_fn(|l| b[l][(2, 2)]);
+                let r13 = L::from_fn(t, |l| b[l][(0, 2)]);
+                let r23 = L::from_fn(t, |l| b[l][(1, 2)]);
+                let r33 = L::from_fn(t, |l| b[l][(2, 2)]);
                 let trig = TrigLanes::of_rotation(r13, r23, r33);
                 (trig.omega(&de), trig.alpha(&de, &dde))
             } else {
@@ -448,11 +452,10 @@ lane_kernel! {
     }
 }
 
-lane_kernel! {
+kernel! {
     /// `v = ṙP + ω × R rCˢ` and `a = r̈P + α × R rCˢ + ω × (ω × R rCˢ)` of every frame
     /// (module docs), four frames at a time inside, frame by frame at the ends.
-    fn com_kernel<L>(
-        rp: &[Vector3<f64>],
+    fn com_kernel<L>(t; rp: &[Vector3<f64>],
         rc: [&[f64]; 3],
         omega: &[Vector3<f64>],
         alpha: &[Vector3<f64>],
@@ -476,9 +479,9 @@ lane_kernel! {
             }
             lanes::prefetch_ahead(omega, i);
             lanes::prefetch_ahead(alpha, i);
-            let (d1, d2) = V3::<L>::differences_of(rp, i, 0.5 * h);
-            let rc = V3::load_columns(&rc, i);
-            let (w, al) = (V3::load(omega, i), V3::load(alpha, i));
+            let (d1, d2) = V3::<L>::differences_of(t, rp, i, 0.5 * h);
+            let rc = V3::load_columns(t, &rc, i);
+            let (w, al) = (V3::load(t, omega, i), V3::load(t, alpha, i));
             (d1 + w.cross(&rc)).store(v, i);
             ((d2 + al.cross(&rc)) + w.cross(&w.cross(&rc))).store(a, i);
         }
@@ -495,13 +498,17 @@ pub(crate) struct InertiaLanes<L> {
 
 impl<L: Lanes> InertiaLanes<L> {
     #[inline(always)]
-    pub(crate) fn new(p: &InertialParameters) -> Self {
+    pub(crate) fn new(t: L::Token, p: &InertialParameters) -> Self {
         let col = |c: usize| p.inertia.column(c).into_owned();
         Self {
-            mass: L::splat(p.mass),
-            com: V3::splat(&p.com),
+            mass: L::splat(t, p.mass),
+            com: V3::splat(t, &p.com),
             inertia: M3 {
-                cols: [V3::splat(&col(0)), V3::splat(&col(1)), V3::splat(&col(2))],
+                cols: [
+                    V3::splat(t, &col(0)),
+                    V3::splat(t, &col(1)),
+                    V3::splat(t, &col(2)),
+                ],
             },
         }
     }
@@ -596,8 +603,8 @@ mod tests {
     #[test]
     fn lane_kernels_are_the_frame_formulas_bit_for_bit() {
         // the AVX-512, AVX and portable kernels
-        for level in crate::lanes::LEVELS {
-            crate::lanes::with_level(level, || {
+        for level in kid3d_simd::Level::ALL {
+            {
                 for n in [2, 3, 4, 5, 7, 8, 9, 10, 13, 40] {
                     let r = rotations(n);
                     let e: [Vec<f64>; 3] =
@@ -611,6 +618,7 @@ mod tests {
                         let (mut w, mut a) = (vec![Vector3::zeros(); n], vec![Vector3::zeros(); n]);
                         let mut eu = vec![Matrix3::zeros(); n];
                         rates_kernel(
+                            level,
                             [&e[0], &e[1], &e[2]],
                             &r,
                             h,
@@ -629,6 +637,7 @@ mod tests {
                         let rcs: [Vec<f64>; 3] =
                             std::array::from_fn(|c| r.iter().map(|m| (m * com)[c]).collect());
                         com_kernel(
+                            level,
                             &rp,
                             [&rcs[0], &rcs[1], &rcs[2]],
                             &w,
@@ -647,13 +656,14 @@ mod tests {
                         }
                     }
                 }
-            });
+            };
         }
     }
 
     #[test]
     fn lane_newton_euler_is_the_scalar_step_bit_for_bit() {
-        use crate::lanes::Arr4;
+        use kid3d_simd::{Arr4, Portable};
+        let t = Portable;
         let p = InertialParameters {
             mass: 3.7,
             com: Vector3::new(0.01, -0.21, 0.02),
@@ -675,16 +685,16 @@ mod tests {
         let g = Vector3::new(0.0, -9.81, 0.0);
         for first in [0, 4] {
             let (f, m) = newton_euler_lanes::<Arr4>(
-                &InertiaLanes::new(&p),
-                &M3::load(&r, first),
-                &V3::load(&rp, first),
-                &V3::load(&w, first),
-                &V3::load(&al, first),
-                &V3::load(&a, first),
-                &V3::load(&fd, first),
-                &V3::load(&md, first),
-                &V3::load(&pd, first),
-                &V3::splat(&g),
+                &InertiaLanes::new(t, &p),
+                &M3::load(t, &r, first),
+                &V3::load(t, &rp, first),
+                &V3::load(t, &w, first),
+                &V3::load(t, &al, first),
+                &V3::load(t, &a, first),
+                &V3::load(t, &fd, first),
+                &V3::load(t, &md, first),
+                &V3::load(t, &pd, first),
+                &V3::splat(t, &g),
             );
             let (mut fo, mut mo) = (vec![Vector3::zeros(); 6], vec![Vector3::zeros(); 6]);
             f.store(&mut fo, first);
@@ -705,7 +715,11 @@ mod tests {
             .chain([Matrix3::identity(), -Matrix3::identity()])
             .collect();
         for first in (0..rs.len()).step_by(4) {
-            let e = fixed_zyx_angles_lanes(&M3::<crate::lanes::Arr4>::load(&rs, first));
+            let e = fixed_zyx_angles_lanes(&M3::<kid3d_simd::Arr4>::load(
+                kid3d_simd::Portable,
+                &rs,
+                first,
+            ));
             let mut out = vec![Vector3::zeros(); rs.len()];
             e.store(&mut out, first);
             for k in first..(first + 4).min(rs.len()) {

@@ -25,8 +25,9 @@
 
 use nalgebra::{Matrix3, Vector3, Vector4};
 
-use crate::lanes::{self, Lanes, M3, V3, WIDTH, block, lane_kernel};
+use crate::lanes::{self, Lanes, M3, V3, WIDTH, block};
 use kid3d_rigid::quaternion::{Quat, q2r, qprod};
+use kid3d_simd::kernel;
 
 use crate::quat_series::quaternion_columns_kernel;
 
@@ -57,7 +58,7 @@ pub(crate) fn kinematics(
     }
     {
         let [i0, i1, i2, i3] = &mut scratch.quat;
-        quaternion_columns_kernel(&k.r, ctx.compat, &mut k.q, [i0, i1, i2, i3]);
+        quaternion_columns_kernel(ctx.level, &k.r, ctx.compat, &mut k.q, [i0, i1, i2, i3]);
     }
     let [i0, i1, i2, i3] = &scratch.quat;
     for x in [&mut k.omega, &mut k.alpha] {
@@ -68,6 +69,7 @@ pub(crate) fn kinematics(
         x.resize_frames(com_frames, Vector3::zeros());
     }
     rates_kernel(
+        ctx.level,
         &k.q,
         [i0, i1, i2, i3],
         &k.rp,
@@ -107,22 +109,26 @@ struct QuatLanes<L> {
 impl<L: Lanes> QuatLanes<L> {
     /// Frames `i..i + 4` of the component series `c` (all four frames present).
     #[inline(always)]
-    fn load(c: &[&[f64]; 4], i: usize) -> Self {
+    fn load(t: L::Token, c: &[&[f64]; 4], i: usize) -> Self {
         Self {
-            s: L::load(c[0], i),
-            v: V3::new(L::load(c[1], i), L::load(c[2], i), L::load(c[3], i)),
+            s: L::load(t, c[0], i),
+            v: V3::new(
+                L::load(t, c[1], i),
+                L::load(t, c[2], i),
+                L::load(t, c[3], i),
+            ),
         }
     }
 
     /// Frames `i..i + 4` of the quaternions `q` (all four present), by a 4×4 transpose.
     #[inline(always)]
-    fn load_frames(q: &[Quat], i: usize) -> Self {
+    fn load_frames(t: L::Token, q: &[Quat], i: usize) -> Self {
         let flat: &[f64] = bytemuck::cast_slice(&q[i..i + WIDTH]);
         let [s, x, y, z] = L::transpose4([
-            L::load(flat, 0),
-            L::load(flat, 4),
-            L::load(flat, 8),
-            L::load(flat, 12),
+            L::load(t, flat, 0),
+            L::load(t, flat, 4),
+            L::load(t, flat, 8),
+            L::load(t, flat, 12),
         ]);
         Self {
             s,
@@ -143,27 +149,27 @@ impl<L: Lanes> QuatLanes<L> {
     /// The series `c` at frames `i..i + 4` and its central first and second differences
     /// there.
     #[inline(always)]
-    fn differences(c: &[&[f64]; 4], i: usize, h2: f64) -> (Self, Self, Self) {
+    fn differences(t: L::Token, c: &[&[f64]; 4], i: usize, h2: f64) -> (Self, Self, Self) {
         // no closure: lane operations stay in the kernel's AVX code
         let x = [
-            Self::load(c, i - 2),
-            Self::load(c, i - 1),
-            Self::load(c, i),
-            Self::load(c, i + 1),
-            Self::load(c, i + 2),
+            Self::load(t, c, i - 2),
+            Self::load(t, c, i - 1),
+            Self::load(t, c, i),
+            Self::load(t, c, i + 1),
+            Self::load(t, c, i + 2),
         ];
         Self::differences_of(x, h2)
     }
 
     /// [`QuatLanes::differences`] of a series of quaternions.
     #[inline(always)]
-    fn differences_frames(q: &[Quat], i: usize, h2: f64) -> (Self, Self, Self) {
+    fn differences_frames(t: L::Token, q: &[Quat], i: usize, h2: f64) -> (Self, Self, Self) {
         let x = [
-            Self::load_frames(q, i - 2),
-            Self::load_frames(q, i - 1),
-            Self::load_frames(q, i),
-            Self::load_frames(q, i + 1),
-            Self::load_frames(q, i + 2),
+            Self::load_frames(t, q, i - 2),
+            Self::load_frames(t, q, i - 1),
+            Self::load_frames(t, q, i),
+            Self::load_frames(t, q, i + 1),
+            Self::load_frames(t, q, i + 2),
         ];
         Self::differences_of(x, h2)
     }
@@ -198,7 +204,7 @@ impl<L: Lanes> QuatLanes<L> {
     /// Each component times `k`.
     #[inline(always)]
     fn scale(&self, k: f64) -> Self {
-        let k = L::splat(k);
+        let k = L::splat(self.s.token(), k);
         Self {
             s: self.s * k,
             v: self.v.scale(k),
@@ -244,12 +250,11 @@ fn rates_frame(
     (w, a, lin)
 }
 
-lane_kernel! {
+kernel! {
     /// [`rates_frame`] for every frame: four frames at a time inside, where the central
     /// differences apply (its arithmetic in lanes), frame by frame at the ends. `v`, `a`
     /// are written only with `com`.
-    fn rates_kernel<L>(
-        q: &[Quat],
+    fn rates_kernel<L>(t; q: &[Quat],
         qi: [&[f64]; 4],
         rp: &[Vector3<f64>],
         com: Option<&Vector3<f64>>,
@@ -273,8 +278,8 @@ lane_kernel! {
         }
         let h2 = 0.5 * h;
         let qc = com.map(|c| QuatLanes {
-            s: L::splat(0.0),
-            v: V3::splat(c),
+            s: L::splat(t, 0.0),
+            v: V3::splat(t, c),
         });
         for i in (2..inner_end).step_by(WIDTH) {
             lanes::prefetch_ahead(q, i + 2);
@@ -282,9 +287,9 @@ lane_kernel! {
                 lanes::prefetch_ahead(c, i + 2);
             }
             lanes::prefetch_ahead(rp, i + 2);
-            let (qq, dq, ddq) = QuatLanes::<L>::differences_frames(q, i, h2);
-            let (qinv, dqi, ddqi) = QuatLanes::<L>::differences(&qi, i, h2);
-            let two = L::splat(2.0);
+            let (qq, dq, ddq) = QuatLanes::<L>::differences_frames(t, q, i, h2);
+            let (qinv, dqi, ddqi) = QuatLanes::<L>::differences(t, &qi, i, h2);
+            let two = L::splat(t, 2.0);
             dq.prod(&qinv).v.scale(two).store(omega, i);
             ddq.prod(&qinv).add(&dq.prod(&dqi)).v.scale(two).store(alpha, i);
             if let Some(qc) = &qc {
@@ -294,7 +299,7 @@ lane_kernel! {
                     .prod(&c_qi)
                     .add(&dq.prod(&c_dqi).scale(2.0))
                     .add(&qq.prod(&qc.prod(&ddqi)));
-                let (d1, d2) = V3::<L>::differences_of(rp, i, h2);
+                let (d1, d2) = V3::<L>::differences_of(t, rp, i, h2);
                 (d1 + vq.v).store(v, i);
                 (d2 + aq.v).store(a, i);
             }
@@ -306,18 +311,18 @@ lane_kernel! {
 /// the end): `q2r`'s operations in its order, `E (s² − v·v) + 2 v vᵀ + 2 s ṽ` element by
 /// element, so bitwise its result in each lane.
 #[inline(always)]
-pub(crate) fn rotation_lanes<L: Lanes>(q: &[Quat], first: usize) -> M3<L> {
+pub(crate) fn rotation_lanes<L: Lanes>(t: L::Token, q: &[Quat], first: usize) -> M3<L> {
     let b = block(q, first);
-    let s = L::from_fn(|l| b[l][0]);
+    let s = L::from_fn(t, |l| b[l][0]);
     let v = [
-        L::from_fn(|l| b[l][1]),
-        L::from_fn(|l| b[l][2]),
-        L::from_fn(|l| b[l][3]),
+        L::from_fn(t, |l| b[l][1]),
+        L::from_fn(t, |l| b[l][2]),
+        L::from_fn(t, |l| b[l][3]),
     ];
     let vv = V3::new(v[0], v[1], v[2]);
     let k = s * s - vv.dot(&vv);
-    let (two_s, two_v) = (L::splat(2.0) * s, [v[0] * 2.0, v[1] * 2.0, v[2] * 2.0]);
-    let zero = L::splat(0.0);
+    let (two_s, two_v) = (L::splat(t, 2.0) * s, [v[0] * 2.0, v[1] * 2.0, v[2] * 2.0]);
+    let zero = L::splat(t, 0.0);
     // skew(v) = [0, −z, y; z, 0, −x; −y, x, 0]
     let skew = [
         [zero, -v[2], v[1]],
@@ -359,7 +364,7 @@ mod tests {
             })
             .collect();
         for first in [0, 4] {
-            let r = rotation_lanes::<crate::lanes::Arr4>(&q, first);
+            let r = rotation_lanes::<kid3d_simd::Arr4>(kid3d_simd::Portable, &q, first);
             let mut out = vec![Matrix3::zeros(); 7];
             r.store(&mut out, first);
             for k in first..(first + 4).min(7) {
@@ -371,8 +376,8 @@ mod tests {
     #[test]
     fn lane_kernels_are_the_frame_formulas_bit_for_bit() {
         // the AVX-512, AVX and portable kernels
-        for level in crate::lanes::LEVELS {
-            crate::lanes::with_level(level, || {
+        for level in kid3d_simd::Level::ALL {
+            {
                 for n in [2, 3, 4, 5, 8, 9, 13, 30] {
                     let q: Vec<Quat> = (0..n)
                         .map(|i| {
@@ -396,6 +401,7 @@ mod tests {
                             (zeros.clone(), zeros.clone(), zeros.clone(), zeros);
                         let [_, _, _, _, i0, i1, i2, i3] = &cols;
                         rates_kernel(
+                            level,
                             &q,
                             [i0, i1, i2, i3],
                             &rp,
@@ -419,7 +425,7 @@ mod tests {
                         }
                     }
                 }
-            });
+            };
         }
     }
 }

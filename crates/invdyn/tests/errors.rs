@@ -5,7 +5,7 @@ use kid3d_invdyn::synthetic::{ChainSpec, SyntheticTrial};
 use kid3d_invdyn::{
     InvDynError, InverseDynamics, Method, Options, inverse_dynamics, inverse_dynamics_into,
 };
-use kid3d_natcoord::Trial;
+use kid3d_natcoord::{NatCoordError, Trial};
 use nalgebra::{Matrix3, Vector3};
 
 fn trial(n: usize) -> Trial {
@@ -29,18 +29,22 @@ fn expect_all(t: &Trial, options: &Options, want: &InvDynError) {
 fn nan_in_q_names_segment_frame_and_field() {
     let mut t = trial(40);
     t.segments[2].q[7].rd.y = f64::NAN;
-    let want = InvDynError::NonFinite {
-        segment: 2,
-        frame: 7,
-        field: "rD",
+    let want = InvDynError::Coordinates {
+        source: NatCoordError::NonFinite {
+            segment: 2,
+            frame: 7,
+            field: "rD",
+        },
     };
     expect_all(&t, &Options::default(), &want);
     let mut t = trial(40);
     t.segments[4].q[0].w.x = f64::INFINITY;
-    let want = InvDynError::NonFinite {
-        segment: 4,
-        frame: 0,
-        field: "w",
+    let want = InvDynError::Coordinates {
+        source: NatCoordError::NonFinite {
+            segment: 4,
+            frame: 0,
+            field: "w",
+        },
     };
     expect_all(&t, &Options::default(), &want);
 }
@@ -202,10 +206,13 @@ fn degenerate_basis_names_segment_and_frame() {
     q.u = q.v().normalize();
     for (m, r) in Method::ALL.iter().zip(all_methods(&t, &Options::default())) {
         match r {
-            Err(InvDynError::DegenerateBasis {
-                segment: 3,
-                frame: 11,
-                ..
+            Err(InvDynError::Coordinates {
+                source:
+                    NatCoordError::DegenerateBasis {
+                        segment: 3,
+                        frame: 11,
+                        ..
+                    },
             }) => {}
             other => panic!("{m:?}: {other:?}"),
         }

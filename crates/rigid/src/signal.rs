@@ -7,6 +7,8 @@
 
 use nalgebra::SMatrix;
 
+use kid3d_simd::{Kernel, Lanes, Level, Prefetch};
+
 use crate::RigidError;
 
 /// Order of the toolbox's Butterworth design.
@@ -15,13 +17,17 @@ pub const BUTTER_ORDER: usize = 4;
 /// `3 (max(len a, len b) − 1) = 12`.
 pub const FILTFILT_PAD: usize = 3 * BUTTER_ORDER;
 
-/// A digital IIR filter `b(z)/a(z)` of order 4, `a[0] = 1`.
+/// A digital IIR filter `b(z)/a(z)` of order 4, `a[0] = 1`, and the copies of the filtering
+/// kernels it may run ([`Level`]; the results are the same bits whichever runs).
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct Butterworth {
     /// Numerator coefficients `b0..b4`.
     pub b: [f64; 5],
     /// Denominator coefficients `a0..a4` (`a0 = 1`).
     pub a: [f64; 5],
+    /// Which copies of the kernels may run ([`Level::Best`] from
+    /// [`Butterworth::lowpass`]).
+    pub level: Level,
 }
 
 impl Butterworth {
@@ -86,7 +92,17 @@ impl Butterworth {
             b[i] = gain * binom[i];
             a[i] = poly[i].0;
         }
-        Ok(Self { b, a })
+        Ok(Self {
+            b,
+            a,
+            level: Level::Best,
+        })
+    }
+
+    /// The same filter, its kernels run with the copies `level` allows.
+    pub fn with_level(mut self, level: Level) -> Self {
+        self.level = level;
+        self
     }
 
     /// Steady-state initial conditions of the transposed direct form for a unit input:
@@ -204,27 +220,14 @@ impl Butterworth {
             work.resize(len, 0.0);
         }
         let taps = Taps::new(self);
-        #[cfg(target_arch = "x86_64")]
-        if std::arch::is_x86_feature_detected!("avx512f")
-            && std::arch::is_x86_feature_detected!("avx512vl")
-        {
-            // SAFETY: the processor supports AVX-512F and AVX-512VL (checked just above),
-            // the only requirement of a function compiled with these target features.
-            #[allow(unsafe_code)]
-            unsafe {
-                return filtfilt_avx512(&taps, series, &mut work[..len]);
-            }
-        }
-        #[cfg(target_arch = "x86_64")]
-        if std::arch::is_x86_feature_detected!("avx") {
-            // SAFETY: the processor supports AVX (checked just above), the only
-            // requirement of a function compiled with `target_feature(enable = "avx")`.
-            #[allow(unsafe_code)]
-            unsafe {
-                return filtfilt_avx(&taps, series, &mut work[..len]);
-            }
-        }
-        filtfilt_portable(&taps, series, &mut work[..len])
+        kid3d_simd::dispatch(
+            self.level,
+            Filtfilt {
+                taps: &taps,
+                series,
+                work: &mut work[..len],
+            },
+        )
     }
 }
 
@@ -328,62 +331,32 @@ impl Planes {
     }
 }
 
-/// [`filtfilt_lanes`] compiled for AVX-512 (VL: 32 vector registers, so that the states
-/// of all the blocks of a plane stay in registers), with AVX vectors.
-///
-/// # Safety
-/// The processor must support AVX-512F and AVX-512VL.
-#[cfg(target_arch = "x86_64")]
-#[allow(unsafe_code)]
-#[target_feature(enable = "avx512f,avx512vl")]
-unsafe fn filtfilt_avx512<const R: usize, const C: usize, const N: usize>(
-    taps: &Taps,
-    series: [&mut [SMatrix<f64, R, C>]; N],
-    work: &mut [f64],
-) -> Result<(), RigidError> {
-    if taps.symmetric() {
-        filtfilt_lanes::<Avx, true, R, C, N>(taps, series, work)
-    } else {
-        filtfilt_lanes::<Avx, false, R, C, N>(taps, series, work)
-    }
+/// [`Butterworth::filtfilt_in_place_with`]'s work as a [`Kernel`]: [`filtfilt_lanes`] for
+/// general or symmetric numerators, in the copy [`kid3d_simd::dispatch`] picks (with
+/// AVX-512VL, 32 vector registers, so that the states of all the blocks of a plane stay in
+/// registers).
+struct Filtfilt<'a, const R: usize, const C: usize, const N: usize> {
+    taps: &'a Taps,
+    series: [&'a mut [SMatrix<f64, R, C>]; N],
+    work: &'a mut [f64],
 }
 
-/// [`filtfilt_lanes`] compiled for AVX, with AVX vectors.
-///
-/// # Safety
-/// The processor must support AVX.
-#[cfg(target_arch = "x86_64")]
-#[allow(unsafe_code)]
-#[target_feature(enable = "avx")]
-unsafe fn filtfilt_avx<const R: usize, const C: usize, const N: usize>(
-    taps: &Taps,
-    series: [&mut [SMatrix<f64, R, C>]; N],
-    work: &mut [f64],
-) -> Result<(), RigidError> {
-    if taps.symmetric() {
-        filtfilt_lanes::<Avx, true, R, C, N>(taps, series, work)
-    } else {
-        filtfilt_lanes::<Avx, false, R, C, N>(taps, series, work)
+impl<const R: usize, const C: usize, const N: usize> Kernel for Filtfilt<'_, R, C, N> {
+    type Output = Result<(), RigidError>;
+    #[inline(always)]
+    fn run<L: Lanes>(self, t: L::Token) -> Self::Output {
+        let Self { taps, series, work } = self;
+        if taps.symmetric() {
+            filtfilt_lanes::<L, true, R, C, N>(t, taps, series, work)
+        } else {
+            filtfilt_lanes::<L, false, R, C, N>(t, taps, series, work)
+        }
     }
 }
 
 /// Frames filtered at a time: a tile is gathered from the series into a plane, filtered and
 /// scattered back while it stays in the L1 cache.
 const TILE: usize = 128;
-
-/// [`filtfilt_lanes`] with the portable vectors, for general or symmetric numerators.
-#[inline(always)]
-fn filtfilt_portable<const R: usize, const C: usize, const N: usize>(
-    taps: &Taps,
-    series: [&mut [SMatrix<f64, R, C>]; N],
-    work: &mut [f64],
-) -> Result<(), RigidError> {
-    if taps.symmetric() {
-        filtfilt_lanes::<[f64; LANES], true, R, C, N>(taps, series, work)
-    } else {
-        filtfilt_lanes::<[f64; LANES], false, R, C, N>(taps, series, work)
-    }
-}
 
 /// The index of the first of `values` that is NaN or infinite (all values checked without
 /// early exit, so that the check is vectorised; then the one found).
@@ -411,12 +384,13 @@ fn first_bad_row<const G: usize>(rows: &[[[f64; LANES]; G]]) -> Option<usize> {
 /// finite, the backward pass of every plane (last plane first, whose last frames are still
 /// in the cache).
 #[inline(always)]
-fn filtfilt_lanes<V: Vector, const SYM: bool, const R: usize, const C: usize, const N: usize>(
+fn filtfilt_lanes<L: Lanes, const SYM: bool, const R: usize, const C: usize, const N: usize>(
+    t: L::Token,
     taps: &Taps,
     mut series: [&mut [SMatrix<f64, R, C>]; N],
     work: &mut [f64],
 ) -> Result<(), RigidError> {
-    let k = &Coefs::<V>::new(taps);
+    let k = &Coefs::<L>::new(t, taps);
     let planes = Planes::new(R * C, N);
     // the first non-finite frame of any series, found by the forward passes (`usize::MAX`
     // for none: `min` keeps the earliest)
@@ -431,10 +405,10 @@ fn filtfilt_lanes<V: Vector, const SYM: bool, const R: usize, const C: usize, co
         // 3-vectors: each series filtered in place through windows of four values
         for part in series.chunks_mut(LANES) {
             let bad = match part.len() {
-                1 => strided::<V, SYM, R, C, 1>(k, part, work),
-                2 => strided::<V, SYM, R, C, 2>(k, part, work),
-                3 => strided::<V, SYM, R, C, 3>(k, part, work),
-                _ => strided::<V, SYM, R, C, 4>(k, part, work),
+                1 => strided::<L, SYM, R, C, 1>(k, part, work),
+                2 => strided::<L, SYM, R, C, 2>(k, part, work),
+                3 => strided::<L, SYM, R, C, 3>(k, part, work),
+                _ => strided::<L, SYM, R, C, 4>(k, part, work),
             };
             first_bad = first_bad.min(bad);
         }
@@ -451,10 +425,10 @@ fn filtfilt_lanes<V: Vector, const SYM: bool, const R: usize, const C: usize, co
             .zip(work.chunks_exact_mut(planes.full() * Planes::ROWS))
         {
             let bad = match R * C / LANES {
-                1 => direct::<V, SYM, R, C, 1>(k, x, plane),
-                2 => direct::<V, SYM, R, C, 2>(k, x, plane),
-                3 => direct::<V, SYM, R, C, 3>(k, x, plane),
-                _ => direct::<V, SYM, R, C, 4>(k, x, plane),
+                1 => direct::<L, SYM, R, C, 1>(k, x, plane),
+                2 => direct::<L, SYM, R, C, 2>(k, x, plane),
+                3 => direct::<L, SYM, R, C, 3>(k, x, plane),
+                _ => direct::<L, SYM, R, C, 4>(k, x, plane),
             };
             first_bad = first_bad.min(bad);
         }
@@ -468,10 +442,10 @@ fn filtfilt_lanes<V: Vector, const SYM: bool, const R: usize, const C: usize, co
         let part = &mut series[planes.part(g)];
         let plane = &mut work[planes.range(g)];
         let bad = match planes.lanes(g) / LANES {
-            1 => forward::<V, SYM, R, C, 1>(k, part, plane),
-            2 => forward::<V, SYM, R, C, 2>(k, part, plane),
-            3 => forward::<V, SYM, R, C, 3>(k, part, plane),
-            _ => forward::<V, SYM, R, C, 4>(k, part, plane),
+            1 => forward::<L, SYM, R, C, 1>(k, part, plane),
+            2 => forward::<L, SYM, R, C, 2>(k, part, plane),
+            3 => forward::<L, SYM, R, C, 3>(k, part, plane),
+            _ => forward::<L, SYM, R, C, 4>(k, part, plane),
         };
         first_bad = first_bad.min(bad);
     }
@@ -482,10 +456,10 @@ fn filtfilt_lanes<V: Vector, const SYM: bool, const R: usize, const C: usize, co
         let part = &mut series[planes.part(g)];
         let plane = &mut work[planes.range(g)];
         match planes.lanes(g) / LANES {
-            1 => backward::<V, SYM, R, C, 1>(k, part, plane),
-            2 => backward::<V, SYM, R, C, 2>(k, part, plane),
-            3 => backward::<V, SYM, R, C, 3>(k, part, plane),
-            _ => backward::<V, SYM, R, C, 4>(k, part, plane),
+            1 => backward::<L, SYM, R, C, 1>(k, part, plane),
+            2 => backward::<L, SYM, R, C, 2>(k, part, plane),
+            3 => backward::<L, SYM, R, C, 3>(k, part, plane),
+            _ => backward::<L, SYM, R, C, 4>(k, part, plane),
         }
     }
     Ok(())
@@ -567,8 +541,8 @@ fn scatter<const R: usize, const C: usize, const G: usize>(
 /// padding (whose outputs stay in the plane for [`backward`]). Returns the first frame
 /// holding NaN or infinity (the pass stops at its tile), else `usize::MAX`.
 #[inline(always)]
-fn forward<V: Vector, const SYM: bool, const R: usize, const C: usize, const G: usize>(
-    k: &Coefs<V>,
+fn forward<L: Lanes, const SYM: bool, const R: usize, const C: usize, const G: usize>(
+    k: &Coefs<L>,
     part: &mut [&mut [SMatrix<f64, R, C>]],
     plane: &mut [f64],
 ) -> usize {
@@ -584,7 +558,7 @@ fn forward<V: Vector, const SYM: bool, const R: usize, const C: usize, const G: 
     }
     let mut z = steady(k, &head[0]);
     for row in head.iter_mut() {
-        step::<V, G, SYM>(row, &mut z, k);
+        step::<L, G, SYM>(row, &mut z, k);
     }
     for t0 in (0..n).step_by(TILE) {
         let tile = &mut tile[..TILE.min(n - t0)];
@@ -593,12 +567,12 @@ fn forward<V: Vector, const SYM: bool, const R: usize, const C: usize, const G: 
             return t0 + row;
         }
         for row in tile.iter_mut() {
-            step::<V, G, SYM>(row, &mut z, k);
+            step::<L, G, SYM>(row, &mut z, k);
         }
         scatter(tile, part, t0);
     }
     for row in tail.iter_mut() {
-        step::<V, G, SYM>(row, &mut z, k);
+        step::<L, G, SYM>(row, &mut z, k);
     }
     usize::MAX
 }
@@ -608,8 +582,8 @@ fn forward<V: Vector, const SYM: bool, const R: usize, const C: usize, const G: 
 /// the frames are the rows. Returns the first frame holding NaN or infinity (found by the
 /// forward pass, which stops there; no backward pass), else `usize::MAX`.
 #[inline(always)]
-fn direct<V: Vector, const SYM: bool, const R: usize, const C: usize, const G: usize>(
-    k: &Coefs<V>,
+fn direct<L: Lanes, const SYM: bool, const R: usize, const C: usize, const G: usize>(
+    k: &Coefs<L>,
     x: &mut [SMatrix<f64, R, C>],
     plane: &mut [f64],
 ) -> usize {
@@ -628,7 +602,7 @@ fn direct<V: Vector, const SYM: bool, const R: usize, const C: usize, const G: u
     };
     let mut z = steady(k, &head[0]);
     for row in head.iter_mut() {
-        step::<V, G, SYM>(row, &mut z, k);
+        step::<L, G, SYM>(row, &mut z, k);
     }
     let rows = Prefetch::of(frames);
     // the frames checked a tile at a time, just before they are filtered
@@ -638,20 +612,20 @@ fn direct<V: Vector, const SYM: bool, const R: usize, const C: usize, const G: u
         }
         for (r, row) in tile.iter_mut().enumerate() {
             // the next tile, a row at a time, while this one is filtered
-            rows.row((t + 1) * TILE + r);
-            step::<V, G, SYM>(row, &mut z, k);
+            rows.frames((t + 1) * TILE + r, 1);
+            step::<L, G, SYM>(row, &mut z, k);
         }
     }
     for row in tail.iter_mut() {
-        step::<V, G, SYM>(row, &mut z, k);
+        step::<L, G, SYM>(row, &mut z, k);
     }
     let mut z = steady(k, &tail[P - 1]);
     for row in tail.iter_mut().rev() {
-        step::<V, G, SYM>(row, &mut z, k);
+        step::<L, G, SYM>(row, &mut z, k);
     }
     for (r, row) in frames.iter_mut().enumerate().rev() {
-        rows.row(r.wrapping_sub(PREFETCH_ROWS));
-        step::<V, G, SYM>(row, &mut z, k);
+        rows.frames(r.wrapping_sub(PREFETCH_ROWS), 1);
+        step::<L, G, SYM>(row, &mut z, k);
     }
     usize::MAX
 }
@@ -667,8 +641,8 @@ fn direct<V: Vector, const SYM: bool, const R: usize, const C: usize, const G: u
 /// algorithm). Returns the first frame holding NaN or infinity (the forward pass stops at
 /// its tile; no backward pass), else `usize::MAX`.
 #[inline(always)]
-fn strided<V: Vector, const SYM: bool, const R: usize, const C: usize, const G: usize>(
-    k: &Coefs<V>,
+fn strided<L: Lanes, const SYM: bool, const R: usize, const C: usize, const G: usize>(
+    k: &Coefs<L>,
     part: &mut [&mut [SMatrix<f64, R, C>]],
     work: &mut [f64],
 ) -> usize {
@@ -693,7 +667,7 @@ fn strided<V: Vector, const SYM: bool, const R: usize, const C: usize, const G: 
     }
     let mut z = steady(k, &head[0]);
     for row in head.iter_mut() {
-        step::<V, G, SYM>(row, &mut z, k);
+        step::<L, G, SYM>(row, &mut z, k);
     }
     let mut row = [[0.0; LANES]; G];
     for t0 in (0..n).step_by(TILE) {
@@ -713,7 +687,7 @@ fn strided<V: Vector, const SYM: bool, const R: usize, const C: usize, const G: 
             for (r, f) in row.iter_mut().zip(flat.iter()) {
                 *r = f[3 * t..3 * t + 4].try_into().expect("a window of four");
             }
-            step::<V, G, SYM>(&mut row, &mut z, k);
+            step::<L, G, SYM>(&mut row, &mut z, k);
             for (r, f) in row.iter().zip(flat.iter_mut()) {
                 f[3 * t..3 * t + 3].copy_from_slice(&r[..3]);
             }
@@ -725,12 +699,12 @@ fn strided<V: Vector, const SYM: bool, const R: usize, const C: usize, const G: 
         let [x, y, zc] = frame(f, t);
         *r = [x, y, zc, 0.0];
     }
-    step::<V, G, SYM>(&mut row, &mut z, k);
+    step::<L, G, SYM>(&mut row, &mut z, k);
     for (r, f) in row.iter().zip(flat.iter_mut()) {
         f[3 * t..3 * t + 3].copy_from_slice(&r[..3]);
     }
     for row in tail.iter_mut() {
-        step::<V, G, SYM>(row, &mut z, k);
+        step::<L, G, SYM>(row, &mut z, k);
     }
     // backward: the trailing padding's forward outputs in the backward windows' lanes
     for row in tail.iter_mut() {
@@ -740,7 +714,7 @@ fn strided<V: Vector, const SYM: bool, const R: usize, const C: usize, const G: 
     }
     let mut z = steady(k, &tail[P - 1]);
     for row in tail.iter_mut().rev() {
-        step::<V, G, SYM>(row, &mut z, k);
+        step::<L, G, SYM>(row, &mut z, k);
     }
     for t in (1..n).rev() {
         for (r, f) in row.iter_mut().zip(flat.iter()) {
@@ -748,7 +722,7 @@ fn strided<V: Vector, const SYM: bool, const R: usize, const C: usize, const G: 
                 .try_into()
                 .expect("a window of four");
         }
-        step::<V, G, SYM>(&mut row, &mut z, k);
+        step::<L, G, SYM>(&mut row, &mut z, k);
         for (r, f) in row.iter().zip(flat.iter_mut()) {
             f[3 * t..3 * t + 3].copy_from_slice(&r[1..]);
         }
@@ -758,7 +732,7 @@ fn strided<V: Vector, const SYM: bool, const R: usize, const C: usize, const G: 
         let [x, y, zc] = frame(f, 0);
         *r = [0.0, x, y, zc];
     }
-    step::<V, G, SYM>(&mut row, &mut z, k);
+    step::<L, G, SYM>(&mut row, &mut z, k);
     for (r, f) in row.iter().zip(flat.iter_mut()) {
         f[..3].copy_from_slice(&r[1..]);
     }
@@ -770,8 +744,8 @@ fn strided<V: Vector, const SYM: bool, const R: usize, const C: usize, const G: 
 /// padding are not used) from the steady state `zi · x_last`, the frames tile by tile from
 /// the last one (gathered, filtered, scattered back in place).
 #[inline(always)]
-fn backward<V: Vector, const SYM: bool, const R: usize, const C: usize, const G: usize>(
-    k: &Coefs<V>,
+fn backward<L: Lanes, const SYM: bool, const R: usize, const C: usize, const G: usize>(
+    k: &Coefs<L>,
     part: &mut [&mut [SMatrix<f64, R, C>]],
     plane: &mut [f64],
 ) {
@@ -779,7 +753,7 @@ fn backward<V: Vector, const SYM: bool, const R: usize, const C: usize, const G:
     let [_, tail, tile] = split_plane::<G>(plane, part.len() * R * C);
     let mut z = steady(k, &tail[tail.len() - 1]);
     for row in tail.iter_mut().rev() {
-        step::<V, G, SYM>(row, &mut z, k);
+        step::<L, G, SYM>(row, &mut z, k);
     }
     let mut t1 = n;
     while t1 > 0 {
@@ -787,7 +761,7 @@ fn backward<V: Vector, const SYM: bool, const R: usize, const C: usize, const G:
         let tile = &mut tile[..t1 - t0];
         gather(part, t0, tile);
         for row in tile.iter_mut().rev() {
-            step::<V, G, SYM>(row, &mut z, k);
+            step::<L, G, SYM>(row, &mut z, k);
         }
         scatter(tile, part, t0);
         t1 = t0;
@@ -798,164 +772,42 @@ fn backward<V: Vector, const SYM: bool, const R: usize, const C: usize, const G:
 /// cache for (the forward pass asks for the next tile, a row at a time).
 const PREFETCH_ROWS: usize = 64;
 
-/// Cache hints for the rows of a series being filtered in place: the address and the
-/// number of its rows, so that a row can be asked for while the rows are borrowed.
-#[derive(Clone, Copy)]
-struct Prefetch {
-    base: *const u8,
-    rows: usize,
-    row_bytes: usize,
-}
-
-impl Prefetch {
-    /// The rows of `frames`.
-    #[inline(always)]
-    fn of<T>(frames: &[T]) -> Self {
-        Self {
-            base: frames.as_ptr().cast(),
-            rows: frames.len(),
-            row_bytes: std::mem::size_of::<T>(),
-        }
-    }
-
-    /// Asks the cache for the lines of row `r` (none past the end: a hint, no effect on
-    /// results).
-    #[inline(always)]
-    fn row(&self, r: usize) {
-        #[cfg(target_arch = "x86_64")]
-        if r < self.rows {
-            let mut at = 0;
-            while at < self.row_bytes {
-                let p = self.base.wrapping_add(r * self.row_bytes + at).cast::<i8>();
-                // SAFETY: `p` lies inside row `r` of the live slice the rows came from; a
-                // prefetch reads nothing into the program and cannot fault
-                #[allow(unsafe_code)]
-                unsafe {
-                    std::arch::x86_64::_mm_prefetch::<{ std::arch::x86_64::_MM_HINT_T0 }>(p);
-                }
-                at += 64;
-            }
-        }
-        #[cfg(not(target_arch = "x86_64"))]
-        let _ = r;
-    }
-}
-
-/// [`LANES`] values of `f64` with the lane-by-lane arithmetic of the passes, each
-/// operation correctly rounded (no fused multiply-add), so that every implementation gives
-/// bitwise the same results.
-trait Vector: Copy {
-    /// The vector holding `x`.
-    fn load(x: [f64; LANES]) -> Self;
-    /// The lanes of the vector.
-    fn store(self) -> [f64; LANES];
-    /// `v` in every lane.
-    fn splat(v: f64) -> Self;
-    /// Lane-by-lane sum.
-    fn add(self, o: Self) -> Self;
-    /// Lane-by-lane difference.
-    fn sub(self, o: Self) -> Self;
-    /// Lane-by-lane product.
-    fn mul(self, o: Self) -> Self;
-}
-
-impl Vector for [f64; LANES] {
-    #[inline(always)]
-    fn load(x: [f64; LANES]) -> Self {
-        x
-    }
-    #[inline(always)]
-    fn store(self) -> [f64; LANES] {
-        self
-    }
-    #[inline(always)]
-    fn splat(v: f64) -> Self {
-        [v; LANES]
-    }
-    #[inline(always)]
-    fn add(self, o: Self) -> Self {
-        std::array::from_fn(|c| self[c] + o[c])
-    }
-    #[inline(always)]
-    fn sub(self, o: Self) -> Self {
-        std::array::from_fn(|c| self[c] - o[c])
-    }
-    #[inline(always)]
-    fn mul(self, o: Self) -> Self {
-        std::array::from_fn(|c| self[c] * o[c])
-    }
-}
-
-/// An AVX register of [`LANES`] values. Only [`filtfilt_avx`] (compiled for AVX, called
-/// once the processor is known to support it) uses this type: the intrinsics below are
-/// inlined into it.
-#[cfg(target_arch = "x86_64")]
-#[derive(Clone, Copy)]
-struct Avx(std::arch::x86_64::__m256d);
-
-#[cfg(target_arch = "x86_64")]
-#[allow(unsafe_code)]
-impl Vector for Avx {
-    #[inline(always)]
-    fn load(x: [f64; LANES]) -> Self {
-        Avx(bytemuck::cast(x))
-    }
-    #[inline(always)]
-    fn store(self) -> [f64; LANES] {
-        bytemuck::cast(self.0)
-    }
-    #[inline(always)]
-    fn splat(v: f64) -> Self {
-        // SAFETY: `Avx` is only used in code reached through `filtfilt_avx`, after the
-        // processor was found to support AVX (see the type).
-        Avx(unsafe { std::arch::x86_64::_mm256_set1_pd(v) })
-    }
-    #[inline(always)]
-    fn add(self, o: Self) -> Self {
-        // SAFETY: as in `splat`.
-        Avx(unsafe { std::arch::x86_64::_mm256_add_pd(self.0, o.0) })
-    }
-    #[inline(always)]
-    fn sub(self, o: Self) -> Self {
-        // SAFETY: as in `splat`.
-        Avx(unsafe { std::arch::x86_64::_mm256_sub_pd(self.0, o.0) })
-    }
-    #[inline(always)]
-    fn mul(self, o: Self) -> Self {
-        // SAFETY: as in `splat`.
-        Avx(unsafe { std::arch::x86_64::_mm256_mul_pd(self.0, o.0) })
-    }
-}
-
 /// The coefficients and the unit steady state of a [`Butterworth`] in every lane.
 #[derive(Clone, Copy)]
-struct Coefs<V> {
+struct Coefs<L> {
     /// Numerator `b0..b4`.
-    b: [V; 5],
+    b: [L; 5],
     /// Denominator `a0..a4`.
-    a: [V; 5],
+    a: [L; 5],
     /// Steady-state initial conditions for a unit input.
-    zi: [V; 4],
+    zi: [L; 4],
 }
 
-impl<V: Vector> Coefs<V> {
+impl<L: Lanes> Coefs<L> {
     /// The coefficients of `taps` in every lane.
     #[inline(always)]
-    fn new(taps: &Taps) -> Self {
+    fn new(t: L::Token, taps: &Taps) -> Self {
         Self {
-            b: taps.b.map(V::splat),
-            a: taps.a.map(V::splat),
-            zi: taps.zi.map(V::splat),
+            b: taps.b.map(|x| L::splat(t, x)),
+            a: taps.a.map(|x| L::splat(t, x)),
+            zi: taps.zi.map(|x| L::splat(t, x)),
         }
+    }
+
+    /// The token of the lanes.
+    #[inline(always)]
+    fn token(&self) -> L::Token {
+        self.b[0].token()
     }
 }
 
 /// The steady state `zi · x₀` of `G` blocks.
 #[inline(always)]
-fn steady<V: Vector, const G: usize>(k: &Coefs<V>, x0: &[[f64; LANES]; G]) -> [[V; 4]; G] {
+fn steady<L: Lanes, const G: usize>(k: &Coefs<L>, x0: &[[f64; LANES]; G]) -> [[L; 4]; G] {
+    let t = k.token();
     x0.map(|x| {
-        let x = V::load(x);
-        k.zi.map(|c| x.mul(c))
+        let x = L::from_array(t, x);
+        k.zi.map(|c| x * c)
     })
 }
 
@@ -964,23 +816,24 @@ fn steady<V: Vector, const G: usize>(k: &Coefs<V>, x0: &[[f64; LANES]; G]) -> [[
 /// (`b₀ = b₄` and `b₁ = b₃` bitwise, as for [`Butterworth::lowpass`]) the products
 /// `b₀x` and `b₁x` serve twice.
 #[inline(always)]
-fn step<V: Vector, const G: usize, const SYM: bool>(
+fn step<L: Lanes, const G: usize, const SYM: bool>(
     x: &mut [[f64; LANES]; G],
-    z: &mut [[V; 4]; G],
-    k: &Coefs<V>,
+    z: &mut [[L; 4]; G],
+    k: &Coefs<L>,
 ) {
+    let t = k.token();
     for (x, z) in x.iter_mut().zip(z.iter_mut()) {
-        let xin = V::load(*x);
-        let xb0 = xin.mul(k.b[0]);
-        let xb1 = xin.mul(k.b[1]);
-        let xb3 = if SYM { xb1 } else { xin.mul(k.b[3]) };
-        let xb4 = if SYM { xb0 } else { xin.mul(k.b[4]) };
-        let y = xb0.add(z[0]);
-        z[0] = xb1.add(z[1]).sub(y.mul(k.a[1]));
-        z[1] = xin.mul(k.b[2]).add(z[2]).sub(y.mul(k.a[2]));
-        z[2] = xb3.add(z[3]).sub(y.mul(k.a[3]));
-        z[3] = xb4.sub(y.mul(k.a[4]));
-        *x = y.store();
+        let xin = L::from_array(t, *x);
+        let xb0 = xin * k.b[0];
+        let xb1 = xin * k.b[1];
+        let xb3 = if SYM { xb1 } else { xin * k.b[3] };
+        let xb4 = if SYM { xb0 } else { xin * k.b[4] };
+        let y = xb0 + z[0];
+        z[0] = (xb1 + z[1]) - y * k.a[1];
+        z[1] = (xin * k.b[2] + z[2]) - y * k.a[2];
+        z[2] = (xb3 + z[3]) - y * k.a[3];
+        z[3] = xb4 - y * k.a[4];
+        *x = y.to_array();
     }
 }
 
@@ -1084,38 +937,30 @@ mod tests {
         })
     }
 
-    /// The portable and the dispatched (AVX when available) code agree bit for bit on `N`
-    /// series of `R×C` matrices.
+    /// Every copy of the passes ([`Level`]: AVX-512, AVX, portable, each the processor
+    /// has) gives the bits of the portable one on `N` series of `R×C` matrices, whatever
+    /// the work buffer held.
     fn agree<const R: usize, const C: usize, const N: usize>() {
         let bw = Butterworth::lowpass(100.0, 6.0).unwrap();
-        let taps = Taps::new(&bw);
         for n in [13, 61] {
             let x = data::<R, C, N>(n);
-            let mut portable = x.clone();
             let len = Planes::new(R * C, N).size();
+            let mut portable = x.clone();
             let mut work = vec![f64::NAN; len];
-            filtfilt_portable(
-                &taps,
-                portable.each_mut().map(|s| s.as_mut_slice()),
-                &mut work,
-            )
-            .unwrap();
-            assert_ne!(portable, x);
-            let mut dispatched = x.clone();
-            let mut work = vec![f64::NAN; len + 5];
-            bw.filtfilt_in_place_with(dispatched.each_mut().map(|s| s.as_mut_slice()), &mut work)
+            bw.with_level(Level::Portable)
+                .filtfilt_in_place_with(portable.each_mut().map(|s| s.as_mut_slice()), &mut work)
                 .unwrap();
-            assert_eq!(portable, dispatched, "{R}×{C}, {N} series, {n} frames");
-            #[cfg(target_arch = "x86_64")]
-            if std::arch::is_x86_feature_detected!("avx") {
-                let mut avx = x.clone();
-                // SAFETY: the processor supports AVX (checked just above).
-                #[allow(unsafe_code)]
-                unsafe {
-                    filtfilt_avx(&taps, avx.each_mut().map(|s| s.as_mut_slice()), &mut work)
-                        .unwrap();
-                }
-                assert_eq!(portable, avx, "AVX: {R}×{C}, {N} series, {n} frames");
+            assert_ne!(portable, x);
+            for level in Level::ALL {
+                let mut other = x.clone();
+                let mut work = vec![f64::NAN; len + 5];
+                bw.with_level(level)
+                    .filtfilt_in_place_with(other.each_mut().map(|s| s.as_mut_slice()), &mut work)
+                    .unwrap();
+                assert_eq!(
+                    portable, other,
+                    "{level:?}: {R}×{C}, {N} series, {n} frames"
+                );
             }
         }
     }

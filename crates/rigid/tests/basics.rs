@@ -308,7 +308,7 @@ fn filtfilt_in_place_is_the_plain_algorithm_bit_for_bit() {
     // a numerator without the symmetry of the Butterworth design (the general kernel)
     let general = Butterworth {
         b: [0.1, 0.2, 0.3, 0.25, 0.05],
-        a: bw.a,
+        ..bw
     };
     many::<3>(&general, &mut work, 200);
     many::<2>(&general, &mut work, 200);
