@@ -7,9 +7,9 @@
 use nalgebra::{Matrix3x4, SMatrix, Vector3};
 
 use kid3d::invdyn::kinematics::PARALLEL_MIN_FRAMES;
-use kid3d::invdyn::synthetic::{ChainSpec, SyntheticTrial};
 use kid3d::invdyn::{GcSolver, InverseDynamics, Level, Method, Options, inverse_dynamics};
 use kid3d::rigid::signal::Butterworth;
+use kid3d::synth::chain::{ChainSpec, chain_trial};
 
 /// The bits of a series of matrices.
 fn bits<const R: usize, const C: usize>(s: &[SMatrix<f64, R, C>]) -> Vec<u64> {
@@ -66,7 +66,7 @@ fn in_pool<R: Send>(threads: usize, f: impl FnOnce() -> R + Send) -> R {
 #[test]
 fn every_copy_of_the_pipeline_gives_the_same_bits_on_one_thread_and_on_workers() {
     for (n, threads) in [(157, 1), (PARALLEL_MIN_FRAMES + 300, 2)] {
-        let s = SyntheticTrial::new(&ChainSpec::default(), n, 1000.0);
+        let s = chain_trial(&ChainSpec::default(), n, 1000.0);
         for method in Method::ALL {
             let solvers: &[GcSolver] = if method == Method::GC {
                 &[GcSolver::NullSpace, GcSolver::Direct]

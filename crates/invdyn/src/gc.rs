@@ -613,6 +613,7 @@ pub(crate) fn null_space_step_lanes<L: Lanes>(
 mod lane_tests {
     use super::*;
     use crate::trig::acos;
+    use kid3d_synth::rng::SplitMix64;
 
     /// Inertial parameters of a shank-like segment.
     fn inertial() -> InertialParameters {
@@ -639,14 +640,6 @@ mod lane_tests {
         b: &[SMatrix<f64, R, C>],
     ) -> bool {
         a.len() == b.len() && a.iter().zip(b).all(|(x, y)| same_bits(x, y))
-    }
-
-    /// A deterministic pseudo-random number in `[−1, 1)` (64-bit LCG).
-    fn random(state: &mut u64) -> f64 {
-        *state = state
-            .wrapping_mul(6_364_136_223_846_793_005)
-            .wrapping_add(1_442_695_040_888_963_407);
-        (*state >> 11) as f64 / (1u64 << 52) as f64 - 1.0
     }
 
     /// The GC kinematics as they were first written, frame by frame on [`Vector12`]s:
@@ -748,9 +741,9 @@ mod lane_tests {
             .copy_from(&(-q.rp.cross_matrix()));
         let zo = rigid_null_space(&q) * t;
         assert!((rigid_jacobian(&q) * zo).amax() < 1e-15);
-        let mut state = 3;
+        let mut state = SplitMix64::new(3);
         for _ in 0..5 {
-            let y = Vector12::from_fn(|_, _| random(&mut state) * 10.0);
+            let y = Vector12::from_fn(|_, _| state.symmetric() * 10.0);
             let (got, want) = (zt(&q, &y), zo.transpose() * y);
             assert!((got - want).amax() < 1e-13, "{got} vs {want}");
         }
@@ -759,14 +752,14 @@ mod lane_tests {
     #[test]
     fn gradient_kernel_is_grad_bit_for_bit() {
         use crate::kinematics::grad;
-        let mut state = 7;
+        let mut state = SplitMix64::new(7);
         for level in kid3d_simd::Level::ALL {
             for n in [2, 3, 4, 5, 6, 9, 17] {
                 let x: Vec<Vector12> = (0..n)
-                    .map(|_| Vector12::from_fn(|_, _| random(&mut state) * 3.0))
+                    .map(|_| Vector12::from_fn(|_, _| state.symmetric() * 3.0))
                     .collect();
                 let mut out = vec![Vector12::repeat(f64::NAN); n];
-                let h = 100.0 + random(&mut state);
+                let h = 100.0 + state.symmetric();
                 gradient_kernel(
                     level,
                     bytemuck::cast_slice(&x),
@@ -781,9 +774,9 @@ mod lane_tests {
 
     #[test]
     fn kinematics_are_the_frame_by_frame_formulation_bit_for_bit() {
-        use crate::synthetic::{ChainSpec, SyntheticTrial};
-        let trial = SyntheticTrial::new(&ChainSpec::default(), 101, 100.0).trial;
-        let mut state = 11;
+        use kid3d_synth::chain::{ChainSpec, chain_trial};
+        let trial = chain_trial(&ChainSpec::default(), 101, 100.0).trial;
+        let mut state = SplitMix64::new(11);
         for level in kid3d_simd::Level::ALL {
             {
                 let options = crate::Options::default().with_level(level);
@@ -801,7 +794,7 @@ mod lane_tests {
                             .map(|x| {
                                 let mut a = x.to_array();
                                 for v in a.iter_mut() {
-                                    *v += 0.01 * random(&mut state);
+                                    *v += 0.01 * state.symmetric();
                                 }
                                 NaturalCoordinates::from_array(a)
                             })
@@ -840,12 +833,9 @@ mod lane_tests {
 
     #[test]
     fn a_singular_frame_is_the_same_error() {
-        let trial = crate::synthetic::SyntheticTrial::new(
-            &crate::synthetic::ChainSpec::default(),
-            20,
-            100.0,
-        )
-        .trial;
+        let trial =
+            kid3d_synth::chain::chain_trial(&kid3d_synth::chain::ChainSpec::default(), 20, 100.0)
+                .trial;
         for level in kid3d_simd::Level::ALL {
             {
                 let options = crate::Options::default().with_fc(None).with_level(level);
@@ -980,13 +970,13 @@ mod lane_tests {
 
     #[test]
     fn geometry_sums_are_the_scalar_sums_bit_for_bit() {
-        let mut state = 5;
+        let mut state = SplitMix64::new(5);
         for n in [1, 2, 3, 4, 5, 6, 9, 17, 40] {
             let q: Vec<NaturalCoordinates> = (0..n)
                 .map(|_| {
                     let mut a = [0.0; 12];
                     for v in a.iter_mut() {
-                        *v = random(&mut state);
+                        *v = state.symmetric();
                     }
                     let mut x = NaturalCoordinates::from_array(a);
                     x.u = x.u.normalize();
