@@ -188,7 +188,7 @@ pub fn landmark(ctx: &str, instant: Option<usize>, e: &LandmarkError) -> PyErr {
     let kind = match e {
         LandmarkError::ShapeMismatch { .. } => Kind::Shape,
         LandmarkError::InvalidWeight { .. } => Kind::Value,
-        LandmarkError::NonFinite { .. } => Kind::NonFinite,
+        LandmarkError::NonFinite { .. } | LandmarkError::Overflow { .. } => Kind::NonFinite,
         LandmarkError::TooFewLandmarks { .. } | LandmarkError::Collinear { .. } => Kind::Degenerate,
         _ => Kind::Base,
     };

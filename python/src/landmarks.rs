@@ -14,95 +14,128 @@ use crate::errors::{self, guard};
 
 /// Rigid-body kinematics from landmarks at one instant, or over a time axis.
 ///
-/// Single instant: every attribute is a (3,) array, or None when it does not exist for the
-/// motion (ISA when omega = 0, IAP when omega = alpha = 0, IJP for a uniform jerk field,
-/// second-order axis when omega = 0 or omega is parallel to alpha).
-/// Time series: every attribute is a (t, 3) array, NaN at the instants where it does not
-/// exist.
+/// Single instant: every attribute is a (3,) array. Sommer's special cases are answers, not
+/// None: for a pure translation (omega = 0) the ISA point is the centroid and its sliding
+/// velocity the mean velocity; for omega = alpha = 0 the IAP is the centroid with the mean
+/// acceleration; for omega parallel to alpha the second-order axis Omega is the zero vector.
+/// None only where lm2kin3d has no answer: isa_direction for a body at rest,
+/// second_order_axis when omega = 0, central_point and second_order_sliding_velocity when
+/// Omega = 0.
+/// Time series: every attribute is a (t, 3) array, NaN at the instants where it is None.
 #[pyclass(frozen, module = "kid3d._kid3d", name = "LandmarkKinematics")]
 pub struct LandmarkKinematics {
     /// Weighted centroid of the landmarks.
     #[pyo3(get)]
-    centroid: Option<Py<PyArrayDyn<f64>>>,
+    centroid: Py<PyArrayDyn<f64>>,
     /// Angular velocity omega (rad/T).
     #[pyo3(get)]
-    omega: Option<Py<PyArrayDyn<f64>>>,
-    /// Point of the instantaneous screw axis nearest the centroid.
+    omega: Py<PyArrayDyn<f64>>,
+    /// Point of the instantaneous screw axis nearest the centroid (the centroid when
+    /// omega = 0).
     #[pyo3(get)]
-    isa_point: Option<Py<PyArrayDyn<f64>>>,
-    /// Unit direction of the ISA, omega / |omega|.
+    isa_point: Py<PyArrayDyn<f64>>,
+    /// Unit direction of the ISA, omega / |omega| (the translation's direction when
+    /// omega = 0; None for a body at rest).
     #[pyo3(get)]
     isa_direction: Option<Py<PyArrayDyn<f64>>>,
-    /// Sliding velocity along the ISA.
+    /// Sliding velocity along the ISA (the mean velocity when omega = 0).
     #[pyo3(get)]
-    isa_sliding_velocity: Option<Py<PyArrayDyn<f64>>>,
+    isa_sliding_velocity: Py<PyArrayDyn<f64>>,
     /// Angular acceleration alpha (rad/T^2).
     #[pyo3(get)]
-    alpha: Option<Py<PyArrayDyn<f64>>>,
-    /// Instantaneous acceleration pole.
+    alpha: Py<PyArrayDyn<f64>>,
+    /// Instantaneous acceleration pole (the centroid when omega = alpha = 0).
     #[pyo3(get)]
-    iap_point: Option<Py<PyArrayDyn<f64>>>,
+    iap_point: Py<PyArrayDyn<f64>>,
     /// Acceleration of the body point at the IAP (zero in the general case).
     #[pyo3(get)]
-    iap_acceleration: Option<Py<PyArrayDyn<f64>>>,
+    iap_acceleration: Py<PyArrayDyn<f64>>,
     /// Angular jerk (rad/T^3).
     #[pyo3(get)]
-    jerk: Option<Py<PyArrayDyn<f64>>>,
-    /// Instantaneous jerk pole.
+    jerk: Py<PyArrayDyn<f64>>,
+    /// Instantaneous jerk pole (the centroid for a uniform jerk field).
     #[pyo3(get)]
-    ijp_point: Option<Py<PyArrayDyn<f64>>>,
+    ijp_point: Py<PyArrayDyn<f64>>,
     /// Jerk of the body point at the IJP.
     #[pyo3(get)]
-    ijp_jerk: Option<Py<PyArrayDyn<f64>>>,
-    /// Omega = omega x alpha / |omega|^2 of the second-order screw axis.
+    ijp_jerk: Py<PyArrayDyn<f64>>,
+    /// Omega = omega x alpha / |omega|^2 of the second-order screw axis (zero when omega is
+    /// parallel to alpha; None when omega = 0).
     #[pyo3(get)]
     second_order_axis: Option<Py<PyArrayDyn<f64>>>,
-    /// Central point of the second-order screw axis.
+    /// Central point of the second-order screw axis (None when Omega = 0).
     #[pyo3(get)]
     central_point: Option<Py<PyArrayDyn<f64>>>,
-    /// Sliding velocity of the ISA along the second-order axis.
+    /// Sliding velocity of the ISA along the second-order axis (None when Omega = 0).
     #[pyo3(get)]
     second_order_sliding_velocity: Option<Py<PyArrayDyn<f64>>>,
 }
 
-type Getter = fn(&Kin) -> Option<Vector3<f64>>;
+/// One output of the landmark kinematics: always defined, or defined for some motions.
+#[derive(Clone, Copy)]
+enum Getter {
+    Always(fn(&Kin) -> Vector3<f64>),
+    Maybe(fn(&Kin) -> Option<Vector3<f64>>),
+}
 
+impl Getter {
+    fn get(self, k: &Kin) -> Option<Vector3<f64>> {
+        match self {
+            Self::Always(g) => Some(g(k)),
+            Self::Maybe(g) => g(k),
+        }
+    }
+}
+
+/// The outputs in the order of the class's fields.
 const FIELDS: [Getter; 14] = [
-    |k| Some(k.centroid),
-    |k| Some(k.omega),
-    |k| k.isa_point(),
-    |k| k.isa.map(|s| s.direction.into_inner()),
-    |k| k.isa_sliding_velocity(),
-    |k| Some(k.alpha),
-    |k| k.iap_point(),
-    |k| k.iap_acceleration(),
-    |k| Some(k.jerk),
-    |k| k.ijp_point(),
-    |k| k.ijp_jerk(),
-    |k| k.second_order_axis(),
-    |k| k.central_point(),
-    |k| k.second_order_sliding_velocity(),
+    Getter::Always(|k| k.centroid),
+    Getter::Always(|k| k.omega),
+    Getter::Always(Kin::isa_point),
+    Getter::Maybe(Kin::isa_direction),
+    Getter::Always(Kin::isa_sliding_velocity),
+    Getter::Always(|k| k.alpha),
+    Getter::Always(Kin::iap_point),
+    Getter::Always(Kin::iap_acceleration),
+    Getter::Always(|k| k.jerk),
+    Getter::Always(Kin::ijp_point),
+    Getter::Always(Kin::ijp_jerk),
+    Getter::Maybe(Kin::second_order_axis),
+    Getter::Maybe(Kin::central_point),
+    Getter::Maybe(Kin::second_order_sliding_velocity),
 ];
 
 impl LandmarkKinematics {
-    fn from_fields(mut f: Vec<Option<Py<PyArrayDyn<f64>>>>) -> Self {
-        let mut next = || f.remove(0);
-        Self {
-            centroid: next(),
-            omega: next(),
-            isa_point: next(),
-            isa_direction: next(),
-            isa_sliding_velocity: next(),
-            alpha: next(),
-            iap_point: next(),
-            iap_acceleration: next(),
-            jerk: next(),
-            ijp_point: next(),
-            ijp_jerk: next(),
-            second_order_axis: next(),
-            central_point: next(),
-            second_order_sliding_velocity: next(),
-        }
+    /// The class from its fields in the order of [`FIELDS`]; an `Always` field is never
+    /// `None` (a typed error otherwise, never a panic).
+    fn from_fields(mut f: Vec<Option<Py<PyArrayDyn<f64>>>>) -> PyResult<Self> {
+        f.reverse();
+        let mut maybe = || f.pop().flatten();
+        let (centroid, omega, isa_point, isa_direction, isa_sliding_velocity) =
+            (maybe(), maybe(), maybe(), maybe(), maybe());
+        let (alpha, iap_point, iap_acceleration, jerk, ijp_point, ijp_jerk) =
+            (maybe(), maybe(), maybe(), maybe(), maybe(), maybe());
+        let (second_order_axis, central_point, second_order_sliding_velocity) =
+            (maybe(), maybe(), maybe());
+        let always = |x: Option<Py<PyArrayDyn<f64>>>, name: &str| {
+            x.ok_or_else(|| errors::value(format!("landmark_kinematics: {name} missing")))
+        };
+        Ok(Self {
+            centroid: always(centroid, "centroid")?,
+            omega: always(omega, "omega")?,
+            isa_point: always(isa_point, "isa_point")?,
+            isa_direction,
+            isa_sliding_velocity: always(isa_sliding_velocity, "isa_sliding_velocity")?,
+            alpha: always(alpha, "alpha")?,
+            iap_point: always(iap_point, "iap_point")?,
+            iap_acceleration: always(iap_acceleration, "iap_acceleration")?,
+            jerk: always(jerk, "jerk")?,
+            ijp_point: always(ijp_point, "ijp_point")?,
+            ijp_jerk: always(ijp_jerk, "ijp_jerk")?,
+            second_order_axis,
+            central_point,
+            second_order_sliding_velocity,
+        })
     }
 }
 
@@ -111,8 +144,8 @@ impl LandmarkKinematics {
     fn __repr__(&self, py: Python<'_>) -> String {
         let omega = self
             .omega
-            .as_ref()
-            .and_then(|o| o.bind(py).repr().ok())
+            .bind(py)
+            .repr()
             .map(|r| r.to_string())
             .unwrap_or_default();
         format!("LandmarkKinematics(omega={omega})")
@@ -226,12 +259,12 @@ pub fn landmark_kinematics<'py>(
             let fields = FIELDS
                 .iter()
                 .map(|g| {
-                    g(&kin)
+                    g.get(&kin)
                         .map(|v| arrays::vector3(py, &v).map(Bound::unbind))
                         .transpose()
                 })
                 .collect::<PyResult<Vec<_>>>()?;
-            return Ok(LandmarkKinematics::from_fields(fields));
+            return LandmarkKinematics::from_fields(fields);
         }
         if k == 0 {
             return Err(errors::err(
@@ -251,13 +284,13 @@ pub fn landmark_kinematics<'py>(
                 let values: Vec<f64> = kins
                     .iter()
                     .flat_map(|kin| {
-                        let v = g(kin).unwrap_or_else(|| Vector3::repeat(f64::NAN));
+                        let v = g.get(kin).unwrap_or_else(|| Vector3::repeat(f64::NAN));
                         [v.x, v.y, v.z]
                     })
                     .collect();
                 arrays::from_values(py, &[t, 3], values).map(|a| Some(a.unbind()))
             })
             .collect::<PyResult<Vec<_>>>()?;
-        Ok(LandmarkKinematics::from_fields(fields))
+        LandmarkKinematics::from_fields(fields)
     })
 }

@@ -44,12 +44,10 @@ def test_sommer_examples() -> None:
         batch = kid3d.landmark_kinematics(
             np.asarray(inp["f"], dtype=float)[None, :], *[a[None] for a in args]
         )
-        assert batch.omega is not None and kin.omega is not None
         np.testing.assert_allclose(batch.omega[0], kin.omega, rtol=1e-14, atol=1e-12)
         t = kid3d.landmark_kinematics(
             inp["f"], *[np.asarray(inp[k], dtype=float).T for k in ("r", "rd", "rdd", "rddd")]
         )
-        assert t.omega is not None
         np.testing.assert_array_equal(t.omega, kin.omega)
 
 
@@ -70,18 +68,43 @@ def screw(t: float, k: int = 5) -> tuple[np.ndarray, ...]:
 def test_exact_screw_motion_and_degenerate_outputs() -> None:
     r, rd, rdd, rddd = screw(0.0)
     kin = kid3d.landmark_kinematics(np.ones(5), r, rd, rdd, rddd)
-    assert kin.omega is not None and kin.isa_point is not None
     np.testing.assert_allclose(kin.omega, [0, 0, 2], atol=1e-12)
     np.testing.assert_allclose(kin.isa_point[:2], [1, 2], atol=1e-12)
-    assert kin.isa_sliding_velocity is not None
     np.testing.assert_allclose(kin.isa_sliding_velocity, [0, 0, 0.5], atol=1e-12)
-    # omega parallel to alpha: no second-order axis
+    # omega parallel to alpha: Omega is the zero vector, the axis line does not exist
+    assert kin.second_order_axis is not None
+    np.testing.assert_array_equal(kin.second_order_axis, [0.0, 0.0, 0.0])
+    assert kin.central_point is None and kin.second_order_sliding_velocity is None
+    assert "LandmarkKinematics" in repr(kin)
+
+
+def test_pure_translation_has_sommers_answers() -> None:
+    # omega = alpha = 0: the ISA point at the centroid sliding with the mean velocity, the
+    # IAP at the centroid with the mean acceleration (lm2kin3d's special cases); no Omega
+    r = screw(0.0)[0]
+    v, a = np.array([1.0, -0.5, 0.25]), np.array([0.0, 2.0, -1.0])
+    kin = kid3d.landmark_kinematics(np.ones(5), r, np.tile(v, (5, 1)), np.tile(a, (5, 1)))
+    np.testing.assert_allclose(kin.omega, 0, atol=1e-14)
+    np.testing.assert_allclose(kin.isa_point, r.mean(axis=0), rtol=0, atol=1e-14)
+    np.testing.assert_allclose(kin.isa_sliding_velocity, v, rtol=0, atol=1e-14)
+    assert kin.isa_direction is not None
+    np.testing.assert_allclose(kin.isa_direction, v / np.linalg.norm(v), rtol=0, atol=1e-14)
+    np.testing.assert_allclose(kin.iap_point, r.mean(axis=0), rtol=0, atol=1e-14)
+    np.testing.assert_allclose(kin.iap_acceleration, a, rtol=0, atol=1e-14)
     assert kin.second_order_axis is None and kin.central_point is None
-    # pure translation: no ISA, no IAP
-    still = kid3d.landmark_kinematics(np.ones(5), r, np.tile([1.0, 0, 0], (5, 1)))
-    assert still.isa_point is None and still.iap_point is None
-    assert still.omega is not None and np.allclose(still.omega, 0)
-    assert "LandmarkKinematics" in repr(still)
+    # at rest: no direction, everything else defined
+    still = kid3d.landmark_kinematics(np.ones(5), r)
+    assert still.isa_direction is None
+    np.testing.assert_array_equal(still.isa_sliding_velocity, [0.0, 0.0, 0.0])
+    # omega = 0, alpha != 0 (listing case 2): the IAP at r + alpha x a / |alpha|^2
+    wd = np.array([0.0, 0.0, 3.0])
+    rm = r.mean(axis=0)
+    acc = a + np.cross(wd, r - rm)
+    kin = kid3d.landmark_kinematics(np.ones(5), r, np.tile(v, (5, 1)), acc)
+    np.testing.assert_allclose(kin.alpha, wd, atol=1e-13)
+    np.testing.assert_allclose(kin.iap_point, rm + np.cross(wd, a) / 9.0, atol=1e-13)
+    np.testing.assert_allclose(kin.iap_acceleration, [0.0, 0.0, a[2]], atol=1e-13)
+    np.testing.assert_allclose(kin.isa_point, rm, atol=1e-14)
 
 
 def test_time_series_with_missing_landmarks() -> None:
@@ -91,21 +114,21 @@ def test_time_series_with_missing_landmarks() -> None:
     w[2, 1] = 0.0
     r[2, 1] = np.nan  # a missing landmark's data are never read
     kin = kid3d.landmark_kinematics(w, r, rd, rdd, rddd)
-    assert kin.omega is not None and kin.omega.shape == (6, 3)
+    assert kin.omega.shape == (6, 3)
     np.testing.assert_allclose(kin.omega[:, 2], 2.0 + 0.1 * np.arange(6), atol=1e-12)
-    # undefined outputs are NaN rows in a series
-    assert kin.second_order_axis is not None and np.all(np.isnan(kin.second_order_axis))
+    # omega parallel to alpha: Omega zero at every instant, its undefined axis NaN rows
+    assert kin.second_order_axis is not None
+    np.testing.assert_array_equal(kin.second_order_axis, np.zeros((6, 3)))
+    assert kin.central_point is not None and np.all(np.isnan(kin.central_point))
     # weights per landmark, shared by every instant
     r2 = r.copy()
     r2[2, 1] = r[1, 1]
     shared = kid3d.landmark_kinematics(np.ones(5), r2, rd, rdd, rddd)
-    assert shared.omega is not None
     np.testing.assert_allclose(shared.omega[[0, 1, 3, 4, 5]], kin.omega[[0, 1, 3, 4, 5]], atol=1e-12)
     # only the velocities given: the accelerations and jerks are taken as zero
     kin2 = kid3d.landmark_kinematics(np.ones(5), r2, rd)
     zero = np.zeros_like(rd)
     kin3 = kid3d.landmark_kinematics(np.ones(5), r2, rd, zero, zero)
-    assert kin2.alpha is not None and kin3.alpha is not None
     np.testing.assert_array_equal(kin2.alpha, kin3.alpha)
 
 

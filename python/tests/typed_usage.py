@@ -43,7 +43,8 @@ def everything(trial: kid3d.Trial) -> None:
     rc, rc_i, rc_j = kid3d.score(kid3d.q2tuv(trial.segments[4].Q), kid3d.q2tuv(trial.segments[3].Q))
     a, a_i, a_j, ra, ra_i, ra_j = kid3d.sara(t, t, direction_ics=[0.0, 0.0, 1.0])
     lk = kid3d.landmark_kinematics(np.ones(3), np.eye(3), np.zeros((3, 3)))
-    isa: Optional[NDArray[np.float64]] = lk.isa_point
+    isa: NDArray[np.float64] = lk.isa_point
+    axis: Optional[NDArray[np.float64]] = lk.second_order_axis
     y: NDArray[np.float64] = kid3d.lowpass(q, 100.0, 6.0)
     dy: NDArray[np.float64] = kid3d.derivative(q, 0.01)
     mat: NDArray[np.float64] = kid3d.to_matlab(kid3d.from_matlab(np.zeros((3, 1, 5))))

@@ -48,9 +48,11 @@
 //!
 //! # Derived quantities (all in the global frame of the data)
 //!
-//! * ISA (`ω ≠ 0`), `u = ω / |ω|`: point at the foot of the perpendicular from the centroid
+//! * ISA, `u = ω / |ω|`: point at the foot of the perpendicular from the centroid
 //!   `r_ISA = r̄ + ω × v̄ / |ω|²`, sliding speed `ṡ = u · v̄`, sliding velocity `ṡ u`; every body
-//!   point moves as `ṙ = ṡ u + ω × (r − r_ISA)`.
+//!   point moves as `ṙ = ṡ u + ω × (r − r_ISA)`. For a pure translation (`ω = 0`, the
+//!   listing's special case) `r_ISA = r̄` and the sliding velocity is `v̄`, along
+//!   `u = v̄ / |v̄|` (no direction for a body at rest).
 //! * IAP: the acceleration field is `r̈(r) = ā + β (r − r̄)` and `det β = −|ω × α|²`. In the
 //!   general case (`ω × α ≠ 0`) the pole `r_IAP = r̄ − β⁻¹ ā` is the one body point of zero
 //!   acceleration. When `ω ∥ α` (one of them zero, or both parallel) but not both zero, `β`
@@ -58,13 +60,18 @@
 //!   points of least acceleration form a line along `e`; the pole is its point nearest the
 //!   centroid, `r_IAP = r̄ + (α_e e × ā + |ω|² ā⊥) / (α_e² + |ω|⁴)` with `α_e = e · α`,
 //!   `ā⊥ = ā − (e · ā) e`, and its acceleration is `(e · ā) e`. For `ω = 0`, `α ≠ 0` this is
-//!   `r̄ + α × ā / |α|²`; for `ω ≠ 0`, `α = 0` it is `r̄ + ā⊥ / |ω|²`.
+//!   `r̄ + α × ā / |α|²`; for `ω ≠ 0`, `α = 0` it is `r̄ + ā⊥ / |ω|²`; for `ω ∥ α`, both
+//!   non-zero, it is the listing's `r̄ + (|ω|² I − α̃)⁻¹ ā⊥`. When `ω = α = 0` the field is
+//!   uniform: `r_IAP = r̄` with the acceleration `ā` there. These are the listing's special
+//!   cases 1 to 4, and each is the least-squares pole `r̄ − β⁺ ā` (`β⁺` the pseudo-inverse).
 //! * IJP: the jerk field is `r⃛(r) = j̄ + η (r − r̄)`; the pole is `r_IJP = r̄ − η⁺ j̄` with the
 //!   jerk `(I − η η⁺) j̄` there (`η⁺` = `η⁻¹` when `η` is regular, the pseudo-inverse with the
 //!   singular values below the tolerance dropped otherwise). `η` is singular whenever `α = 0`:
 //!   then `η = (ζ − |ω|² ω)~` and the jerk field is itself a screw field whose pole is a line.
-//! * Second-order screw axis (`ω × α ≠ 0`): `Ω = ω × α / |ω|²` (the rotation rate of the
-//!   ISA, `Ω = u × u̇`), `t = Ω / |Ω|`. The ISA moves as a line by a screw about the axis of
+//!   A uniform jerk field (`η = 0`) has `r_IJP = r̄` and the jerk `j̄`, as the IAP of a
+//!   uniform acceleration field.
+//! * Second-order screw axis (`ω ≠ 0`): `Ω = ω × α / |ω|²` (the rotation rate of the
+//!   ISA, `Ω = u × u̇`), the zero vector when `ω ∥ α`; for `Ω ≠ 0`, `t = Ω / |Ω|`. The ISA moves as a line by a screw about the axis of
 //!   direction `t` through the central point `c = r_ISA + d u` (the striction point of the ISA
 //!   on its fixed axode), with `d = t · r̈(r_ISA) / (|ω| |Ω|)` (the notes' `d = tᵀ β (r_IAP −
 //!   r_ISA) / (tᵀ β u)`, which is the same number) and sliding velocity `Ṡ t`,
@@ -74,10 +81,11 @@
 //!
 //! Every threshold is relative to the data's own scale, so a motion and the same motion in
 //! other units of length and time give correspondingly scaled answers and the same special
-//! cases (see [`LandmarkTolerances`]). Outputs that do not exist for the motion given are
-//! `None`, never NaN: the ISA and the second-order axis of a body with `ω = 0`, the
-//! second-order axis when `ω ∥ α`, the IAP when `ω = α = 0`, the IJP when the jerk field is
-//! uniform.
+//! cases (see [`LandmarkTolerances`]). The special motions have the answers the listing
+//! defines (above); only what the listing itself leaves undefined is `None`, never NaN: the
+//! second-order screw when `ω = 0` (it divides by `|ω|²`), its central point and sliding
+//! velocity when `Ω = 0` (`ω ∥ α`: they divide by `|Ω|`), and the ISA's direction of a body
+//! at rest. Data so large that a result overflows are [`LandmarkError::Overflow`].
 //!
 //! # Differences from the published listing
 //!
@@ -86,9 +94,10 @@
 //!   by `|ω|`).
 //! * Landmarks of weight 0 are skipped, not multiplied by 0, so NaN placeholders cannot leak.
 //! * The fixed threshold `1e-14` (and the absolute `|det β|` test) is replaced by the relative
-//!   tests of [`LandmarkTolerances`]; outputs the listing fills with NaN or with stand-ins
-//!   (`rISA = r̄`, `sISA = v̄` for a pure translation, the second-order block with `ω = 0`,
-//!   `inv(η)` of a singular `η`) are `None` or the pseudo-inverse pole.
+//!   tests of [`LandmarkTolerances`]. Where the listing divides by zero (the second-order
+//!   block with `ω = 0`, its `t = Ω / |Ω|` with `Ω = 0`) kid3d gives `None`; where it
+//!   inverts a singular `η`, the pseudo-inverse pole (the listing's own rule for the IAP's
+//!   special cases).
 //! * Typesetting slips of the notes: `[J]` is built from the jerks `r⃛ₖ` (printed `r̈ₖ`), and
 //!   the last term of the `Ṡ` equation is the ISA sliding speed `ṡ` (printed `Ṡ`), as in the
 //!   listing.
@@ -129,16 +138,18 @@
 //!
 //! let kin = landmark_kinematics(&[1.0; 4], &r, &rd, &rdd, &rddd)?;
 //! assert_relative_eq!(kin.omega, omega, epsilon = 1e-12);
-//! let isa = kin.isa.expect("the body rotates");
+//! let isa = kin.isa;
 //! // foot of the perpendicular from the centroid (0.25, 0.25, 0.25) to the axis
 //! assert_relative_eq!(isa.point, Vector3::new(1.0, 2.0, 0.25), epsilon = 1e-12);
 //! assert_relative_eq!(isa.sliding_velocity, slide, epsilon = 1e-12);
 //! assert_relative_eq!(kin.alpha.norm(), 0.0, epsilon = 1e-12);
-//! // ω ∥ α: no second-order axis; the points of least acceleration are the axis itself
-//! assert!(kin.second_order.is_none());
-//! let iap = kin.iap.expect("the body rotates");
-//! assert_relative_eq!(iap.point, Vector3::new(1.0, 2.0, 0.25), epsilon = 1e-12);
-//! assert_relative_eq!(iap.value.norm(), 0.0, epsilon = 1e-12);
+//! // ω ∥ α: the ISA does not turn (Ω = 0), so the second-order axis has no central point
+//! let so = kin.second_order.expect("ω ≠ 0");
+//! assert_eq!(so.omega, Vector3::zeros());
+//! assert!(so.central_point.is_none() && so.sliding_velocity.is_none());
+//! // the points of least acceleration are the axis itself
+//! assert_relative_eq!(kin.iap.point, Vector3::new(1.0, 2.0, 0.25), epsilon = 1e-12);
+//! assert_relative_eq!(kin.iap.value.norm(), 0.0, epsilon = 1e-12);
 //! # Ok::<(), kid3d_rigid::landmarks::LandmarkError>(())
 //! ```
 
@@ -215,6 +226,13 @@ pub enum LandmarkError {
         /// Number of landmarks with positive weight.
         positive: usize,
     },
+    /// A result is NaN or infinite although the data are finite: the data's magnitudes
+    /// overflow double precision in the rates or the poles.
+    #[error("the {what} overflows double precision (data too large)")]
+    Overflow {
+        /// The first output that overflowed.
+        what: &'static str,
+    },
     /// The landmarks with positive weight are collinear or coincident: their isotropy
     /// `27 det(M) / tr(M)³` is below [`LandmarkTolerances::min_isotropy`].
     #[error(
@@ -240,9 +258,10 @@ pub enum LandmarkError {
 ///   rounding error of the rates grows with `cond(M) ≤ 27 / q`), a rate is zero when its
 ///   contribution to the landmark data is below `τ` times the data's own scale, the scales
 ///   being what the rounding error of each rate is proportional to:
-///   - `ω = 0` when `|ω| ρ ≤ τ S_v`;
+///   - `ω = 0` when `|ω| ρ ≤ τ S_v`, and then the translation `v̄ = 0` (a body at rest, no
+///     ISA direction) when `|v̄| ≤ τ S_v`;
 ///   - `α = 0` when `|α| ρ ≤ τ S_a`, `S_a² = S_r̈² + |ω|² S_v²`;
-///   - `ω ∥ α` (`β` singular, no second-order axis) when
+///   - `ω ∥ α` (`β` singular, `Ω = 0`) when
 ///     `|ω × α| ρ ≤ τ √(|ω|² S_a² + |α|² S_v²)`;
 ///   - a singular value `σ` of `η` is zero when `σ ρ ≤ τ S_j`,
 ///     `S_j² = S_r⃛² + |ω|² S_a² + |α|² S_v²` (all of them zero: uniform jerk field, no IJP).
@@ -391,14 +410,18 @@ impl<'a> LandmarkInput<'a> {
 
 /// Instantaneous screw axis (ISA): the line of body points whose velocity is parallel to `ω`.
 ///
-/// Every body point moves as `ṙ(r) = ṡ u + ω × (r − point)`.
+/// Every body point moves as `ṙ(r) = ṡ u + ω × (r − point)`. For a pure translation
+/// (`ω = 0`) it is Sommer's special case: the point is the landmark centroid and the sliding
+/// velocity the translation velocity `v̄`.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct ScrewAxis {
-    /// Foot of the perpendicular from the landmark centroid: `r̄ + ω × v̄ / |ω|²` (`rISA`).
+    /// Foot of the perpendicular from the landmark centroid, `r̄ + ω × v̄ / |ω|²` (`rISA`);
+    /// the centroid `r̄` itself when `ω = 0`.
     pub point: Vector3<f64>,
-    /// Unit direction `u = ω / |ω|`.
-    pub direction: Unit<Vector3<f64>>,
-    /// Sliding velocity along the axis, `(u · v̄) u` (`sISA`), in `L/T`.
+    /// Unit direction `u = ω / |ω|`; when `ω = 0` the direction of the translation,
+    /// `v̄ / |v̄|` (the listing's `u`), and `None` for a body at rest (`ω = 0`, `v̄ = 0`).
+    pub direction: Option<Unit<Vector3<f64>>>,
+    /// Sliding velocity along the axis, `(u · v̄) u` (`sISA`), in `L/T`; `v̄` when `ω = 0`.
     pub sliding_velocity: Vector3<f64>,
 }
 
@@ -406,7 +429,9 @@ pub struct ScrewAxis {
 /// nearest the landmark centroid, and the acceleration (jerk) of the body point there.
 ///
 /// `value` is zero in the general case where the pole is unique; otherwise the least
-/// acceleration (jerk) is reached on a line through `point` and `value` is what is left.
+/// acceleration (jerk) is reached on a line through `point` and `value` is what is left, and
+/// for a uniform field (`ω = α = 0`; `η = 0`) `point` is the centroid and `value` the mean
+/// acceleration (jerk), Sommer's convention for a pure translation.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct Pole {
     /// Location of the pole (`rIAP` or `rIJP`), in `L`.
@@ -417,18 +442,21 @@ pub struct Pole {
 }
 
 /// Second-order screw axis: the instantaneous screw by which the ISA moves (as a line) along
-/// its axodes.
+/// its axodes. Defined whenever `ω ≠ 0`; when `ω ∥ α` (`ω × α = 0`, `α = 0` included) the
+/// ISA does not turn, `Ω` is the zero vector and the axis itself (its central point and the
+/// sliding along it) does not exist.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct SecondOrderAxis {
     /// `Ω = ω × α / |ω|²` (`OMEGA_vec`), rotation rate of the ISA about this axis, in `rad/T`;
-    /// its direction `t = Ω / |Ω|` is the axis direction, normal to the ISA.
+    /// its direction `t = Ω / |Ω|` is the axis direction, normal to the ISA. Exactly zero when
+    /// `ω ∥ α`.
     pub omega: Vector3<f64>,
     /// Central point `c = r_ISA + d u` where the axis meets the ISA (striction point of the
-    /// ISA on its fixed axode), `d = t · r̈(r_ISA) / (|ω| |Ω|)`.
-    pub central_point: Vector3<f64>,
+    /// ISA on its fixed axode), `d = t · r̈(r_ISA) / (|ω| |Ω|)`; `None` when `Ω = 0`.
+    pub central_point: Option<Vector3<f64>>,
     /// Sliding velocity `Ṡ t` of the ISA along the axis (`Sd_vec`), in `L/T`,
-    /// `Ṡ = t · (ω × r̈(c)) / |ω|² − ṡ |Ω| / |ω|`.
-    pub sliding_velocity: Vector3<f64>,
+    /// `Ṡ = t · (ω × r̈(c)) / |ω|² − ṡ |Ω| / |ω|`; `None` when `Ω = 0`.
+    pub sliding_velocity: Option<Vector3<f64>>,
 }
 
 /// Kinematics of a rigid body at one instant, from [`landmark_kinematics`].
@@ -442,67 +470,74 @@ pub struct LandmarkKinematics {
     pub centroid: Vector3<f64>,
     /// Angular velocity `ω`, `M ω = Σ fₖ pₖ × (ṙₖ − v̄) / F`, in `rad/T` (`w_vec`).
     pub omega: Vector3<f64>,
-    /// Instantaneous screw axis; `None` when `ω = 0` (pure translation).
-    pub isa: Option<ScrewAxis>,
+    /// Instantaneous screw axis (for a pure translation, `ω = 0`: the centroid and `v̄`).
+    pub isa: ScrewAxis,
     /// Angular acceleration `α`, `M α = Σ fₖ pₖ × (r̈ₖ − ā) / F + ω × X ω`, in `rad/T²`
     /// (`wd_vec`).
     pub alpha: Vector3<f64>,
-    /// Instantaneous acceleration pole; `None` when `ω = α = 0` (uniform acceleration field).
-    pub iap: Option<Pole>,
+    /// Instantaneous acceleration pole (for `ω = α = 0`: the centroid and `ā`).
+    pub iap: Pole,
     /// Angular jerk `ζ = ω̈`, `M ζ = Σ fₖ pₖ × (r⃛ₖ − j̄) / F − vee(N X − X Nᵀ)`, in `rad/T³`
     /// (`wdd_vec`).
     pub jerk: Vector3<f64>,
-    /// Instantaneous jerk pole; `None` when the jerk field is uniform (`η = 0`).
-    pub ijp: Option<Pole>,
-    /// Second-order screw axis; `None` when `ω = 0` or `ω ∥ α` (`Ω = 0`).
+    /// Instantaneous jerk pole (for a uniform jerk field, `η = 0`: the centroid and `j̄`).
+    pub ijp: Pole,
+    /// Second-order screw axis; `None` when `ω = 0` (the listing divides by `|ω|²`).
     pub second_order: Option<SecondOrderAxis>,
 }
 
 impl LandmarkKinematics {
     /// ISA point `r_ISA` (Python `isa_point`).
-    pub fn isa_point(&self) -> Option<Vector3<f64>> {
-        self.isa.map(|s| s.point)
+    pub fn isa_point(&self) -> Vector3<f64> {
+        self.isa.point
+    }
+
+    /// ISA direction `u` (Python `isa_direction`); `None` for a body at rest.
+    pub fn isa_direction(&self) -> Option<Vector3<f64>> {
+        self.isa.direction.map(Unit::into_inner)
     }
 
     /// ISA sliding velocity `ṡ u` (Python `isa_sliding_velocity`).
-    pub fn isa_sliding_velocity(&self) -> Option<Vector3<f64>> {
-        self.isa.map(|s| s.sliding_velocity)
+    pub fn isa_sliding_velocity(&self) -> Vector3<f64> {
+        self.isa.sliding_velocity
     }
 
     /// Acceleration pole `r_IAP` (Python `iap_point`).
-    pub fn iap_point(&self) -> Option<Vector3<f64>> {
-        self.iap.map(|p| p.point)
+    pub fn iap_point(&self) -> Vector3<f64> {
+        self.iap.point
     }
 
     /// Acceleration of the body point at the IAP (Python `iap_acceleration`).
-    pub fn iap_acceleration(&self) -> Option<Vector3<f64>> {
-        self.iap.map(|p| p.value)
+    pub fn iap_acceleration(&self) -> Vector3<f64> {
+        self.iap.value
     }
 
     /// Jerk pole `r_IJP` (Python `ijp_point`).
-    pub fn ijp_point(&self) -> Option<Vector3<f64>> {
-        self.ijp.map(|p| p.point)
+    pub fn ijp_point(&self) -> Vector3<f64> {
+        self.ijp.point
     }
 
     /// Jerk of the body point at the IJP (Python `ijp_jerk`).
-    pub fn ijp_jerk(&self) -> Option<Vector3<f64>> {
-        self.ijp.map(|p| p.value)
+    pub fn ijp_jerk(&self) -> Vector3<f64> {
+        self.ijp.value
     }
 
-    /// `Ω = ω × α / |ω|²` of the second-order screw (Python `second_order_axis`).
+    /// `Ω = ω × α / |ω|²` of the second-order screw (Python `second_order_axis`); `None`
+    /// when `ω = 0`.
     pub fn second_order_axis(&self) -> Option<Vector3<f64>> {
         self.second_order.map(|s| s.omega)
     }
 
-    /// Central point `c` of the second-order screw (Python `central_point`).
+    /// Central point `c` of the second-order screw (Python `central_point`); `None` when
+    /// `Ω = 0`.
     pub fn central_point(&self) -> Option<Vector3<f64>> {
-        self.second_order.map(|s| s.central_point)
+        self.second_order.and_then(|s| s.central_point)
     }
 
     /// Sliding velocity `Ṡ t` along the second-order screw (Python
-    /// `second_order_sliding_velocity`).
+    /// `second_order_sliding_velocity`); `None` when `Ω = 0`.
     pub fn second_order_sliding_velocity(&self) -> Option<Vector3<f64>> {
-        self.second_order.map(|s| s.sliding_velocity)
+        self.second_order.and_then(|s| s.sliding_velocity)
     }
 }
 
@@ -808,15 +843,23 @@ fn solve_instant(
     let inv_w2 = 1.0 / w2;
     let inv_wn = wn * inv_w2;
 
-    // Instantaneous screw axis.
-    let isa = (!omega_zero).then(|| {
+    // Instantaneous screw axis; for a pure translation the listing's special case, the
+    // centroid and the translation velocity (its direction unless the body is at rest).
+    let isa = if omega_zero {
+        let v2 = vm.norm_squared();
+        ScrewAxis {
+            point: rm,
+            direction: (!negligible(v2, tau2 * sv2)).then(|| Unit::new_unchecked(vm / v2.sqrt())),
+            sliding_velocity: vm,
+        }
+    } else {
         let u = Unit::new_unchecked(omega * inv_wn);
         ScrewAxis {
             point: rm + omega.cross(&vm) * inv_w2,
-            direction: u,
+            direction: Some(u),
             sliding_velocity: u.dot(&vm) * u.into_inner(),
         }
-    });
+    };
 
     // Acceleration pole: β = α̃ + ω ωᵀ − |ω|² I.
     let beta = skew(&alpha) + omega * omega.transpose() - Matrix3::from_diagonal_element(w2);
@@ -830,8 +873,13 @@ fn solve_instant(
         })
     };
     let iap = match general_iap {
-        Some(pole) => Some(pole),
-        None if omega_zero && alpha_zero => None,
+        Some(pole) => pole,
+        // uniform acceleration field (the listing's special case 1)
+        None if omega_zero && alpha_zero => Pole {
+            point: rm,
+            value: am,
+        },
+        // ω ∥ α (its cases 2 to 4)
         None => {
             // ω ∥ α: the common direction e, ω̃² = −|ω|² on the plane normal to e.
             let (e, w2e) = if omega_zero {
@@ -842,11 +890,11 @@ fn solve_instant(
             let alpha_e = if alpha_zero { 0.0 } else { e.dot(&alpha) };
             let a_par = e.dot(&am);
             let a_perp = am - a_par * e;
-            Some(Pole {
+            Pole {
                 point: rm
                     + (alpha_e * e.cross(&am) + w2e * a_perp) / (alpha_e * alpha_e + w2e * w2e),
                 value: a_par * e,
-            })
+            }
         }
     };
 
@@ -854,34 +902,37 @@ fn solve_instant(
     let eta =
         skew(&(jerk - w2 * omega)) + 2.0 * omega * alpha.transpose() + alpha * omega.transpose()
             - Matrix3::from_diagonal_element(3.0 * alpha.dot(&omega));
-    let ijp = jerk_pole(&eta, &rm, &jm, tau2 * sj2, rho2);
+    let ijp = jerk_pole(&eta, &rm, &jm, tau2 * sj2, rho2)?;
 
-    // Second-order screw axis.
-    let second_order = match (&isa, parallel) {
-        (Some(isa), false) => {
-            let big_omega = w_x_a * inv_w2;
-            let on = big_omega.norm();
-            (on > 0.0).then(|| {
-                let inv_on = 1.0 / on;
-                let t = big_omega * inv_on;
-                let u = isa.direction.into_inner();
-                let acc_at = |p: &Vector3<f64>| am + beta * (p - rm);
-                let a_isa = acc_at(&isa.point);
-                let d = t.dot(&a_isa) * inv_wn * inv_on;
-                let c = isa.point + d * u;
-                let sd = u.dot(&vm);
-                let s2 = t.dot(&omega.cross(&acc_at(&c))) * inv_w2 - sd * on * inv_wn;
-                SecondOrderAxis {
-                    omega: big_omega,
-                    central_point: c,
-                    sliding_velocity: s2 * t,
-                }
-            })
+    // Second-order screw axis: Ω whenever ω ≠ 0, zero when ω ∥ α; its central point and
+    // sliding velocity only when Ω ≠ 0.
+    let second_order = (!omega_zero).then(|| {
+        let big_omega = if parallel {
+            Vector3::zeros()
+        } else {
+            w_x_a * inv_w2
+        };
+        let on = big_omega.norm();
+        let axis = (on > 0.0).then(|| {
+            let inv_on = 1.0 / on;
+            let t = big_omega * inv_on;
+            let u = omega * inv_wn;
+            let acc_at = |p: &Vector3<f64>| am + beta * (p - rm);
+            let a_isa = acc_at(&isa.point);
+            let d = t.dot(&a_isa) * inv_wn * inv_on;
+            let c = isa.point + d * u;
+            let sd = u.dot(&vm);
+            let s2 = t.dot(&omega.cross(&acc_at(&c))) * inv_w2 - sd * on * inv_wn;
+            (c, s2 * t)
+        });
+        SecondOrderAxis {
+            omega: big_omega,
+            central_point: axis.map(|a| a.0),
+            sliding_velocity: axis.map(|a| a.1),
         }
-        _ => None,
-    };
+    });
 
-    Ok(LandmarkKinematics {
+    let kin = LandmarkKinematics {
         centroid: rm,
         omega,
         isa,
@@ -890,31 +941,73 @@ fn solve_instant(
         jerk,
         ijp,
         second_order,
-    })
+    };
+    match first_non_finite(&kin) {
+        Some(what) => Err(LandmarkError::Overflow { what }),
+        None => Ok(kin),
+    }
+}
+
+/// The name of the first output of `k` that is NaN or infinite, if any.
+fn first_non_finite(k: &LandmarkKinematics) -> Option<&'static str> {
+    let zero = Vector3::zeros();
+    let so = k.second_order;
+    [
+        ("angular velocity", k.omega),
+        ("ISA", k.isa.point),
+        ("ISA", k.isa.sliding_velocity),
+        ("angular acceleration", k.alpha),
+        ("IAP", k.iap.point),
+        ("IAP", k.iap.value),
+        ("angular jerk", k.jerk),
+        ("IJP", k.ijp.point),
+        ("IJP", k.ijp.value),
+        ("second-order axis", so.map_or(zero, |s| s.omega)),
+        (
+            "second-order axis",
+            so.and_then(|s| s.central_point).unwrap_or(zero),
+        ),
+        (
+            "second-order axis",
+            so.and_then(|s| s.sliding_velocity).unwrap_or(zero),
+        ),
+    ]
+    .into_iter()
+    .find(|(_, v)| !finite3(v))
+    .map(|(what, _)| what)
 }
 
 /// Jerk pole `r̄ − η⁺ j̄` and the jerk `(I − η η⁺) j̄` there; singular values of `η` with
-/// `σ² ρ² ≤ s2` (`s2 = τ² S_j²`, `rho2 = ρ²`) count as zero. `None` if all do (uniform jerk
-/// field).
+/// `σ² ρ² ≤ s2` (`s2 = τ² S_j²`, `rho2 = ρ²`) count as zero (if all do, a uniform jerk
+/// field, the centroid and `j̄`).
+///
+/// # Errors
+/// [`LandmarkError::Overflow`] if `η` is not finite (the SVD would not converge).
 fn jerk_pole(
     eta: &Matrix3<f64>,
     rm: &Vector3<f64>,
     jm: &Vector3<f64>,
     s2: f64,
     rho2: f64,
-) -> Option<Pole> {
+) -> Result<Pole, LandmarkError> {
     // Fast path: |det η| ≤ σ_min ‖η‖_F², so det² ρ² > s2 ‖η‖_F⁴ means σ_min² ρ² > s2.
     let (adj, det) = adjugate(eta);
     let fro2 = eta.norm_squared();
     if det * det * rho2 > s2 * fro2 * fro2 {
-        return Some(Pole {
+        return Ok(Pole {
             point: rm - adj * jm * (1.0 / det),
             value: Vector3::zeros(),
         });
     }
+    let overflow = LandmarkError::Overflow {
+        what: "jerk pole matrix",
+    };
+    if !fro2.is_finite() {
+        return Err(overflow);
+    }
     let thr2 = s2 / rho2;
-    let svd = eta.try_svd(true, true, f64::EPSILON, 0)?;
-    let (u, v_t) = (svd.u?, svd.v_t?);
+    let svd = eta.try_svd(true, true, f64::EPSILON, 0).ok_or(overflow)?;
+    let (u, v_t) = (svd.u.ok_or(overflow)?, svd.v_t.ok_or(overflow)?);
     let mut shift = Vector3::zeros();
     let mut value = Vector3::zeros();
     let mut rank = 0;
@@ -929,7 +1022,14 @@ fn jerk_pole(
             value += ui * proj;
         }
     }
-    (rank > 0).then(|| Pole {
+    if rank == 0 {
+        // a uniform jerk field: η⁺ = 0, exactly the centroid and the mean jerk
+        return Ok(Pole {
+            point: *rm,
+            value: *jm,
+        });
+    }
+    Ok(Pole {
         point: rm - shift,
         value,
     })

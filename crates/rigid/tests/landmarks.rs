@@ -143,9 +143,10 @@ fn check_general(m: &Motion, w: &[f64], r: &[V3], k: &LandmarkKinematics, rel: f
     let u = m.omega / w2.sqrt();
     let q0 = m.c0 + m.omega.cross(&m.v0) / w2;
     let q = q0 + u * u.dot(&(rm - q0));
-    let isa = k.isa.expect("ISA exists");
+    let isa = k.isa;
     assert_close("isa point", &isa.point, &q, pt_scale(&q), rel);
-    assert_close("isa direction", &isa.direction.into_inner(), &u, 1.0, rel);
+    let dir = isa.direction.expect("ISA direction exists");
+    assert_close("isa direction", &dir.into_inner(), &u, 1.0, rel);
     let vq = m.vel(&q);
     assert_close(
         "isa sliding",
@@ -157,11 +158,11 @@ fn check_general(m: &Motion, w: &[f64], r: &[V3], k: &LandmarkKinematics, rel: f
 
     // IAP and IJP from the reference point.
     let r_iap = m.c0 - d2.lu().solve(&m.a0).unwrap();
-    let iap = k.iap.expect("IAP exists");
+    let iap = k.iap;
     assert_close("iap point", &iap.point, &r_iap, pt_scale(&r_iap), rel);
     assert_eq!(iap.value, V3::zeros());
     let r_ijp = m.c0 - d3.lu().solve(&m.j0).unwrap();
-    let ijp = k.ijp.expect("IJP exists");
+    let ijp = k.ijp;
     assert_close("ijp point", &ijp.point, &r_ijp, pt_scale(&r_ijp), rel);
     assert_eq!(ijp.value, V3::zeros());
 
@@ -174,10 +175,11 @@ fn check_general(m: &Motion, w: &[f64], r: &[V3], k: &LandmarkKinematics, rel: f
     let s2 = t.dot(&(wt * d2 * (c - r_iap))) / w2 - sd * big.norm() / w2.sqrt();
     let so = k.second_order.expect("second-order axis exists");
     assert_close("Omega", &so.omega, &big, big.norm(), rel);
-    assert_close("central point", &so.central_point, &c, pt_scale(&c), rel);
+    let central = so.central_point.expect("central point exists");
+    assert_close("central point", &central, &c, pt_scale(&c), rel);
     assert_close(
         "second-order sliding",
-        &so.sliding_velocity,
+        &so.sliding_velocity.expect("second-order sliding exists"),
         &(s2 * t),
         s2.abs() + vq.norm() + w2.sqrt() * rho,
         rel,
@@ -259,36 +261,53 @@ fn check_scaled(a: &LandmarkKinematics, b: &LandmarkKinematics, l: f64, t: f64, 
     vec("omega", &a.omega, &b.omega, 1.0 / t, 1.0);
     vec("alpha", &a.alpha, &b.alpha, 1.0 / (t * t), 1.0);
     vec("jerk", &a.jerk, &b.jerk, 1.0 / (t * t * t), 1.0);
-    assert_eq!(a.isa.is_some(), b.isa.is_some(), "ISA presence");
-    assert_eq!(a.iap.is_some(), b.iap.is_some(), "IAP presence");
-    assert_eq!(a.ijp.is_some(), b.ijp.is_some(), "IJP presence");
+    assert_eq!(
+        a.isa.direction.is_some(),
+        b.isa.direction.is_some(),
+        "ISA direction presence"
+    );
     assert_eq!(
         a.second_order.is_some(),
         b.second_order.is_some(),
         "second-order presence"
     );
-    if let (Some(x), Some(y)) = (a.isa, b.isa) {
-        pt("isa point", &x.point, &y.point);
-        vec(
-            "isa sliding",
-            &x.sliding_velocity,
-            &y.sliding_velocity,
-            l / t,
-            1.0,
-        );
+    assert_eq!(
+        a.central_point().is_some(),
+        b.central_point().is_some(),
+        "central point presence"
+    );
+    pt("isa point", &a.isa.point, &b.isa.point);
+    vec(
+        "isa sliding",
+        &a.isa.sliding_velocity,
+        &b.isa.sliding_velocity,
+        l / t,
+        1.0,
+    );
+    if let (Some(x), Some(y)) = (a.isa_direction(), b.isa_direction()) {
+        assert_close("isa direction", &y, &x, 1.0, 1e-9);
     }
-    if let (Some(x), Some(y)) = (a.iap, b.iap) {
-        pt("iap point", &x.point, &y.point);
-        vec("iap value", &x.value, &y.value, l / (t * t), 1.0);
-    }
-    if let (Some(x), Some(y)) = (a.ijp, b.ijp) {
-        pt("ijp point", &x.point, &y.point);
-        vec("ijp value", &x.value, &y.value, l / (t * t * t), 1.0);
-    }
+    pt("iap point", &a.iap.point, &b.iap.point);
+    vec("iap value", &a.iap.value, &b.iap.value, l / (t * t), 1.0);
+    pt("ijp point", &a.ijp.point, &b.ijp.point);
+    vec(
+        "ijp value",
+        &a.ijp.value,
+        &b.ijp.value,
+        l / (t * t * t),
+        1.0,
+    );
     if let (Some(x), Some(y)) = (a.second_order, b.second_order) {
         vec("Omega", &x.omega, &y.omega, 1.0 / t, 1.0);
-        pt("central point", &x.central_point, &y.central_point);
-        vec("Sd", &x.sliding_velocity, &y.sliding_velocity, l / t, 1.0);
+    }
+    if let (Some(x), Some(y)) = (a.central_point(), b.central_point()) {
+        pt("central point", &x, &y);
+    }
+    if let (Some(x), Some(y)) = (
+        a.second_order_sliding_velocity(),
+        b.second_order_sliding_velocity(),
+    ) {
+        vec("Sd", &x, &y, l / t, 1.0);
     }
 }
 
@@ -328,16 +347,22 @@ fn arb_field(k: usize) -> impl Strategy<Value = Vec<V3>> {
 }
 
 fn all_finite(k: &LandmarkKinematics) -> bool {
-    let mut vs = vec![k.centroid, k.omega, k.alpha, k.jerk];
-    if let Some(s) = k.isa {
-        vs.extend([s.point, s.direction.into_inner(), s.sliding_velocity]);
-    }
-    for p in [k.iap, k.ijp].into_iter().flatten() {
-        vs.extend([p.point, p.value]);
-    }
-    if let Some(s) = k.second_order {
-        vs.extend([s.omega, s.central_point, s.sliding_velocity]);
-    }
+    let mut vs = vec![
+        k.centroid,
+        k.omega,
+        k.alpha,
+        k.jerk,
+        k.isa.point,
+        k.isa.sliding_velocity,
+        k.iap.point,
+        k.iap.value,
+        k.ijp.point,
+        k.ijp.value,
+    ];
+    vs.extend(k.isa_direction());
+    vs.extend(k.second_order_axis());
+    vs.extend(k.central_point());
+    vs.extend(k.second_order_sliding_velocity());
     vs.iter().all(|v| v.iter().all(|x| x.is_finite()))
 }
 
@@ -463,12 +488,12 @@ fn two_spin_oracle_rates_and_poles() {
         // velocity at the ISA point is along ω; acceleration and jerk vanish at the poles
         // (evaluated from the landmarks by the rigid-body relation relative to landmark 0,
         // with the known rates)
-        let isa = k.isa.unwrap();
+        let isa = k.isa;
         let v_at = s.rd[0] + s.omega.cross(&(isa.point - s.r[0]));
         assert_close("v at ISA", &v_at, &isa.sliding_velocity, v_at.norm(), 1e-12);
         assert!(v_at.cross(&s.omega).norm() <= 1e-12 * v_at.norm() * s.omega.norm());
         let beta = skew(&s.alpha) + skew(&s.omega) * skew(&s.omega);
-        let iap = k.iap.unwrap();
+        let iap = k.iap;
         let a_at = s.rdd[0] + beta * (iap.point - s.r[0]);
         assert!(a_at.norm() <= 1e-11 * s.rdd[0].norm(), "a at IAP {a_at:?}");
     }
@@ -506,7 +531,7 @@ fn two_spin_oracle_second_order_axis_by_finite_differences() {
     let c_fd = (fp + fm) / 2.0;
     assert_close(
         "central point (FD)",
-        &so.central_point,
+        &so.central_point.expect("Ω ≠ 0"),
         &c_fd,
         1.0 + c_fd.norm(),
         1e-6,
@@ -515,7 +540,7 @@ fn two_spin_oracle_second_order_axis_by_finite_differences() {
     let t_hat = so.omega / so.omega.norm();
     assert_close(
         "second-order sliding (FD)",
-        &so.sliding_velocity,
+        &so.sliding_velocity.expect("Ω ≠ 0"),
         &(sdot_fd * t_hat),
         1.0 + sdot_fd.abs(),
         1e-6,
@@ -558,8 +583,38 @@ fn check_units(m: &Motion, w: &[f64], r: &[V3]) {
     }
 }
 
+/// The acceleration pole as the listing computes it when `det β = 0` (its special cases 1 to
+/// 4, written from the listing's branches with case 3's `/ w*w` read as `/ (w*w)`), from the
+/// known rates and the mean acceleration: `(rIAP, rdd_at_IAP)`.
+fn listing_iap(rm: &V3, am: &V3, omega: &V3, alpha: &V3) -> (V3, V3) {
+    let (w, wd) = (omega.norm(), alpha.norm());
+    if w == 0.0 && wd == 0.0 {
+        // case 1: pure translation
+        (*rm, *am)
+    } else if w == 0.0 {
+        // case 2: pure angular acceleration
+        let e = alpha / wd;
+        let sdd = e.dot(am);
+        (rm + skew(alpha) * am / (wd * wd), sdd * e)
+    } else if wd == 0.0 {
+        // case 3: pure angular velocity
+        let e = omega / w;
+        let at = e.dot(am) * e;
+        (rm + (am - at) / (w * w), at)
+    } else {
+        // case 4: ω parallel to α
+        let e = alpha / wd;
+        let at = e.dot(am) * e;
+        let w2ia = Matrix3::identity() * (w * w) - skew(alpha);
+        (rm + w2ia.lu().solve(&(am - at)).unwrap(), at)
+    }
+}
+
 #[test]
-fn pure_translation_has_no_axes_or_poles() {
+fn pure_translation_has_the_listings_axis_and_poles() {
+    // ω = α = ζ = 0: Sommer's special case, the ISA point at the centroid with the mean
+    // (translation) velocity, the IAP at the centroid with the mean acceleration (case 1),
+    // the uniform jerk field likewise; Ω needs |ω|² ≠ 0 and does not exist.
     let (w, r) = tetra();
     let m = base_motion();
     let k = m.kinematics(&w, &r);
@@ -570,28 +625,49 @@ fn pure_translation_has_no_axes_or_poles() {
     ] {
         assert!(x.norm() <= 1e-14 * s, "{what} = {x:?}");
     }
-    assert!(k.isa.is_none());
-    assert!(k.iap.is_none());
-    assert!(k.ijp.is_none());
+    let rm = centroid(&w, &r);
+    assert_close("isa point", &k.isa_point(), &rm, 1.0, 1e-15);
+    assert_close(
+        "isa sliding",
+        &k.isa_sliding_velocity(),
+        &m.v0,
+        m.v0.norm(),
+        1e-14,
+    );
+    let u = k
+        .isa_direction()
+        .expect("a translating body has a direction");
+    assert_close("isa direction", &u, &(m.v0 / m.v0.norm()), 1.0, 1e-14);
+    let (p, a) = listing_iap(&rm, &m.a0, &V3::zeros(), &V3::zeros());
+    assert_close("iap point", &k.iap_point(), &p, 1.0, 1e-15);
+    assert_close("iap value", &k.iap_acceleration(), &a, a.norm(), 1e-14);
+    assert_close("ijp point", &k.ijp_point(), &rm, 1.0, 1e-15);
+    assert_close("ijp value", &k.ijp_jerk(), &m.j0, m.j0.norm(), 1e-14);
     assert!(k.second_order.is_none());
-    assert!(k.isa_point().is_none() && k.central_point().is_none());
+    assert!(k.second_order_axis().is_none() && k.central_point().is_none());
     check_units(&m, &w, &r);
 
-    // a body at rest: everything zero, nothing defined, no NaN
+    // a body at rest: everything zero, the poles at the centroid, no direction, no NaN
     let zero = vec![V3::zeros(); r.len()];
     let k = landmark_kinematics(&w, &r, &zero, &zero, &zero).unwrap();
     assert_eq!(
         (k.omega, k.alpha, k.jerk),
         (V3::zeros(), V3::zeros(), V3::zeros())
     );
-    assert!(k.isa.is_none() && k.iap.is_none() && k.ijp.is_none());
+    assert_eq!(k.isa.point, k.centroid);
+    assert_eq!(k.isa.sliding_velocity, V3::zeros());
+    assert!(k.isa.direction.is_none());
+    assert_eq!((k.iap.point, k.iap.value), (k.centroid, V3::zeros()));
+    assert_eq!((k.ijp.point, k.ijp.value), (k.centroid, V3::zeros()));
+    assert!(k.second_order.is_none());
 }
 
 #[test]
 fn zero_omega_nonzero_alpha() {
-    // ω = 0, α ≠ 0, ζ ≠ 0: a(r) = ā + α × (r − r̄) and r⃛(r) = j̄ + ζ × (r − r̄), both like a
-    // velocity screw: the IAP is r̄ + α × ā / |α|² with (α̂·ā) α̂ left, the IJP r̄ + ζ × j̄ / |ζ|²
-    // with (ζ̂·j̄) ζ̂ left.
+    // ω = 0, α ≠ 0, ζ ≠ 0: the ISA is the listing's pure-translation answer (centroid, v̄);
+    // a(r) = ā + α × (r − r̄) and r⃛(r) = j̄ + ζ × (r − r̄), both like a velocity screw: the
+    // IAP is r̄ + α × ā / |α|² with (α̂·ā) α̂ left (the listing's case 2), the IJP
+    // r̄ + ζ × j̄ / |ζ|² with (ζ̂·j̄) ζ̂ left.
     let (w, r) = tetra();
     let m = Motion {
         alpha: v(0.8, -1.7, 0.6),
@@ -600,22 +676,32 @@ fn zero_omega_nonzero_alpha() {
     };
     let k = m.kinematics(&w, &r);
     let rm = centroid(&w, &r);
-    let (am, jm) = (m.acc(&rm), m.jrk(&rm));
+    let (vm, am, jm) = (m.vel(&rm), m.acc(&rm), m.jrk(&rm));
     assert!(k.omega.norm() <= 1e-14 * m.v0.norm());
     assert_close("alpha", &k.alpha, &m.alpha, m.alpha.norm(), 1e-12);
     assert_close("jerk", &k.jerk, &m.zeta, m.zeta.norm(), 1e-12);
-    assert!(k.isa.is_none());
-    assert!(k.second_order.is_none());
+    assert_close("isa point", &k.isa.point, &rm, 1.0, 1e-14);
+    assert_close(
+        "isa sliding",
+        &k.isa.sliding_velocity,
+        &vm,
+        vm.norm(),
+        1e-14,
+    );
+    assert!(k.second_order.is_none(), "Ω = ω × α / |ω|² needs ω ≠ 0");
 
     let e = m.alpha / m.alpha.norm();
-    let iap = k.iap.expect("IAP defined");
+    let iap = k.iap;
     let p = rm + m.alpha.cross(&am) / m.alpha.norm_squared();
     assert_close("iap point", &iap.point, &p, 1.0, 1e-12);
     assert_close("iap value", &iap.value, &(e.dot(&am) * e), am.norm(), 1e-12);
     assert_close("a at iap", &m.acc(&iap.point), &iap.value, am.norm(), 1e-12);
+    let (lp, la) = listing_iap(&rm, &am, &V3::zeros(), &m.alpha);
+    assert_close("iap point (listing)", &iap.point, &lp, 1.0, 1e-12);
+    assert_close("iap value (listing)", &iap.value, &la, am.norm(), 1e-12);
 
     let h = m.zeta / m.zeta.norm();
-    let ijp = k.ijp.expect("IJP defined");
+    let ijp = k.ijp;
     let p = rm + m.zeta.cross(&jm) / m.zeta.norm_squared();
     assert_close("ijp point", &ijp.point, &p, 1.0, 1e-12);
     assert_close("ijp value", &ijp.value, &(h.dot(&jm) * h), jm.norm(), 1e-12);
@@ -626,7 +712,8 @@ fn zero_omega_nonzero_alpha() {
 #[test]
 fn nonzero_omega_zero_alpha() {
     // ω ≠ 0 (|ω| = 2.5, so the listing's `/ w*w` would be visibly wrong), α = 0:
-    // a(r) = ā − |ω|² (r − r̄)⊥, so the IAP is r̄ + ā⊥ / |ω|² with (u·ā) u left; no Ω.
+    // a(r) = ā − |ω|² (r − r̄)⊥, so the IAP is r̄ + ā⊥ / |ω|² with (u·ā) u left (case 3);
+    // Ω = ω × α / |ω|² is the zero vector, and its axis (c, Ṡ) does not exist.
     let (w, r) = tetra();
     let omega = v(1.5, -2.0, 0.0);
     for zeta in [v(0.9, 0.3, -1.2), V3::zeros()] {
@@ -642,18 +729,23 @@ fn nonzero_omega_zero_alpha() {
         let u = omega / w2.sqrt();
         assert_close("omega", &k.omega, &omega, 2.5, 1e-12);
         assert!(k.alpha.norm() <= 1e-13 * w2);
-        assert!(k.isa.is_some());
-        assert!(k.second_order.is_none());
-        let iap = k.iap.expect("IAP defined");
+        assert_close("isa direction", &k.isa_direction().unwrap(), &u, 1.0, 1e-12);
+        let so = k.second_order.expect("Ω is defined for ω ≠ 0");
+        assert_eq!(so.omega, V3::zeros());
+        assert!(so.central_point.is_none() && so.sliding_velocity.is_none());
+        let iap = k.iap;
         let a_perp = am - u.dot(&am) * u;
         assert_close("iap point", &iap.point, &(rm + a_perp / w2), 1.0, 1e-12);
         assert_close("iap value", &iap.value, &(u.dot(&am) * u), am.norm(), 1e-12);
         assert_close("a at iap", &m.acc(&iap.point), &iap.value, am.norm(), 1e-12);
+        let (lp, la) = listing_iap(&rm, &am, &omega, &V3::zeros());
+        assert_close("iap point (listing)", &iap.point, &lp, 1.0, 1e-12);
+        assert_close("iap value (listing)", &iap.value, &la, am.norm(), 1e-12);
         // α = 0 makes η = ζ̃ + ω̃³ = g̃ with g = ζ − |ω|² ω: the jerk field is itself a
         // screw field, its pole the line along g through r̄ + g × j̄ / |g|², (ĝ·j̄) ĝ left.
         let g = zeta - w2 * omega;
         let gh = g / g.norm();
-        let ijp = k.ijp.expect("IJP defined");
+        let ijp = k.ijp;
         let p = rm + g.cross(&jm) / g.norm_squared();
         assert_close("ijp point", &ijp.point, &p, 1.0, 1e-12);
         assert_close(
@@ -671,7 +763,8 @@ fn nonzero_omega_zero_alpha() {
 #[test]
 fn omega_parallel_to_alpha() {
     // α = λ ω: β u = 0 and, on the plane normal to u, β = α_u u× − |ω|², so the IAP is
-    // r̄ + (α_u u × ā + |ω|² ā⊥) / (α_u² + |ω|⁴) with (u·ā) u left.
+    // r̄ + (α_u u × ā + |ω|² ā⊥) / (α_u² + |ω|⁴) with (u·ā) u left, the listing's case 4
+    // r̄ + (|ω|² I − α̃)⁻¹ ā⊥; Ω = 0 and no second-order axis line.
     let (w, r) = tetra();
     let omega = v(0.6, 1.1, -1.4);
     for lambda in [-0.7, 1.9] {
@@ -688,17 +781,52 @@ fn omega_parallel_to_alpha() {
         let u = omega / w2.sqrt();
         let au = lambda * w2.sqrt();
         assert_close("alpha", &k.alpha, &m.alpha, m.alpha.norm(), 1e-12);
-        assert!(k.isa.is_some());
-        assert!(k.second_order.is_none());
-        let iap = k.iap.expect("IAP defined");
+        let so = k.second_order.expect("Ω is defined for ω ≠ 0");
+        assert_eq!(so.omega, V3::zeros());
+        assert!(so.central_point.is_none() && so.sliding_velocity.is_none());
+        let iap = k.iap;
         let a_perp = am - u.dot(&am) * u;
         let p = rm + (au * u.cross(&am) + w2 * a_perp) / (au * au + w2 * w2);
         assert_close("iap point", &iap.point, &p, 1.0, 1e-12);
         assert_close("iap value", &iap.value, &(u.dot(&am) * u), am.norm(), 1e-12);
+        let (lp, la) = listing_iap(&rm, &am, &omega, &m.alpha);
+        assert_close("iap point (listing)", &iap.point, &lp, 1.0, 1e-12);
+        assert_close("iap value (listing)", &iap.value, &la, am.norm(), 1e-12);
         // defining properties: least acceleration there, foot of the line from the centroid
         assert_close("a at iap", &m.acc(&iap.point), &iap.value, am.norm(), 1e-12);
         assert!((iap.point - rm).dot(&u).abs() <= 1e-12);
         check_units(&m, &w, &r);
+    }
+}
+
+#[test]
+fn special_cases_are_decided_relative_to_the_datas_scale() {
+    // The same pure translation in metres and seconds, in millimetres, and a thousand
+    // times slower: the same special case (the centroid and v̄), never a general-case answer
+    // from a rounding-level ω; and a rotation as slow as 1e-9 of the data's own rate is
+    // still a rotation, whatever the units.
+    let (w, r) = tetra();
+    for (l, t) in [(1.0, 1.0), (1e3, 1.0), (1.0, 1e3), (1e-6, 1e-6)] {
+        let m = base_motion();
+        let k = scaled(&w, &r, &m, l, t);
+        let rm: V3 = centroid(&w, &r) * l;
+        assert_close("isa point", &k.isa.point, &rm, l, 1e-14);
+        assert_close(
+            "isa sliding",
+            &k.isa.sliding_velocity,
+            &(m.v0 * (l / t)),
+            l / t,
+            1e-13,
+        );
+        assert!(k.second_order.is_none());
+        let slow = Motion {
+            omega: v(0.0, 0.0, 1e-9),
+            ..m
+        };
+        let k = scaled(&w, &r, &slow, l, t);
+        let so = k.second_order.expect("a slow rotation is a rotation");
+        assert_eq!(so.omega, V3::zeros()); // α = 0
+        assert_close("omega", &k.omega, &(slow.omega / t), 1e-9 / t, 1e-5);
     }
 }
 
@@ -766,9 +894,7 @@ fn sommer_published_examples() {
         let [r, rd, rdd, rddd] = ["r", "rd", "rdd", "rddd"].map(|key| columns(field(inp, key)));
         let k =
             landmark_kinematics(&f, &r, &rd, &rdd, &rddd).unwrap_or_else(|e| panic!("{name}: {e}"));
-        let isa = k.isa.unwrap_or_else(|| panic!("{name}: no ISA"));
-        let iap = k.iap.unwrap_or_else(|| panic!("{name}: no IAP"));
-        let ijp = k.ijp.unwrap_or_else(|| panic!("{name}: no IJP"));
+        let (isa, iap, ijp) = (k.isa, k.iap, k.ijp);
         let so = k
             .second_order
             .unwrap_or_else(|| panic!("{name}: no second-order axis"));
@@ -778,7 +904,13 @@ fn sommer_published_examples() {
             ("jerk_test", [k.jerk, ijp.point, ijp.value]),
             (
                 "axode_test",
-                [so.omega, so.central_point, so.sliding_velocity],
+                [
+                    so.omega,
+                    so.central_point
+                        .unwrap_or_else(|| panic!("{name}: no central point")),
+                    so.sliding_velocity
+                        .unwrap_or_else(|| panic!("{name}: no second-order sliding")),
+                ],
             ),
         ];
         for (block, cols) in got {
@@ -844,16 +976,10 @@ fn crsp_written_out() {
     assert_close("omega", &k.omega, &v(0.0, -3.5, 2.5), 1.0, 1e-13);
     assert_close("alpha", &k.alpha, &v(8.75, 6.5, -5.5), 1.0, 1e-13);
     assert_close("jerk", &k.jerk, &v(1.5, -53.8125, 61.5625), 1.0, 1e-12);
-    assert_close(
-        "ijp",
-        &k.ijp_point().unwrap(),
-        &v(10.0, 0.0, 9.0),
-        1.0,
-        1e-12,
-    );
+    assert_close("ijp", &k.ijp_point(), &v(10.0, 0.0, 9.0), 1.0, 1e-12);
     assert_close(
         "isa point",
-        &k.isa_point().unwrap(),
+        &k.isa_point(),
         &v(5.7703, -4.0203, 3.3716),
         1.0,
         1e-4,
@@ -866,14 +992,15 @@ fn crsp_written_out() {
         1e-4,
     );
     // the accessors mirror the grouped fields
-    assert_eq!(k.isa_sliding_velocity(), k.isa.map(|s| s.sliding_velocity));
-    assert_eq!(k.iap_point(), k.iap.map(|p| p.point));
-    assert_eq!(k.iap_acceleration(), k.iap.map(|p| p.value));
-    assert_eq!(k.ijp_jerk(), k.ijp.map(|p| p.value));
+    assert_eq!(k.isa_sliding_velocity(), k.isa.sliding_velocity);
+    assert_eq!(k.isa_direction(), k.isa.direction.map(|u| u.into_inner()));
+    assert_eq!(k.iap_point(), k.iap.point);
+    assert_eq!(k.iap_acceleration(), k.iap.value);
+    assert_eq!(k.ijp_jerk(), k.ijp.value);
     assert_eq!(k.second_order_axis(), k.second_order.map(|s| s.omega));
     assert_eq!(
         k.second_order_sliding_velocity(),
-        k.second_order.map(|s| s.sliding_velocity)
+        k.second_order.and_then(|s| s.sliding_velocity)
     );
 }
 
@@ -1001,6 +1128,30 @@ fn error_invalid_weight() {
                 assert!(weight.is_nan() && bad.is_nan() || weight == bad)
             }
             other => panic!("weight {bad}: {other:?}"),
+        }
+    }
+}
+
+#[test]
+fn overflowing_data_are_an_error_not_nan() {
+    // finite data whose squares overflow double precision (|r̈| ~ 1e200, |r⃛| ~ 1e300): a
+    // typed error, no NaN, no hang in the SVD of the jerk-pole matrix
+    let (w, r) = tetra();
+    for omega in [v(1e100, 0.0, 0.0), v(6e99, -6e99, 3e99)] {
+        let m = Motion {
+            omega,
+            ..base_motion()
+        };
+        let (rd, rdd, rddd) = m.sample(&r);
+        assert!(
+            [&rd, &rdd, &rddd]
+                .iter()
+                .all(|x| x.iter().all(|p| p.iter().all(|c| c.is_finite()))),
+            "the data themselves are finite"
+        );
+        match landmark_kinematics(&w, &r, &rd, &rdd, &rddd) {
+            Err(LandmarkError::Overflow { what }) => assert!(!what.is_empty()),
+            other => panic!("expected an overflow error, got {other:?}"),
         }
     }
 }
