@@ -12,3 +12,8 @@ pub use kid3d_natcoord::{InertialParameters, Markers, NaturalCoordinates, Segmen
 
 pub mod mat;
 pub mod synth;
+
+/// The README's Rust example, run as a doctest (on the embedded trial).
+#[cfg(doctest)]
+#[doc = include_str!("../README.md")]
+pub struct ReadmeExamples;

@@ -29,8 +29,8 @@ Example
 >>> dyn = kid3d.inverse_dynamics(trial, "GC", f=100.0, fc=6.0)  # doctest: +SKIP
 """
 
-from __future__ import annotations
-
+# No `from __future__ import annotations` here: it would bind `annotations` in the package's
+# namespace (nothing below needs it).
 from . import _kid3d
 from ._errors import (
     DegenerateGeometryError,

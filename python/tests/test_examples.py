@@ -64,11 +64,23 @@ def test_main_question(k: int, which: str, tmp_path: pathlib.Path, capsys: "pyte
         assert f"wrote {png}" in printed
 
 
-def test_default_data_is_the_embedded_trial() -> None:
-    common = _script(0).c
-    assert common.DEFAULT_DATA == SYNTHETIC
-    args = common.parser("x").parse_args([])
-    assert args.data == SYNTHETIC and args.out == pathlib.Path("kid3d-out") / "figures"
+def test_default_data_is_the_embedded_trial(
+    tmp_path: pathlib.Path, monkeypatch: "pytest.MonkeyPatch", capsys: "pytest.CaptureFixture[str]"
+) -> None:
+    """Without ``--data``, from any working directory, a script loads the committed trial
+    (the one ``truth.mat`` describes) and writes its figures under ``./kid3d-out/figures``."""
+    import kid3d
+
+    monkeypatch.chdir(tmp_path)
+    written: List[pathlib.Path] = _script(1).main([])
+    printed = capsys.readouterr().out
+    assert sorted(p.name for p in written) == sorted(EXPECTED[1])
+    for p in written:
+        assert p.resolve().parent == (tmp_path / "kid3d-out" / "figures").resolve(), p
+        assert p.is_file()
+    n = kid3d.read_mat_arrays(SYNTHETIC / "truth.mat")["t"].size
+    loaded = [line for line in printed.splitlines() if line.startswith("loaded ")]
+    assert loaded == [f"loaded {SYNTHETIC} ({n} frames)"], printed
 
 
 def test_numpy_joint_kinematics_matches_kid3d() -> None:

@@ -449,23 +449,29 @@ pub(crate) fn prefetch_ahead<T>(s: &[T], i: usize) {
     prefetch_block(s, i.saturating_add(PREFETCH_AHEAD));
 }
 
+/// The bytes, counted from the start of a series of `len` values of `size` bytes, that
+/// [`prefetch_block`] asks the cache for: those of frames `first..first + 4`, or none when
+/// the block is not all in the series (a block past the end, or overflowing `usize`).
+#[inline(always)]
+fn prefetch_span(len: usize, first: usize, size: usize) -> Option<std::ops::Range<usize>> {
+    (first.saturating_add(WIDTH) <= len).then(|| first * size..(first + WIDTH) * size)
+}
+
 /// Asks the cache for the lines of frames `first..first + 4` of `s` (a hint: no effect on
-/// results; frames past the end are ignored).
+/// results; frames past the end are ignored), one every 64 bytes of [`prefetch_span`].
 #[inline(always)]
 pub(crate) fn prefetch_block<T>(s: &[T], first: usize) {
     #[cfg(target_arch = "x86_64")]
-    if first.saturating_add(WIDTH) <= s.len() {
-        let p = s[first..].as_ptr().cast::<i8>();
-        let bytes = WIDTH * std::mem::size_of::<T>();
-        let mut at = 0;
-        while at < bytes {
-            // SAFETY: `p + at` lies inside `s` (the block exists); a prefetch reads nothing
-            // into the program and cannot fault
+    if let Some(span) = prefetch_span(s.len(), first, std::mem::size_of::<T>()) {
+        let p = s.as_ptr().cast::<i8>();
+        for at in span.step_by(64) {
+            // SAFETY: `p + at` lies inside `s` (`prefetch_span` is within the series, tested
+            // by `prefetches_stay_inside_the_series`); a prefetch reads nothing into the
+            // program and cannot fault
             #[allow(unsafe_code)]
             unsafe {
                 std::arch::x86_64::_mm_prefetch::<{ std::arch::x86_64::_MM_HINT_T0 }>(p.add(at));
             }
-            at += 64;
         }
     }
     #[cfg(not(target_arch = "x86_64"))]
@@ -972,16 +978,30 @@ mod tests {
     }
 
     #[test]
-    fn prefetches_past_the_end_are_ignored() {
-        // a hint only: any block index, in or past a series of any length, is accepted
-        let empty: [Vector3<f64>; 0] = [];
-        prefetch_ahead(&empty, 0);
+    fn prefetches_stay_inside_the_series() {
+        // the bytes asked for are exactly those of a whole block inside the series, and none
+        // for a block that is not all there (past the end, or an index overflowing usize)
+        for size in [8, 24, 72, 96] {
+            for len in [0, 1, 3, 4, 5, 69, 70] {
+                for first in [0, 1, 3, 62, 65, 66, 67, 70, usize::MAX - 3, usize::MAX] {
+                    let span = prefetch_span(len, first, size);
+                    if first <= len.saturating_sub(WIDTH) && len >= WIDTH {
+                        assert_eq!(span, Some(first * size..(first + WIDTH) * size));
+                        let span = span.unwrap();
+                        assert!(span.end <= len * size, "{len} {first} {size}");
+                    } else {
+                        assert_eq!(span, None, "{len} {first} {size}");
+                    }
+                }
+            }
+        }
+        // and the prefetches themselves accept any index, the results untouched
         let s = vec![Matrix3::<f64>::identity(); 70];
         for first in [0, 3, 62, 66, 67, 70, usize::MAX - 1] {
             prefetch_block(&s, first);
         }
-        prefetch_ahead(&s, 2);
-        prefetch_ahead(&s, 10);
+        prefetch_ahead(&s, usize::MAX);
+        assert!(s.iter().all(|m| *m == Matrix3::identity()));
     }
 
     #[test]
