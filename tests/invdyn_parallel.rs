@@ -5,6 +5,7 @@
 
 use kid3d::invdyn::kinematics::PARALLEL_MIN_FRAMES;
 use kid3d::invdyn::{InvDynError, Method, Options, dynamics, inverse_dynamics, segment_kinematics};
+use kid3d::natcoord::NatCoordError;
 use kid3d::synth::SyntheticTrial;
 use kid3d::synth::chain::{ChainSpec, chain_trial};
 
@@ -111,10 +112,12 @@ fn the_first_error_in_segment_order_is_reported() {
         let e = inverse_dynamics(&trial, method, &Options::default().with_f(1000.0)).unwrap_err();
         assert_eq!(
             e,
-            InvDynError::NonFinite {
-                segment: 1,
-                frame: 3100,
-                field: "rD"
+            InvDynError::Coordinates {
+                source: NatCoordError::NonFinite {
+                    segment: 1,
+                    frame: 3100,
+                    field: "rD"
+                }
             },
             "{}",
             method.name()
