@@ -39,6 +39,10 @@ const SMOOTHING: f64 = 1.0;
 
 fn main() -> Result<(), Box<dyn std::error::Error>> {
     let args: Vec<String> = std::env::args().skip(1).collect();
+    if args.iter().any(|a| a == "--fit-ankle") {
+        fit_ankle();
+        return Ok(());
+    }
     if args.iter().any(|a| a == "--fit") {
         fit();
         return Ok(());
@@ -65,10 +69,127 @@ fn relative_points(model: &GaitModel, t: f64) -> [Vector3<f64>; 3] {
     [g.cop_start, Vector3::from(FOREFOOT), g.cop_end].map(|p| poses[1].point(&p).p)
 }
 
+/// The joint angles of the first design (before the universal ankle and hinge knee) that
+/// differ from today's: the ankle's θ₁, θ₂, θ₃ and the knee's θ₂, θ₃ (degrees,
+/// `[c₀, a₁, b₁, …]`).
+const FIRST_DESIGN: [&[f64]; 5] = [
+    &[
+        1.43, 0.61, 7.12, -3.64, -5.14, -0.64, 1.40, 1.55, -0.48, -0.12, -0.78, 0.41, 0.10,
+    ],
+    &[-2.31, 0.97, 1.96, -0.60, -0.51, -0.05, 0.05],
+    &[1.60, -0.46, -4.90, 1.15, 0.66, 1.50, -0.53, 0.06, -0.32],
+    &[0.19, 1.18, 2.70, -0.13, -0.31, -0.16, -0.07],
+    &[2.60, -2.33, -0.91, -2.63, 2.09, 0.26, 0.38],
+];
+
+/// The first design's motion (one cycle, no variation).
+fn first_design(mut m: Motion) -> Motion {
+    for (k, (j, c)) in [(0, 0), (0, 1), (0, 2), (1, 1), (1, 2)]
+        .into_iter()
+        .enumerate()
+    {
+        m.angles[j][c] = Fourier::degrees(FIRST_DESIGN[k]);
+    }
+    m
+}
+
+/// Least-squares Fourier coefficients `[c₀, a₁, b₁, …]` (`h` harmonics) of samples `y` at the
+/// phases `s` (one cycle).
+fn fourier_fit(s: &[f64], y: &[f64], h: usize) -> Vec<f64> {
+    let a = DMatrix::from_fn(s.len(), 1 + 2 * h, |i, j| {
+        if j == 0 {
+            1.0
+        } else {
+            let k = j.div_ceil(2) as f64 * 2.0 * std::f64::consts::PI * s[i];
+            if j % 2 == 1 { k.cos() } else { k.sin() }
+        }
+    });
+    let x = a
+        .svd(true, true)
+        .solve(&DVector::from_column_slice(y), 1e-12)
+        .expect("SVD solve");
+    x.iter().copied().collect()
+}
+
+/// `--fit-ankle`: with the ankle's θ₂ and the knee's θ₂, θ₃ now fixed (the universal ankle
+/// and hinge knee of the UHS model), the ankle's θ₁ and θ₃ that give the foot's sole the
+/// attitude it had in the first design (its normal, the foot's `Y` axis, in ICS; the yaw
+/// about it is what changes), phase by phase (Newton on the two angles), fitted by Fourier
+/// series: the coefficients hard-coded in `Motion::standard_for`.
+fn fit_ankle() {
+    let subject = Subject::standard();
+    let mut new = Motion::standard_for(&subject);
+    new.variation = kid3d::synth::model::Variation::NONE;
+    new.cycles = 1;
+    let old = first_design(new.clone());
+    let old_model = GaitModel::new(subject.clone(), old);
+    let period = new.period;
+    let n = 400;
+    let phases: Vec<f64> = (0..n).map(|k| k as f64 / n as f64).collect();
+    let deg = 180.0 / std::f64::consts::PI;
+    let mut theta = [Vec::new(), Vec::new()];
+    let (mut a1, mut a3) = (0.0, 0.0);
+    let mut worst = 0.0_f64;
+    for (k, &s) in phases.iter().enumerate() {
+        let t = s * period;
+        let target = old_model.design_poses(t)[1].rot.r * Vector3::y();
+        let base = &new.angles[0];
+        if k == 0 {
+            a1 = base[0].eval(t, period)[0];
+            a3 = base[2].eval(t, period)[0];
+        }
+        let sole = |a1: f64, a3: f64| {
+            let mut m = new.clone();
+            m.angles[0][0] = Fourier::degrees(&[a1 * deg]);
+            m.angles[0][2] = Fourier::degrees(&[a3 * deg]);
+            GaitModel::new(subject.clone(), m).design_poses(t)[1].rot.r * Vector3::y()
+        };
+        for _ in 0..20 {
+            let f = sole(a1, a3) - target;
+            let h = 1e-7;
+            let j1 = (sole(a1 + h, a3) - sole(a1 - h, a3)) / (2.0 * h);
+            let j3 = (sole(a1, a3 + h) - sole(a1, a3 - h)) / (2.0 * h);
+            let jac = nalgebra::Matrix3x2::from_columns(&[j1, j3]);
+            let step =
+                (jac.transpose() * jac).try_inverse().expect("regular") * (jac.transpose() * f);
+            a1 -= step[0];
+            a3 -= step[1];
+            if step.norm() < 1e-13 {
+                break;
+            }
+        }
+        worst = worst.max((sole(a1, a3) - target).norm());
+        theta[0].push(a1 * deg);
+        theta[1].push(a3 * deg);
+    }
+    println!("sole normal matched to {worst:.1e} at worst");
+    for (name, y, h) in [("ankle θ1", &theta[0], 12), ("ankle θ3", &theta[1], 8)] {
+        let c = fourier_fit(&phases, y, h);
+        let fitted: Vec<f64> = phases
+            .iter()
+            .map(|&s| Fourier::degrees(&c).eval(s * period, period)[0] * deg)
+            .collect();
+        let err = fitted
+            .iter()
+            .zip(y.iter())
+            .map(|(a, b)| (a - b).abs())
+            .fold(0.0, f64::max);
+        let text: Vec<String> = c.iter().map(|x| format!("{x:.2}")).collect();
+        println!("{name}: [{}] (fit within {err:.2}°)", text.join(", "));
+    }
+}
+
 fn fit() {
     let standard = Motion::standard();
     let speed = standard.pelvis_position[0].slope;
-    let mut motion = standard;
+    let mut motion = if std::env::var_os("KID3D_FIT_FIRST_DESIGN").is_some() {
+        first_design(standard)
+    } else {
+        standard
+    };
+    // one cycle without stride variation: the fit is of the periodic design
+    motion.variation = kid3d::synth::model::Variation::NONE;
+    motion.cycles = 1;
     for c in &mut motion.pelvis_position {
         *c = Fourier::metres(&[0.0], 0.0);
     }
@@ -186,6 +307,23 @@ fn fit() {
 
 fn report(model: &GaitModel) {
     let period = model.motion.period;
+    let (a2, k2, k3) = kid3d::synth::model::uhs_joint_angles(&model.subject);
+    println!(
+        "UHS-consistent joints: ankle θ2 = {:.2}°, knee θ2 = {:.2}°, θ3 = {:.2}°",
+        a2.to_degrees(),
+        k2.to_degrees(),
+        k3.to_degrees()
+    );
+    let hs = model.heel_strikes();
+    let strides: Vec<String> = hs
+        .windows(2)
+        .map(|w| format!("{:.3}", w[1] - w[0]))
+        .collect();
+    println!(
+        "{} cycles, stride times (s): {}",
+        model.motion.cycles,
+        strides.join(" ")
+    );
     println!("segment lengths and masses:");
     for i in 1..=4 {
         let p = model.inertial(i);

@@ -241,8 +241,40 @@ fn demo_runs_and_writes_csv_and_png() {
     }
     for f in &files {
         let csv = read_csv(&out.join(f));
-        assert_eq!(csv["frame"].len(), 111, "{f}");
+        assert_eq!(csv["frame"].len(), 441, "{f}");
         assert!(csv.contains_key("time_s"), "{f}");
+    }
+    // several cycles, the moment errors split into interior cycles and ends
+    assert!(stdout.contains("4 gait cycles, 441 frames"), "{stdout}");
+    assert!(stdout.contains("over the interior cycles 2..3"), "{stdout}");
+    // UHS follows the subject's universal ankle: its θ₂ error within a few degrees, and no
+    // model is reported unable to follow a joint of the truth
+    let row = |model: &str, joint: &str| -> Vec<String> {
+        let line = stdout
+            .lines()
+            .find(|l| l.starts_with(&format!("{model:<5} {joint:<6}")) && l.contains('|'))
+            .unwrap_or_else(|| panic!("no {model} {joint} row in:\n{stdout}"));
+        line.split('|').map(|c| c.trim().to_string()).collect()
+    };
+    let ankle = row("UHS", "ankle");
+    let errors: Vec<f64> = ankle[1]
+        .split_whitespace()
+        .map(|x| x.parse().unwrap())
+        .collect();
+    assert!(
+        errors[1] < 3.0,
+        "UHS ankle θ2 error {}°: {ankle:?}",
+        errors[1]
+    );
+    assert!(
+        ankle[2].starts_with("θ2"),
+        "UHS holds the ankle's θ2: {ankle:?}"
+    );
+    for model in ["none", "NNN", "SSS", "UHS"] {
+        for joint in ["ankle", "knee", "hip"] {
+            let cells = row(model, joint);
+            assert!(cells[2].ends_with(" -"), "{model} {joint}: {cells:?}");
+        }
     }
     let kin = read_csv(&out.join("kinematics_SSS.csv"));
     assert!(kin.contains_key("ankle_theta1_deg") && kin.contains_key("hip_d3_m"));

@@ -46,8 +46,11 @@ fn deterministic_and_seed_only_changes_the_measurement() {
     );
     assert_eq!(a.truth.joints, c.truth.joints);
     assert_ne!(a.trial.segments[3].markers, c.trial.segments[3].markers);
-    assert_eq!(a.trial.n_frames(), 111);
-    assert_eq!(a.truth.time[110], 1.1);
+    // four cycles of 1.1 s on average, a heel strike at both ends
+    assert_eq!(a.trial.n_frames(), 441);
+    assert_eq!(a.truth.time[440], 4.4);
+    assert_eq!(a.truth.heel_strikes.len(), 5);
+    assert_eq!((a.truth.heel_strikes[0], a.truth.heel_strikes[4]), (0, 440));
     let markers: Vec<usize> = a
         .trial
         .segments
@@ -93,6 +96,85 @@ fn joint_kinematics_of_the_true_trial_gives_the_design_angles() {
     assert!(lo < -58.0 && hi > -6.0, "knee θ1 {lo}..{hi}");
     let (lo, hi) = range(1, 0);
     assert!(lo < -10.0 && hi > 10.0, "ankle θ1 {lo}..{hi}");
+}
+
+#[test]
+fn the_trial_holds_several_cycles_that_differ_from_stride_to_stride() {
+    let model = GaitModel::standard();
+    let s = synthetic_gait(DEFAULT_SEED);
+    let hs = &s.truth.heel_strikes;
+    assert!(hs.len() >= 4, "at least three cycles: {hs:?}");
+    // the heel strikes are where the model's phase wraps, and the gait clock is exact there
+    for (c, (&k, t)) in hs.iter().zip(model.heel_strikes()).enumerate() {
+        assert!(
+            (s.truth.time[k] - t).abs() <= 0.005 + 1e-12,
+            "cycle {c}: {k} vs {t}"
+        );
+        let tau = model.clock(t)[0];
+        assert!((tau - c as f64 * model.motion.period).abs() < 1e-12);
+    }
+    // stride times vary by a few per cent ...
+    let strides: Vec<f64> = model
+        .heel_strikes()
+        .windows(2)
+        .map(|w| w[1] - w[0])
+        .collect();
+    let (lo, hi) = strides
+        .iter()
+        .fold((f64::MAX, f64::MIN), |(l, h), &x| (l.min(x), h.max(x)));
+    assert!(hi - lo > 0.02 && hi - lo < 0.1, "stride times {strides:?}");
+    // ... and so do the curves: the knee's peak flexion and the peak knee moment per cycle
+    let per_cycle = |f: &dyn Fn(usize) -> f64| -> Vec<f64> {
+        hs.windows(2)
+            .map(|w| (w[0]..w[1]).map(f).fold(f64::MIN, f64::max))
+            .collect()
+    };
+    let flexion = per_cycle(&|k| -s.truth.joints[2].angles[k][0].to_degrees());
+    let moment = per_cycle(&|k| s.truth.joints[2].moment[k].norm());
+    let spread = |v: &[f64]| {
+        v.iter().copied().fold(f64::MIN, f64::max) - v.iter().copied().fold(f64::MAX, f64::min)
+    };
+    eprintln!(
+        "stride times {strides:.3?}; peak knee flexion {flexion:.2?}°; peak |M| {moment:.1?} N m"
+    );
+    assert!(spread(&flexion) > 0.5, "peak flexion per cycle {flexion:?}");
+    assert!(
+        spread(&moment) > 0.5,
+        "peak knee moment per cycle {moment:?}"
+    );
+}
+
+#[test]
+fn the_true_joints_are_the_uhs_models_universal_ankle_and_hinge_knee() {
+    // What UHS constrains, on the true Q of every frame with the segments' own (constant)
+    // geometry: w_shank · u_foot = cos β_shank (universal ankle), w_thigh · v_shank =
+    // L_shank cos α_thigh and w_thigh · u_shank = cos β_thigh (hinge knee); and the JCS
+    // angles those leave fixed are constant in the truth.
+    use kid3d::natcoord::basis::SegmentParameters;
+    let s = synthetic_gait(DEFAULT_SEED);
+    let q = |i: usize| &s.truth.segments[i].q;
+    let shank = SegmentParameters::from_q(&q(2)[0]);
+    let thigh = SegmentParameters::from_q(&q(3)[0]);
+    let mut worst = 0.0_f64;
+    for k in 0..s.trial.n_frames() {
+        let (foot, sh, th) = (&q(1)[k], &q(2)[k], &q(3)[k]);
+        worst = worst
+            .max((sh.w.dot(&foot.u) - shank.cos_beta).abs())
+            .max((th.w.dot(&sh.v()) - shank.length * thigh.cos_alpha).abs())
+            .max((th.w.dot(&sh.u) - thigh.cos_beta).abs());
+    }
+    assert!(
+        worst < 1e-13,
+        "UHS constraints off by {worst:e} on the true Q"
+    );
+    let (a2, k2, k3) = kid3d::synth::model::uhs_joint_angles(&GaitModel::standard().subject);
+    for (j, c, value) in [(1, 1, a2), (2, 1, k2), (2, 2, k3)] {
+        for a in &s.truth.joints[j].angles {
+            assert!((a[c] - value).abs() < 1e-14, "joint {j} θ{}", c + 1);
+        }
+    }
+    // the ankle's θ₂ = β_shank − 90° (16° of tibial torsion in the malleoli)
+    assert!((a2.to_degrees() - (shank.angles()[1].to_degrees() - 90.0)).abs() < 1e-9);
 }
 
 #[test]
@@ -216,6 +298,7 @@ fn inertial_parameters_are_physical_and_in_the_tuv_frame() {
 #[test]
 fn ground_wrench_and_force_plate_layout() {
     let s = synthetic_gait(DEFAULT_SEED);
+    let model = GaitModel::standard();
     let bw = 75.0 * 9.81;
     let tr = &s.trial;
     let mut peak: f64 = 0.0;
@@ -223,8 +306,7 @@ fn ground_wrench_and_force_plate_layout() {
         let q = &tr.segments[0].q[k];
         assert_eq!(q.u, Vector3::x());
         assert_eq!(q.w, Vector3::z());
-        let phase = s.truth.time[k] / 1.1;
-        let stance = phase - phase.floor() < 0.6;
+        let stance = model.phase(s.truth.time[k]) < 0.6;
         let (f, m) = (tr.grf_force[k], tr.grf_moment[k]);
         if stance && k > 0 && k < tr.n_frames() - 1 {
             assert!(f.y < 0.0, "frame {k}: the foot pushes down on the plate");

@@ -45,8 +45,8 @@ fn sss_recovers_the_true_joint_centres_within_the_artefact_level() {
             max * 1e3
         );
         // The artefact is a few mm (largest on the thigh) plus 0.5 mm of noise. Measured
-        // with seed DEFAULT_SEED: 2.7/4.1 (ankle), 4.1/5.9 (knee), 4.5/8.0 (hip) mm RMS/max
-        // after SSS, against 3.7/6.2, 8.4/13.9, 6.6/11.9 before. Bounds: 6 mm RMS and
+        // with seed DEFAULT_SEED (four cycles): 2.8/4.1 (ankle), 4.0/5.9 (knee), 4.5/8.3
+        // (hip) mm RMS/max after SSS, against 3.7/6.3, 8.4/14.0, 6.6/11.8 before. Bounds: 6 mm RMS and
         // 10 mm max, and the optimisation must bring every centre closer to the truth.
         assert!(
             rms < 0.006 && max < 0.010,

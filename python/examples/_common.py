@@ -91,8 +91,9 @@ def pyplot() -> Any:
     return plt
 
 
-def cycle(n: int) -> np.ndarray:
-    """The x axis: % of the gait cycle (the example trials hold exactly one cycle)."""
+def trial_axis(n: int) -> np.ndarray:
+    """The x axis: % of the trial (the toolbox's trials hold one gait cycle, kid3d's
+    embedded trial four)."""
     return np.linspace(0.0, 100.0, n)
 
 
@@ -133,12 +134,12 @@ def compare_joints(
             for label, y in curves.items():
                 y = np.asarray(y)
                 style = dict(styles.get(label, {})) if styles else {}
-                ax.plot(cycle(y.shape[1]), scale * y[j, :, c], label=label, **style)
+                ax.plot(trial_axis(y.shape[1]), scale * y[j, :, c], label=label, **style)
             ax.set_title(f"{JOINT_NAMES[j].capitalize()} {quantity}: {components[j][c]}", fontsize=10)
             ax.set_ylabel(f"{JOINT_NAMES[j]} {quantity} ({unit})")
             ax.grid(True, alpha=0.3)
             if r == len(joints) - 1:
-                ax.set_xlabel("% of gait cycle")
+                ax.set_xlabel("% of the trial")
     handles, labels = axes[0, 0].get_legend_handles_labels()
     fig.suptitle(title, fontsize=13)
     fig.legend(handles, labels, loc="upper center", ncol=len(labels), fontsize=10, bbox_to_anchor=(0.5, 0.965))

@@ -4,7 +4,7 @@ The toolbox's input: ``Segment(i).Q`` (natural coordinates [u; rP; rD; w] of the
 plate, foot, shank, thigh, pelvis), ``Segment(i).rM`` (skin markers), the inertial
 parameters (m, rCs, Is) and ``Joint(1).F`` / ``.M`` (the ground wrench at the centre of
 pressure). This script prints them and plots the natural coordinates, the markers and the
-ground wrench over the cycle.
+ground wrench over the trial.
 """
 
 from __future__ import annotations
@@ -29,7 +29,7 @@ def main(argv: Optional[List[str]] = None) -> List[pathlib.Path]:
     plt = c.pyplot()
     written: List[pathlib.Path] = []
     n = trial.n_frames
-    x = c.cycle(n)
+    x = c.trial_axis(n)
 
     print(f"Trial: {n} frames, {len(trial.segments)} segments")
     for i, s in enumerate(trial.segments):
@@ -50,7 +50,7 @@ def main(argv: Optional[List[str]] = None) -> List[pathlib.Path]:
             ax.set_ylabel(f"{name} ({unit})")
             ax.grid(True, alpha=0.3)
             if i == 4:
-                ax.set_xlabel("% of gait cycle")
+                ax.set_xlabel("% of the trial")
     axes[0, 0].legend(fontsize=8)
     fig.suptitle("Main_Question_0 - natural coordinates Q = [u; rP; rD; w] of each segment (ICS)")
     fig.tight_layout(rect=(0, 0, 1, 0.98))
@@ -68,7 +68,7 @@ def main(argv: Optional[List[str]] = None) -> List[pathlib.Path]:
             ax.set_ylabel(f"{XYZ[d].split()[0]} (m)")
             ax.grid(True, alpha=0.3)
             if r == 3:
-                ax.set_xlabel("% of gait cycle")
+                ax.set_xlabel("% of the trial")
         axes[r, 0].legend(fontsize=8)
     fig.suptitle("Main_Question_0 - skin markers rM of each segment (ICS)")
     fig.tight_layout(rect=(0, 0, 1, 0.97))
@@ -85,7 +85,7 @@ def main(argv: Optional[List[str]] = None) -> List[pathlib.Path]:
         for d in range(3):
             ax.plot(x, y[:, d], label=XYZ[d])
         ax.set_title(f"Joint 0 (ground): {name}", fontsize=10)
-        ax.set_xlabel("% of gait cycle")
+        ax.set_xlabel("% of the trial")
         ax.set_ylabel(ylabel)
         ax.grid(True, alpha=0.3)
         ax.legend(fontsize=8)

@@ -11,7 +11,7 @@ use kid3d::mbo::Chain;
 use kid3d::synth::{DEFAULT_SEED, Truth, synthetic_gait};
 
 use super::csv::{self, Table};
-use super::metrics::{JOINTS, ModelMetrics, evaluate};
+use super::metrics::{JOINTS, ModelMetrics, Split, evaluate};
 use super::pipeline::{self, PipelineOutput, Progress, ms};
 use super::plot::{Figure, PALETTE, Panel, Rgb, Series, Style};
 use super::report;
@@ -60,15 +60,21 @@ pub fn demo(out: &Path, progress: &Progress) -> Result<(), String> {
     let (plots, plot_time) = progress.step("plots", || write_plots(out, truth, &outputs));
     files.extend(plots?);
     println!(
-        "Synthetic gait trial (seed {DEFAULT_SEED}): {} frames at {} Hz, made in {:.1} ms; \
-         inverse dynamics with fc = {} Hz, correct (non-toolbox) formulas.",
+        "Synthetic gait trial (seed {DEFAULT_SEED}): {} gait cycles, {} frames at {} Hz, made \
+         in {:.1} ms; inverse dynamics with fc = {} Hz, correct (non-toolbox) formulas.",
+        truth.heel_strikes.len().saturating_sub(1),
         truth.time.len(),
         truth.rate,
         ms(synth_time),
         options.fc.unwrap_or(f64::NAN),
     );
+    println!(
+        "The subject's true joints: a universal ankle and a hinge knee on the axes the UHS \
+         model derives (their fixed angles in the truth's rows below), a spherical hip; \
+         every joint centre coincident."
+    );
     println!();
-    report::print_demo(&metrics);
+    report::print_demo(&metrics, &Split::of(truth));
     println!();
     report::print_files(out, &files);
     println!("(plots drawn in {:.0} ms)", ms(plot_time));

@@ -4,15 +4,27 @@ use std::path::{Path, PathBuf};
 
 use kid3d::invdyn::Method;
 
-use super::metrics::{JOINTS, ModelMetrics};
+use super::metrics::{JOINTS, ModelMetrics, Split};
 use super::pipeline::{PipelineOutput, ms};
 
 fn range_cell([lo, hi]: [f64; 2]) -> String {
     format!("{lo:7.1} ..{hi:6.1}")
 }
 
-/// The three tables of `kid3d demo`.
-pub fn print_demo(metrics: &[ModelMetrics]) {
+/// `θ1`, `θ2`, `θ3` of the 0-based components `c`, or `-`.
+fn angle_names(c: &[usize]) -> String {
+    if c.is_empty() {
+        "-".to_string()
+    } else {
+        c.iter()
+            .map(|c| format!("θ{}", c + 1))
+            .collect::<Vec<_>>()
+            .join(",")
+    }
+}
+
+/// The three tables of `kid3d demo`, the moment errors split by `split`.
+pub fn print_demo(metrics: &[ModelMetrics], split: &Split) {
     let methods: Vec<Method> = metrics
         .iter()
         .find_map(|m| m.joints.as_ref().ok())
@@ -20,11 +32,41 @@ pub fn print_demo(metrics: &[ModelMetrics]) {
         .map(|j| j.methods.iter().map(|m| m.method).collect())
         .unwrap_or_default();
 
-    println!("Joint angles (JCS, deg): range over the cycle; RMS error against the truth");
     println!(
-        "{:<5} {:<6}{:>17}{:>17}{:>17} | {:>6}{:>6}{:>6}",
-        "model", "joint", "theta1", "theta2", "theta3", "err1", "err2", "err3"
+        "Joint angles (JCS, deg): range over the trial; RMS error against the truth; the angles \
+         the model holds fixed, and those of them the truth moves (what the model cannot follow)"
     );
+    println!(
+        "{:<5} {:<6}{:>17}{:>17}{:>17} | {:>6}{:>6}{:>6} | {:>8} {:>13}",
+        "model",
+        "joint",
+        "theta1",
+        "theta2",
+        "theta3",
+        "err1",
+        "err2",
+        "err3",
+        "fixed",
+        "cannot follow"
+    );
+    if let Some(truth) = metrics.iter().find_map(|m| m.joints.as_ref().ok()) {
+        for (name, j) in JOINTS.iter().zip(truth) {
+            let r = j.true_range_deg.map(range_cell);
+            let fixed: Vec<usize> = (0..3)
+                .filter(|&c| j.true_range_deg[c][1] - j.true_range_deg[c][0] < 1e-3)
+                .collect();
+            println!(
+                "{:<5} {name:<6}{:>17}{:>17}{:>17} | {:>18} | {:>8} {:>13}",
+                "truth",
+                r[0],
+                r[1],
+                r[2],
+                "",
+                angle_names(&fixed),
+                ""
+            );
+        }
+    }
     for m in metrics {
         match &m.joints {
             Err(e) => println!("{:<5} failed: {e}", m.model),
@@ -33,8 +75,16 @@ pub fn print_demo(metrics: &[ModelMetrics]) {
                     let r = j.range_deg.map(range_cell);
                     let e = j.angle_rms_deg;
                     println!(
-                        "{:<5} {name:<6}{:>17}{:>17}{:>17} | {:>6.2}{:>6.2}{:>6.2}",
-                        m.model, r[0], r[1], r[2], e[0], e[1], e[2]
+                        "{:<5} {name:<6}{:>17}{:>17}{:>17} | {:>6.2}{:>6.2}{:>6.2} | {:>8} {:>13}",
+                        m.model,
+                        r[0],
+                        r[1],
+                        r[2],
+                        e[0],
+                        e[1],
+                        e[2],
+                        angle_names(&j.fixed),
+                        angle_names(&j.cannot_follow)
                     );
                 }
             }
@@ -42,10 +92,21 @@ pub fn print_demo(metrics: &[ModelMetrics]) {
     }
 
     println!();
+    let ends = format!("near the ends (the first and last {} frames)", split.end);
+    let parts = if split.cycles >= 3 {
+        format!(
+            "over the interior cycles 2..{} (frames {}..{}) / {ends}",
+            split.cycles - 1,
+            split.interior.start,
+            split.interior.end
+        )
+    } else {
+        format!("over the frames between the ends / {ends}")
+    };
     println!(
         "Joint moments (N m): |M| = norm of the ICS moment at the distal segment's rP; peak \
-         |M| per method; spread = per frame the largest |M_a - M_b| between two methods, its RMS / max over the frames; \
-         RMS error = RMS over frames of |M - M_true| (N m, and % of the true peak)"
+         |M| per method; spread = per frame the largest |M_a - M_b| between two methods, its \
+         RMS / max over the frames; error = RMS of |M - M_true|, % of the true peak, {parts}"
     );
     let mut header = format!("{:<5} {:<6}{:>7}", "model", "joint", "true");
     for m in &methods {
@@ -53,7 +114,7 @@ pub fn print_demo(metrics: &[ModelMetrics]) {
     }
     header += &format!("{:>12} |", "spread");
     for m in &methods {
-        header += &format!("{:>14}", format!("err {}", m.name()));
+        header += &format!("{:>13}", format!("err {}", m.name()));
     }
     println!("{:<13}{:>7}", "", "peak |M|");
     println!("{header}");
@@ -66,8 +127,8 @@ pub fn print_demo(metrics: &[ModelMetrics]) {
             }
             line += &format!("{:>12} |", format!("{:.2}/{:.1}", j.spread[0], j.spread[1]));
             for mm in &j.methods {
-                let pct = 100.0 * mm.rms / j.true_peak;
-                line += &format!("{:>14}", format!("{:.2} ({:.1}%)", mm.rms, pct));
+                let [inner, ends] = mm.rms.map(|e| 100.0 * e / j.true_peak);
+                line += &format!("{:>13}", format!("{inner:.1} / {ends:.1}"));
             }
             println!("{line}");
         }

@@ -30,6 +30,7 @@ use nalgebra::Vector3;
 /// |---|---|---|
 /// | `f`, `seed` | 1x1 | sampling frequency (Hz), seed |
 /// | `t` | 1xn | frame times (s) |
+/// | `heel_strikes` | 1x(N+1) | frames (1-based) nearest the right heel strikes, first and last frame included |
 /// | `Segment{i}__Q`, i = 1..5 | 12x1xn | true natural coordinates (1 = force plate) |
 /// | `Segment{i}__rM`, i = 2..5 | 3 x markers x n | markers without artefact or noise |
 /// | `Segment{i}__Omega`, `__Alpha`, i = 2..5 | 3x1xn | angular velocity, acceleration (ICS) |
@@ -45,6 +46,13 @@ pub fn truth_arrays(s: &SyntheticTrial) -> Vec<(String, MatArray)> {
         ("seed".to_string(), MatArray::scalar(t.seed as f64)),
         ("t".to_string(), MatArray::new(vec![1, n], t.time.clone())),
     ];
+    if !t.heel_strikes.is_empty() {
+        let frames = t.heel_strikes.iter().map(|&k| (k + 1) as f64).collect();
+        out.push((
+            "heel_strikes".to_string(),
+            MatArray::new(vec![1, t.heel_strikes.len()], frames),
+        ));
+    }
     let vectors = |out: &mut Vec<(String, MatArray)>, name: String, v: &[Vector3<f64>]| {
         if !v.is_empty() {
             out.push((name, MatArray::from_vectors3(v)));

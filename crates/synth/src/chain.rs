@@ -317,6 +317,7 @@ pub fn chain_trial(spec: &ChainSpec, n: usize, f: f64) -> SyntheticTrial {
             seed: 0,
             rate: f,
             time,
+            heel_strikes: Vec::new(),
             segments,
             joints,
         },

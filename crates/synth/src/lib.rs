@@ -13,15 +13,17 @@
 //! which re-exports this crate.
 //!
 //! # The gait trial
-//! A synthetic gait trial with exact ground truth: one gait cycle
-//! of a right lower limb (foot, shank, thigh, pelvis) and a force plate, in the toolbox's
-//! data format, with the true natural coordinates, joint angles and joint wrenches beside it.
+//! A synthetic gait trial with exact ground truth: four consecutive gait cycles, varying
+//! from stride to stride, of a right lower limb (foot, shank, thigh, pelvis) and a force
+//! plate, in the toolbox's data format, with the true natural coordinates, joint angles and
+//! joint wrenches beside it.
 //!
 //! ```
 //! use kid3d_synth::synthetic_gait;
 //! use kid3d_natcoord::joints::joint_kinematics;
 //! let s = synthetic_gait(kid3d_synth::DEFAULT_SEED);
-//! assert_eq!(s.trial.n_frames(), 111); // 1.1 s at 100 Hz, both heel strikes
+//! assert_eq!(s.trial.n_frames(), 441); // 4 × 1.1 s at 100 Hz, heel strikes at both ends
+//! assert_eq!(s.truth.heel_strikes.len(), 5);
 //! // the toolbox's joint kinematics of the true trial gives back the design angles
 //! let jk = joint_kinematics(&s.true_trial()).unwrap();
 //! let knee = &s.truth.joints[2];
@@ -34,11 +36,18 @@
 //! * **Subject** ([`subject`]): male, 75 kg, 1.75 m; segment lengths from de Leva (1996),
 //!   hip joint centres from Bell et al. (1990), inertial parameters from the scaling
 //!   equations of Dumas, Chèze & Verriest (2007).
+//! * **Joints**: the ankle is a universal joint and the knee a hinge, on the axes the
+//!   toolbox's UHS model derives from the segments' geometry ([`model::uhs_joint_angles`]:
+//!   ankle θ₂ ≡ β_shank − 90° = 15.7°, the 16° of tibial torsion of the malleoli; knee θ₂ ≡
+//!   3.0°, θ₃ ≡ 0°), the hip spherical, every joint centre coincident: each of the NNN, SSS
+//!   and UHS models can represent the subject's true joints.
 //! * **Motion** ([`model`]): hip, knee and ankle JCS angles (the toolbox's sequences: ZYX
 //!   at the ankle between `Twu` of the shank and `Tuw` of the foot, ZXY at the knee and hip
 //!   between `Twu` of the proximal and `Tuv` of the distal segment) and the pelvis trajectory
 //!   (progression along +X at 1.15 m/s, vertical and lateral oscillations) as finite
-//!   Fourier series of the 1.1 s cycle; the segment poses follow by construction, so
+//!   Fourier series of the 1.1 s cycle, sampled over four cycles through a gait clock whose
+//!   cadence varies by ±3 % (strides of 1.08–1.12 s) with the angles' excursions varying by
+//!   ±3 % ([`model::Variation`]); the segment poses follow by construction, so
 //!   `Joint_Kinematics` of the true natural coordinates gives the design angles exactly.
 //! * **Markers**: the anatomical landmarks of the user guide's construction table (foot:
 //!   calcaneus, 1st and 5th metatarsal heads; shank: tibial tuberosity, fibula head,
@@ -50,7 +59,7 @@
 //! * **Natural coordinates of the trial**: built from the noisy markers by the guide's
 //!   rules ([`subject::construct_q`]), as from measured data; the true ones are in
 //!   [`Truth`] ([`SyntheticTrial::true_trial`] makes a trial of them).
-//! * **Force plate**: the ground wrench of stance (60 % of the cycle) with a double-hump
+//! * **Force plate**: the ground wrench of every stance (60 % of each cycle) with a double-hump
 //!   vertical force of 1.1 body weights, braking–propulsion shear, a small free moment, and
 //!   the centre of pressure rolling from heel to toe under the foot; `Joint(1).F`, `.M` the
 //!   action of the foot on the plate at `rP₀` (the centre of pressure; zeros in swing).
@@ -60,29 +69,30 @@
 //! # What the measured trial allows
 //! Measured markers → SSS → inverse dynamics (any method, 100 Hz, 6 Hz cut-off) recovers
 //! the exact joint moments within, as a fraction of each joint's amplitude, about 1 %
-//! (ankle), 6–7 % (knee) and 5–7.5 % (hip) RMS over the interior frames (max 2, 13, 11 %),
-//! 20–24 % at the knee and hip in the first and last few frames (`tests/synth_invdyn.rs`,
-//! with the breakdown). The sources, none a defect of the truth (on the true motion without
-//! filtering every method recovers the exact wrenches to O(dt²)): the residual joint-centre
-//! error of the artefact under the ground force (the knee's largest part); the 6 Hz
-//! filter, which takes away part of the motion's 4th–6th harmonics (3.6–5.5 Hz; about 2.5 %
-//! at the knee, 4.5 % at the hip, more with GC), half of it from the 5th–6th harmonics of
-//! the fitted pelvis translation (peak pelvis acceleration 7 m/s² vertical, 5.5 m/s²
-//! lateral, above typical walking); at the ends, one-sided differences and the marker
-//! noise through the filter's end transient (the cycle is one, as the toolbox's data; the
-//! heel strikes themselves cause nothing extra).
+//! (ankle), 4–5 % (knee) and 5–7.5 % (hip) RMS over the interior cycles (max 2, 10, 14 %),
+//! 15–26 % at the knee and hip in the first and last few frames (`tests/synth_invdyn.rs`,
+//! with the breakdown); UHS does as well (its fixed ankle θ₂ and knee θ₂, θ₃ within 0.3°
+//! and 0.7° of the truth's). The sources, none a defect of the truth (on the true motion
+//! without filtering every method recovers the exact wrenches to O(dt²)): the residual
+//! joint-centre error of the artefact under the ground force (the knee's largest part);
+//! the 6 Hz filter, which takes away part of the motion's 4th–6th harmonics (3.6–5.5 Hz;
+//! about 2 % at the knee, 4.5 % at the hip, more with GC), about half of it from the
+//! 5th–6th harmonics of the fitted pelvis translation; at the ends, one-sided differences
+//! and the marker noise through the filter's end transient (the heel strikes inside the
+//! trial cause nothing extra).
 //!
-//! The toolbox's UHS model does not suit this subject's ankle: its universal joint holds
-//! `w(shank) · u(foot) = cos β(shank)`, i.e. the ankle's JCS `θ₂ = β − 90°` ≈ 15.8° at every
-//! frame (β ≈ 106° from the malleoli's 16° of tibial torsion), while the subject's `θ₂` is
-//! −5°…0°; its hinge knee likewise removes the subject's 6° of knee ab/adduction and 11°
-//! of axial rotation. The subject is realistic for SSS and NNN; UHS is shown as a model
-//! that mis-fits it.
+//! The first design of this subject (before 2026-12) had a realistic ankle θ₂ of −5°…0°
+//! and knee ab/adduction and rotation curves, which the UHS model cannot represent (its
+//! universal ankle holds θ₂ = β_shank − 90°, its hinge knee θ₂ and θ₃ fixed): UHS then
+//! looked broken. The ankle's θ₁ and θ₃ were refitted so that the sole keeps the first
+//! design's attitude (`make_synthetic --fit-ankle`), and the pelvis translation refitted
+//! (`--fit`).
 //!
 //! # Randomness
 //! [`rng::SplitMix64`] seeded with the seed; the artefact coefficients are drawn first
-//! (segment 1..=4, marker, coordinate, harmonic, cosine then sine), then the noise
-//! (frame-major: frame, segment, marker, coordinate). The motion does not depend on the seed.
+//! (segment 1..=4, marker, coordinate, harmonic, cosine then sine; the artefact is a
+//! function of the gait phase, the same in every cycle), then the noise (frame-major:
+//! frame, segment, marker, coordinate). The motion does not depend on the seed.
 //!
 //! # Files
 //! `data/synthetic_gait/` holds `Segment.mat` and `Joint.mat` (the toolbox's format) and
@@ -124,7 +134,8 @@ pub const ARTEFACT_HARMONICS: usize = 3;
 pub struct SynthOptions {
     /// Seed of the artefact and noise.
     pub seed: u64,
-    /// Sampling frequency (Hz); frames at `t = k / rate`, `k = 0..=round(T rate)`.
+    /// Sampling frequency (Hz); frames at `t = k / rate`, `k = 0..=round(N T rate)` (`N` the
+    /// motion's cycles).
     pub rate: f64,
     /// Factor on [`ARTEFACT_RMS`] (0 for none).
     pub artefact_scale: f64,
@@ -187,6 +198,10 @@ pub struct Truth {
     pub rate: f64,
     /// Frame times (s).
     pub time: Vec<f64>,
+    /// The frames nearest the right heel strikes, from the first frame (0) to the last
+    /// (`n − 1`): gait cycle `c` spans frames `heel_strikes[c]..heel_strikes[c + 1]` (empty
+    /// for a scenario without gait cycles).
+    pub heel_strikes: Vec<usize>,
     /// Segments 0..=4.
     pub segments: Vec<SegmentTruth>,
     /// Joints 0..=3 (empty for a scenario without dynamics).
@@ -222,8 +237,8 @@ pub fn synthetic_gait(seed: u64) -> SyntheticTrial {
 ///     noise_sd: 0.0,
 ///     ..SynthOptions::default()
 /// });
-/// assert_eq!(s.trial.n_frames(), 1101);
-/// let (a, b) = (&s.trial.segments[3].q[500], &s.truth.segments[3].q[500]);
+/// assert_eq!(s.trial.n_frames(), 4401);
+/// let (a, b) = (&s.trial.segments[3].q[2500], &s.truth.segments[3].q[2500]);
 /// approx::assert_relative_eq!(a.rd, b.rd, epsilon = 1e-12);
 /// ```
 ///
@@ -271,8 +286,14 @@ pub fn generate(model: &GaitModel, options: &SynthOptions) -> SyntheticTrial {
         "synthetic_gait: rate must be finite and positive, got {}",
         options.rate
     );
-    let n = (model.motion.period * options.rate).round() as usize + 1;
+    let span = model.motion.cycles as f64 * model.motion.period;
+    let n = (span * options.rate).round() as usize + 1;
     let time: Vec<f64> = (0..n).map(|k| k as f64 / options.rate).collect();
+    let heel_strikes = model
+        .heel_strikes()
+        .iter()
+        .map(|t| ((t * options.rate).round() as usize).min(n - 1))
+        .collect();
     let states: Vec<State> = time.iter().map(|&t| model.state(t)).collect();
     let mut rng = SplitMix64::new(options.seed);
     let artefact = draw_artefact(model, &mut rng, options.artefact_scale);
@@ -379,6 +400,7 @@ pub fn generate(model: &GaitModel, options: &SynthOptions) -> SyntheticTrial {
             seed: options.seed,
             rate: options.rate,
             time,
+            heel_strikes,
             segments: seg_truth,
             joints,
         },

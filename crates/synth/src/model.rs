@@ -52,7 +52,7 @@ use std::f64::consts::PI;
 
 use nalgebra::{Matrix3, Matrix4, Vector3};
 
-use kid3d_natcoord::basis::{FrameKind, q2t};
+use kid3d_natcoord::basis::{FrameKind, SegmentParameters, q2t};
 use kid3d_rigid::homogeneous::tinv;
 
 use kid3d_natcoord::{InertialParameters, NaturalCoordinates};
@@ -94,10 +94,78 @@ pub struct Motion {
     pub pelvis_position: [Fourier; 3],
     /// Pelvis attitude `[ρ, τ, ο]`: `R = Ry(ρ) Rz(τ) Rx(ο)` (rotation, tilt, obliquity).
     pub pelvis_attitude: [Fourier; 3],
-    /// JCS angles `[θ₁, θ₂, θ₃]` of joint `j + 1` (0 ankle ZYX, 1 knee ZXY, 2 hip ZXY).
+    /// JCS angles `[θ₁, θ₂, θ₃]` of joint `j + 1` (0 ankle ZYX, 1 knee ZXY, 2 hip ZXY), as
+    /// functions of the gait clock `τ` (see [`Variation`]).
     pub angles: [[Fourier; 3]; 3],
     /// Ground reaction.
     pub ground: GroundSpec,
+    /// Number `N` of consecutive gait cycles sampled (heel strike at both ends).
+    pub cycles: usize,
+    /// Stride-to-stride variation.
+    pub variation: Variation,
+}
+
+/// Smooth stride-to-stride variation of the motion, exact to the second derivative.
+///
+/// * Cadence: every series is a function of the gait clock
+///   `τ(t) = t + a sin(3π t / (N T))`, `a = δ N T / (3π)`, so that `τ̇ = 1 + δ cos(3πt/(NT))`:
+///   the strides last `T / (1 ± δ)` or so, the trial still spans exactly `N` cycles
+///   (`τ(0) = 0`, `τ(NT) = NT`), and the body covers the same path at the varying pace
+///   (the progression is `1.15 τ` m: the stride length is kept, the speed follows the
+///   cadence, and the stance foot stays where the design put it).
+/// * Excursion: the joint angles and the pelvis attitude swing about their means by the
+///   factor `g(t) = 1 + ε sin(2π t / (P T) + φ)`, `y = c₀ + g (x(τ) − c₀)` (an angle held
+///   constant stays so).
+///
+/// `δ = ε = 0` gives the same cycle repeated.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Variation {
+    /// Relative amplitude `δ` of the cadence variation.
+    pub cadence: f64,
+    /// Relative amplitude `ε` of the excursion variation.
+    pub excursion: f64,
+    /// Period `P` of the excursion variation, in gait cycles.
+    pub excursion_period: f64,
+    /// Phase `φ` of the excursion variation (rad).
+    pub excursion_phase: f64,
+}
+
+impl Variation {
+    /// No variation: every cycle the same.
+    pub const NONE: Variation = Variation {
+        cadence: 0.0,
+        excursion: 0.0,
+        excursion_period: 1.0,
+        excursion_phase: 0.0,
+    };
+}
+
+/// The constant JCS angles that make the subject's true ankle the universal joint and its
+/// knee the hinge of the toolbox's UHS model, on the axes that model derives from the
+/// segments' geometry: `(ankle θ₂, knee θ₂, knee θ₃)` (rad).
+///
+/// * Ankle (ZYX between `Twu` of the shank and `Tuw` of the foot): UHS holds
+///   `w_shank · u_foot = cos β_shank`; the foot's `u` is the `X` axis of its `Tuw` frame, whose
+///   `Z` component in the shank's `Twu` frame is `−sin θ₂`, so `θ₂ = −asin(cos β_shank)`
+///   (`= β_shank − 90°`), `θ₁` (about `w_shank`) and `θ₃` (about `u_foot`) free.
+/// * Knee (ZXY between `Twu` of the thigh and `Tuv` of the shank): UHS holds
+///   `w_thigh · v_shank = L_shank cos α_thigh` and `w_thigh · u_shank = cos β_thigh`, i.e.
+///   `w_thigh` has the fixed coordinates `d = (cos β_t, (cos α_t − cos γ_s cos β_t)/sin γ_s,
+///   √(1 − d₁² − d₂²))` in the shank's `Tuv` frame; with `R = Rz(θ₁) Rx(θ₂) Ry(θ₃)`,
+///   `Rᵀ e_z = (−cos θ₂ sin θ₃, sin θ₂, cos θ₂ cos θ₃) = d`, so `θ₂ = asin d₂`,
+///   `θ₃ = atan2(−d₁, d₃)`, and `θ₁` (about `w_thigh`) free.
+///
+/// The geometry is that of the subject's design natural coordinates (the toolbox's UHS
+/// takes the mean over frames of the measured ones, close to it).
+pub fn uhs_joint_angles(subject: &Subject) -> (f64, f64, f64) {
+    let shank = SegmentParameters::from_q(&subject.segments[2].q);
+    let thigh = SegmentParameters::from_q(&subject.segments[3].q);
+    let ankle_theta2 = -shank.cos_beta.asin();
+    let sin_gamma = (1.0 - shank.cos_gamma * shank.cos_gamma).sqrt();
+    let d1 = thigh.cos_beta;
+    let d2 = (thigh.cos_alpha - shank.cos_gamma * thigh.cos_beta) / sin_gamma;
+    let d3 = (1.0 - d1 * d1 - d2 * d2).sqrt();
+    (ankle_theta2, d2.asin(), (-d1).atan2(d3))
 }
 
 /// Knee flexion (deg) of the standard motion; `θ₁ = −flexion` in the toolbox's convention.
@@ -106,47 +174,68 @@ const KNEE_FLEXION: [f64; 13] = [
 ];
 
 impl Motion {
-    /// The standard motion: one gait cycle of `T = 1.1` s from right heel strike, toe-off at
-    /// 60 %, curves shaped after normal adult gait (Perry 1992, *Gait analysis: normal and
-    /// pathological function*; Winter 1991, *The biomechanics and motor control of human
-    /// gait*) as 6-harmonic Fourier series (coefficients in degrees, `[c₀, a₁, b₁, …]`):
-    /// hip flexion +32°…−5°, knee flexion 3°…60° with an 18° loading-response bump, ankle
-    /// dorsiflexion +13°…−13°, ab/adductions and rotations within ±6° (±8° knee rotation).
+    /// The standard motion (for [`Subject::standard`]): gait cycles of `T = 1.1` s from right
+    /// heel strike, toe-off at 60 %, curves shaped after normal adult gait (Perry 1992, *Gait
+    /// analysis: normal and pathological function*; Winter 1991, *The biomechanics and motor
+    /// control of human gait*) as 6-harmonic Fourier series (coefficients in degrees,
+    /// `[c₀, a₁, b₁, …]`): hip flexion +32°…−5°, knee flexion 3°…60° with an 18°
+    /// loading-response bump, ankle dorsiflexion +11°…−15°, hip ab/adduction and rotation
+    /// within ±6°; the ankle's θ₂ and the knee's θ₂, θ₃ fixed (a universal ankle and a hinge
+    /// knee, [`uhs_joint_angles`]).
     ///
     /// Design (done once, off line): the stance part of the hip curve was solved, in the
     /// sagittal plane, for the pelvis to progress at a uniform 1.15 m/s over a foot that
-    /// rolls on its heel, lies flat and rolls on its forefoot; the ankle curve follows from a
-    /// foot-pitch profile (+14° at heel strike, flat from 9 % to 30 %, −60° at toe-off). The
-    /// pelvis translation (progression 1.15 m/s, harmonics within 1.5 cm) was then fitted by
-    /// least squares on the full 3-D model so that the points under the heel and the
-    /// metatarsal heads stay on the floor in stance (residual sliding 2.4 mm RMS) and the
-    /// foot clears it by 1.2 cm in swing: `cargo run --example make_synthetic -- --fit`.
-    /// The pelvis attitude is set by hand: rotation ±5°, anterior tilt 10° ± 1.5°,
-    /// obliquity ±4°.
+    /// rolls on its heel, lies flat and rolls on its forefoot; the ankle curve followed from a
+    /// foot-pitch profile (+14° at heel strike, flat from 9 % to 30 %, −60° at toe-off). When
+    /// the ankle became the universal joint and the knee the hinge, the ankle's θ₁ and θ₃
+    /// were refitted so that the sole's normal keeps that design's attitude phase by phase
+    /// (`cargo run --example make_synthetic -- --fit-ankle`). The pelvis translation
+    /// (progression 1.15 m/s, harmonics within 1.5 cm) is fitted by least squares on the full
+    /// 3-D model so that the points under the heel and the metatarsal heads stay on the floor
+    /// in stance (residual sliding 0.8 mm RMS along the progression, 7 mm across) and the
+    /// foot clears it in swing: `cargo run --example make_synthetic -- --fit`. The pelvis
+    /// attitude is set by hand: rotation ±5°, anterior tilt 10° ± 1.5°, obliquity ±4°.
     pub fn standard() -> Self {
+        Self::standard_for(&Subject::standard())
+    }
+
+    /// [`Motion::standard`] for `subject`: its ankle θ₂ and knee θ₂, θ₃ held at
+    /// [`uhs_joint_angles`] of the subject (a universal ankle and a hinge knee on the UHS
+    /// model's axes), four cycles with the standard [`Variation`] (cadence ±3 %, excursions
+    /// ±3 % over 3.1 cycles).
+    pub fn standard_for(subject: &Subject) -> Self {
         let knee_theta1: Vec<f64> = KNEE_FLEXION.iter().map(|c| -c).collect();
+        let (ankle_theta2, knee_theta2, knee_theta3) = uhs_joint_angles(subject);
+        let fixed = |a: f64| Fourier::degrees(&[a.to_degrees()]);
         Self {
+            cycles: 4,
+            variation: Variation {
+                cadence: 0.03,
+                excursion: 0.03,
+                excursion_period: 3.1,
+                excursion_phase: 0.7,
+            },
             period: 1.1,
             toe_off: 0.6,
             pelvis_position: [
                 Fourier::metres(
                     &[
-                        0.0, -0.0063, -0.0031, 0.0017, -0.0004, -0.0010, -0.0004, 0.0000, 0.0004,
-                        -0.0009, -0.0005, -0.0006, -0.0003,
+                        0.0, 0.0001, 0.0026, 0.0010, -0.0026, -0.0003, 0.0001, -0.0002, 0.0000,
+                        -0.0004, -0.0009, -0.0010, -0.0009,
                     ],
                     1.15,
                 ),
                 Fourier::metres(
                     &[
-                        0.9700, 0.0046, 0.0013, -0.0059, -0.0044, -0.0052, -0.0003, 0.0030, 0.0029,
-                        0.0002, -0.0003, 0.0021, -0.0016,
+                        0.9712, 0.0045, -0.0002, -0.0057, -0.0041, -0.0049, -0.0007, 0.0034,
+                        0.0031, 0.0005, -0.0007, 0.0020, -0.0018,
                     ],
                     0.0,
                 ),
                 Fourier::metres(
                     &[
-                        0.0, 0.0144, 0.0048, 0.0094, -0.0032, -0.0022, 0.0047, 0.0003, -0.0016,
-                        0.0013, -0.0009, -0.0017, -0.0012,
+                        0.0, 0.0023, -0.0140, 0.0134, -0.0003, -0.0026, 0.0042, -0.0001, -0.0010,
+                        0.0009, -0.0010, -0.0017, -0.0012,
                     ],
                     0.0,
                 ),
@@ -159,16 +248,19 @@ impl Motion {
             angles: [
                 [
                     Fourier::degrees(&[
-                        1.43, 0.61, 7.12, -3.64, -5.14, -0.64, 1.40, 1.55, -0.48, -0.12, -0.78,
-                        0.41, 0.10,
+                        0.04, 0.95, 6.29, -3.15, -5.38, -0.34, 1.12, 1.65, -0.57, -0.10, -0.84,
+                        0.40, 0.10,
                     ]),
-                    Fourier::degrees(&[-2.31, 0.97, 1.96, -0.60, -0.51, -0.05, 0.05]),
-                    Fourier::degrees(&[1.60, -0.46, -4.90, 1.15, 0.66, 1.50, -0.53, 0.06, -0.32]),
+                    fixed(ankle_theta2),
+                    Fourier::degrees(&[
+                        -2.53, 0.94, -1.72, 0.77, -0.04, 1.22, -0.52, 0.31, -0.29, -0.04, -0.10,
+                        -0.02, 0.05,
+                    ]),
                 ],
                 [
                     Fourier::degrees(&knee_theta1),
-                    Fourier::degrees(&[0.19, 1.18, 2.70, -0.13, -0.31, -0.16, -0.07]),
-                    Fourier::degrees(&[2.60, -2.33, -0.91, -2.63, 2.09, 0.26, 0.38]),
+                    fixed(knee_theta2),
+                    fixed(knee_theta3),
                 ],
                 [
                     Fourier::degrees(&[
@@ -274,10 +366,69 @@ impl GaitModel {
         &self.inertial[i]
     }
 
+    /// The gait clock `τ(t)` and its derivatives ([`Variation`]).
+    pub fn clock(&self, t: f64) -> [f64; 3] {
+        let m = &self.motion;
+        let span = m.cycles as f64 * m.period;
+        let k = 3.0 * PI / span;
+        let a = m.variation.cadence / k;
+        let (s, c) = (k * t).sin_cos();
+        [t + a * s, 1.0 + a * k * c, -a * k * k * s]
+    }
+
+    /// The excursion factor `g(t)` and its derivatives ([`Variation`]).
+    fn excursion(&self, t: f64) -> [f64; 3] {
+        let v = &self.motion.variation;
+        let w = 2.0 * PI / (v.excursion_period * self.motion.period);
+        let (s, c) = (w * t + v.excursion_phase).sin_cos();
+        let e = v.excursion;
+        [1.0 + e * s, e * w * c, -e * w * w * s]
+    }
+
+    /// The jet of `f` at `t` through the gait clock (chain rule), its excursion about its
+    /// mean scaled by [`GaitModel::excursion`] if `swing`.
+    fn eval(&self, f: &Fourier, t: f64, swing: bool) -> [f64; 3] {
+        let [tau, d1, d2] = self.clock(t);
+        let [x, xs, xss] = f.eval(tau, self.motion.period);
+        let (x1, x2) = (xs * d1, xss * d1 * d1 + xs * d2);
+        if !swing {
+            return [x, x1, x2];
+        }
+        let c0 = f.coefficients.first().copied().unwrap_or(0.0) * f.scale;
+        let [g0, g1, g2] = self.excursion(t);
+        let d = x - c0;
+        [
+            c0 + g0 * d,
+            g1 * d + g0 * x1,
+            g2 * d + 2.0 * g1 * x1 + g0 * x2,
+        ]
+    }
+
     /// The JCS angle jets of joint `j` (1..=3) at `t`.
     fn angle_jets(&self, j: usize, t: f64) -> [[f64; 3]; 3] {
         let a = &self.motion.angles[j - 1];
-        [0, 1, 2].map(|k| a[k].eval(t, self.motion.period))
+        [0, 1, 2].map(|k| self.eval(&a[k], t, true))
+    }
+
+    /// Times of the right heel strikes `τ(t) = kT`, `k = 0..=N` (Newton's method on the
+    /// monotone clock).
+    pub fn heel_strikes(&self) -> Vec<f64> {
+        let m = &self.motion;
+        (0..=m.cycles)
+            .map(|k| {
+                let target = k as f64 * m.period;
+                let mut t = target;
+                for _ in 0..50 {
+                    let [tau, d1, _] = self.clock(t);
+                    let step = (tau - target) / d1;
+                    t -= step;
+                    if step.abs() < 1e-15 * m.period {
+                        break;
+                    }
+                }
+                t
+            })
+            .collect()
     }
 
     /// The joint rotation jet of joint `j` (ankle ZYX, knee and hip ZXY).
@@ -292,8 +443,8 @@ impl GaitModel {
     /// Poses `Aᵢ(t)` of the design frames of segments 1..=4 (index 0: identity).
     pub fn design_poses(&self, t: f64) -> [PoseJet; 5] {
         let m = &self.motion;
-        let [px, py, pz] = [0, 1, 2].map(|k| m.pelvis_position[k].eval(t, m.period));
-        let [rho, tau, obl] = [0, 1, 2].map(|k| m.pelvis_attitude[k].eval(t, m.period));
+        let [px, py, pz] = [0, 1, 2].map(|k| self.eval(&m.pelvis_position[k], t, false));
+        let [rho, tau, obl] = [0, 1, 2].map(|k| self.eval(&m.pelvis_attitude[k], t, true));
         let pelvis = PoseJet {
             rot: RotJet::elementary(1, rho)
                 .mul(&RotJet::elementary(2, tau))
@@ -322,9 +473,9 @@ impl GaitModel {
         [identity, foot, shank, thigh, pelvis]
     }
 
-    /// Phase `s ∈ [0, 1)` of time `t`.
+    /// Phase `s ∈ [0, 1)` of time `t` in its gait cycle (of the clock `τ(t)`).
     pub fn phase(&self, t: f64) -> f64 {
-        let x = t / self.motion.period;
+        let x = self.clock(t)[0] / self.motion.period;
         x - x.floor()
     }
 

@@ -189,6 +189,7 @@ pub fn sss_trial(n_frames: usize, noise: f64, seed: u64) -> SyntheticTrial {
             seed,
             rate: 100.0,
             time: (0..n_frames).map(|k| k as f64 / 100.0).collect(),
+            heel_strikes: Vec::new(),
             segments,
             joints: Vec::new(),
         },
