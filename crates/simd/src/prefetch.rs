@@ -21,18 +21,24 @@ impl Prefetch {
         }
     }
 
+    /// The bytes, counted from the start of the series, that [`Prefetch::frames`] asks the
+    /// cache for: those of frames `first..first + count` when all of them exist (none past
+    /// the end, nor for a range overflowing `usize`).
+    #[inline(always)]
+    fn span(&self, first: usize, count: usize) -> Option<std::ops::Range<usize>> {
+        // inside the series: `(first + count) · frame_bytes` is at most its size
+        (first.saturating_add(count) <= self.frames)
+            .then(|| first * self.frame_bytes..(first + count) * self.frame_bytes)
+    }
+
     /// Asks the cache for the lines of frames `first..first + count` (every 64 bytes from
     /// the first one's address), when all of them exist; nothing otherwise.
     #[inline(always)]
     pub fn frames(&self, first: usize, count: usize) {
         #[cfg(target_arch = "x86_64")]
-        if first.saturating_add(count) <= self.frames {
-            // inside the series: `first · frame_bytes` is at most its size
-            let p = self.base.wrapping_add(first * self.frame_bytes);
-            let bytes = count * self.frame_bytes;
-            let mut at = 0;
-            while at < bytes {
-                let line = p.wrapping_add(at).cast::<i8>();
+        if let Some(span) = self.span(first, count) {
+            for at in span.step_by(64) {
+                let line = self.base.wrapping_add(at).cast::<i8>();
                 // SAFETY: `_mm_prefetch` (SSE, part of every x86-64 processor) is a hint
                 // that reads nothing into the program and cannot fault, whatever the address;
                 // `line` lies inside the series besides.
@@ -40,7 +46,6 @@ impl Prefetch {
                 unsafe {
                     std::arch::x86_64::_mm_prefetch::<{ std::arch::x86_64::_MM_HINT_T0 }>(line);
                 }
-                at += 64;
             }
         }
         #[cfg(not(target_arch = "x86_64"))]
@@ -57,6 +62,33 @@ impl Prefetch {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn prefetches_ask_for_exactly_the_frames_inside_the_series() {
+        // the bytes asked for are those of the frames asked, when all are in the series, and
+        // none otherwise (past the end, or a range overflowing usize)
+        for frame_bytes in [8, 24, 72, 96] {
+            for frames in [0, 1, 3, 4, 5, 69, 70] {
+                let p = Prefetch {
+                    base: std::ptr::null(),
+                    frames,
+                    frame_bytes,
+                };
+                for first in [0, 1, 3, 62, 65, 66, 67, 70, usize::MAX - 3, usize::MAX] {
+                    for count in [1, 4] {
+                        let span = p.span(first, count);
+                        if first < frames && frames - first >= count {
+                            let want = first * frame_bytes..(first + count) * frame_bytes;
+                            assert_eq!(span, Some(want), "{frames} {first} {count}");
+                            assert!(span.unwrap().end <= frames * frame_bytes);
+                        } else {
+                            assert_eq!(span, None, "{frames} {first} {count}");
+                        }
+                    }
+                }
+            }
+        }
+    }
 
     #[test]
     fn prefetches_anywhere_are_accepted() {
