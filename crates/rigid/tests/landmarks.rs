@@ -934,63 +934,43 @@ fn sommer_published_examples() {
 /// Weights, positions, velocities, accelerations, jerks.
 type Data = (Vec<f64>, Vec<V3>, Vec<V3>, Vec<V3>, Vec<V3>);
 
-fn crsp() -> Data {
-    // CRSP, written out so these tests do not need the shared file.
-    let r = vec![
-        v(11., 1., 10.),
-        v(9., 1., 10.),
-        v(9., -1., 10.),
-        v(11., -1., 10.),
-        v(11., 1., 8.),
-        v(9., 1., 8.),
-        v(9., -1., 8.),
-        v(11., -1., 8.),
-    ];
-    let rd = vec![
-        v(-35.75, 27.5, 8.),
-        v(-35.75, 22.5, 1.),
-        v(-30.75, 22.5, 1.),
-        v(-30.75, 27.5, 8.),
-        v(-28.75, 27.5, 8.),
-        v(-28.75, 22.5, 1.),
-        v(-23.75, 22.5, 1.),
-        v(-23.75, 27.5, 8.),
-    ];
-    let rdd = vec![
-        v(-45.25, -233.0, -130.375),
-        v(-8.25, -222.0, -117.375),
-        v(-19.25, -209.5, -117.375),
-        v(-56.25, -220.5, -130.375),
-        v(-58.25, -198.0, -105.875),
-        v(-21.25, -187.0, -92.875),
-        v(-32.25, -174.5, -92.875),
-        v(-69.25, -185.5, -105.875),
-    ];
-    (vec![1.0; 8], r, rd, rdd, vec![V3::zeros(); 8])
+/// A motion of the project's own (not one of the published examples): a 2 × 2 × 2 box of
+/// landmarks centred at (10, 0, 9), in a general motion (ω × α ≠ 0, every pole regular).
+fn box_motion() -> Motion {
+    Motion {
+        c0: v(10.0, 0.0, 9.0),
+        v0: v(0.7, -1.1, 0.4),
+        a0: v(-2.0, 0.5, 1.5),
+        j0: v(0.3, 4.0, -2.5),
+        omega: v(0.4, -3.5, 2.5),
+        alpha: v(8.75, 6.5, -5.5),
+        zeta: v(1.5, -5.0, 6.0),
+    }
+}
+
+fn box_data() -> Data {
+    let r: Vec<V3> = [
+        (11., 1., 10.),
+        (9., 1., 10.),
+        (9., -1., 10.),
+        (11., -1., 10.),
+        (11., 1., 8.),
+        (9., 1., 8.),
+        (9., -1., 8.),
+        (11., -1., 8.),
+    ]
+    .iter()
+    .map(|&(x, y, z)| v(x, y, z))
+    .collect();
+    let (rd, rdd, rddd) = box_motion().sample(&r);
+    (vec![1.0; 8], r, rd, rdd, rddd)
 }
 
 #[test]
-fn crsp_written_out() {
-    let (f, r, rd, rdd, rddd) = crsp();
+fn box_motion_every_output() {
+    let (f, r, rd, rdd, rddd) = box_data();
     let k = landmark_kinematics(&f, &r, &rd, &rdd, &rddd).unwrap();
-    assert_close("omega", &k.omega, &v(0.0, -3.5, 2.5), 1.0, 1e-13);
-    assert_close("alpha", &k.alpha, &v(8.75, 6.5, -5.5), 1.0, 1e-13);
-    assert_close("jerk", &k.jerk, &v(1.5, -53.8125, 61.5625), 1.0, 1e-12);
-    assert_close("ijp", &k.ijp_point(), &v(10.0, 0.0, 9.0), 1.0, 1e-12);
-    assert_close(
-        "isa point",
-        &k.isa_point(),
-        &v(5.7703, -4.0203, 3.3716),
-        1.0,
-        1e-4,
-    );
-    assert_close(
-        "central point",
-        &k.central_point().unwrap(),
-        &v(5.7703, 0.3172, 0.2734),
-        1.0,
-        1e-4,
-    );
+    check_general(&box_motion(), &f, &r, &k, 1e-11);
     // the accessors mirror the grouped fields
     assert_eq!(k.isa_sliding_velocity(), k.isa.sliding_velocity);
     assert_eq!(k.isa_direction(), k.isa.direction.map(|u| u.into_inner()));
@@ -1005,8 +985,8 @@ fn crsp_written_out() {
 }
 
 #[test]
-fn crsp_scale_invariance() {
-    let (f, r, rd, rdd, rddd) = crsp();
+fn box_scale_invariance() {
+    let (f, r, rd, rdd, rddd) = box_data();
     let a = landmark_kinematics(&f, &r, &rd, &rdd, &rddd).unwrap();
     for (l, t) in [(1e-3, 1e3), (1e3, 1e-3)] {
         let sc = |x: &[V3], s: f64| x.iter().map(|x| x * s).collect::<Vec<_>>();
@@ -1027,7 +1007,7 @@ fn crsp_scale_invariance() {
 
 #[test]
 fn weight_zero_landmark_with_nan_is_ignored() {
-    let (f, r, rd, rdd, rddd) = crsp();
+    let (f, r, rd, rdd, rddd) = box_data();
     let reference = landmark_kinematics(&f, &r, &rd, &rdd, &rddd).unwrap();
     let nan = V3::repeat(f64::NAN);
     for at in [0, 3, 8] {
@@ -1092,7 +1072,7 @@ fn weights_act_as_multiplicities() {
 
 #[test]
 fn error_shape_mismatch() {
-    let (f, r, rd, rdd, rddd) = crsp();
+    let (f, r, rd, rdd, rddd) = box_data();
     let e = landmark_kinematics(&f, &r, &rd[..7], &rdd, &rddd).unwrap_err();
     assert_eq!(
         e,
@@ -1116,7 +1096,7 @@ fn error_shape_mismatch() {
 
 #[test]
 fn error_invalid_weight() {
-    let (f, r, rd, rdd, rddd) = crsp();
+    let (f, r, rd, rdd, rddd) = box_data();
     for bad in [-1.0, f64::NAN, f64::INFINITY, f64::NEG_INFINITY] {
         let mut f2 = f.clone();
         f2[5] = bad;
@@ -1158,7 +1138,7 @@ fn overflowing_data_are_an_error_not_nan() {
 
 #[test]
 fn error_non_finite_data() {
-    let (f, r, rd, rdd, rddd) = crsp();
+    let (f, r, rd, rdd, rddd) = box_data();
     let cases = [
         (LandmarkField::Positions, 0),
         (LandmarkField::Velocities, 2),
@@ -1189,7 +1169,7 @@ fn error_non_finite_data() {
 
 #[test]
 fn error_too_few_landmarks() {
-    let (mut f, r, rd, rdd, rddd) = crsp();
+    let (mut f, r, rd, rdd, rddd) = box_data();
     f.iter_mut().skip(2).for_each(|x| *x = 0.0);
     let e = landmark_kinematics(&f, &r, &rd, &rdd, &rddd).unwrap_err();
     assert_eq!(e, LandmarkError::TooFewLandmarks { positive: 2 });
@@ -1293,7 +1273,7 @@ fn batch_matches_single_instants_and_isolates_bad_instants() {
 
 #[test]
 fn batch_shape_errors() {
-    let (f, r, rd, rdd, rddd) = crsp();
+    let (f, r, rd, rdd, rddd) = box_data();
     let tol = LandmarkTolerances::default();
     let input = LandmarkInput::new(&f, &r, &rd, &rdd, &rddd);
     assert_eq!(
