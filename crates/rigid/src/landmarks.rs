@@ -557,21 +557,21 @@ impl LandmarkKinematics {
 /// [`LandmarkError::Collinear`] if those landmarks are collinear or coincident.
 ///
 /// # Example
-/// Sommer's CRSP example (cube of side 2 centred at `(10, 0, 9)`), first output column:
+/// A cube of side 2 centred at `(10, 0, 9)` spinning at `ω` about its centre, which moves
+/// at `v₀`: every landmark's velocity is `v₀ + ω × (r − c)`, and `ω` comes back.
 /// ```
 /// use approx::assert_relative_eq;
 /// use kid3d_rigid::landmarks::landmark_kinematics;
 /// use nalgebra::Vector3;
 ///
 /// let v = |x: f64, y: f64, z: f64| Vector3::new(x, y, z);
+/// let (c, v0, omega) = (v(10., 0., 9.), v(0.5, -1.0, 0.2), v(0.4, -3.5, 2.5));
 /// let r = [v(11., 1., 10.), v(9., 1., 10.), v(9., -1., 10.), v(11., -1., 10.),
 ///          v(11., 1., 8.), v(9., 1., 8.), v(9., -1., 8.), v(11., -1., 8.)];
-/// let rd = [v(-35.75, 27.5, 8.), v(-35.75, 22.5, 1.), v(-30.75, 22.5, 1.),
-///           v(-30.75, 27.5, 8.), v(-28.75, 27.5, 8.), v(-28.75, 22.5, 1.),
-///           v(-23.75, 22.5, 1.), v(-23.75, 27.5, 8.)];
+/// let rd = r.map(|r| v0 + omega.cross(&(r - c)));
 /// let zero = [Vector3::zeros(); 8];
 /// let kin = landmark_kinematics(&[1.0; 8], &r, &rd, &zero, &zero)?;
-/// assert_relative_eq!(kin.omega, v(0.0, -3.5, 2.5), epsilon = 1e-12);
+/// assert_relative_eq!(kin.omega, omega, epsilon = 1e-12);
 /// # Ok::<(), kid3d_rigid::landmarks::LandmarkError>(())
 /// ```
 pub fn landmark_kinematics(
