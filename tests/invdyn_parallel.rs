@@ -4,7 +4,9 @@
 //! must be the one a sequential run reports.
 
 use kid3d::invdyn::kinematics::PARALLEL_MIN_FRAMES;
-use kid3d::invdyn::{InvDynError, Method, Options, dynamics, inverse_dynamics, segment_kinematics};
+use kid3d::invdyn::{
+    InvDynError, Method, Options, SegmentKinematics, dynamics, inverse_dynamics, segment_kinematics,
+};
 use kid3d::natcoord::NatCoordError;
 use kid3d::synth::SyntheticTrial;
 use kid3d::synth::chain::{ChainSpec, chain_trial};
@@ -55,20 +57,58 @@ fn a_frames_wrench_does_not_depend_on_its_block() {
         trial.grf_moment = trial.grf_moment[window.clone()].to_vec();
         let mut short = kin.clone();
         for k in &mut short.segments {
-            for series in [
-                &mut k.r as &mut dyn Cut,
-                &mut k.rp,
-                &mut k.omega,
-                &mut k.alpha,
-                &mut k.v,
-                &mut k.a,
-                &mut k.euler,
-                &mut k.q,
-                &mut k.w,
-                &mut k.h,
-                &mut k.qdd,
-            ] {
-                series.cut(window.clone(), n);
+            // every series of the segment's kinematics, whatever its method
+            let series: Vec<&mut dyn Cut> = match k {
+                SegmentKinematics::Plate { rp } => vec![rp],
+                SegmentKinematics::Frames(k) => vec![&mut k.r, &mut k.rp],
+                SegmentKinematics::Ve(k) => {
+                    let mut s: Vec<&mut dyn Cut> = vec![
+                        &mut k.r,
+                        &mut k.rp,
+                        &mut k.omega,
+                        &mut k.alpha,
+                        &mut k.euler,
+                    ];
+                    s.extend(
+                        k.com
+                            .iter_mut()
+                            .flat_map(|c| [&mut c.v as &mut dyn Cut, &mut c.a]),
+                    );
+                    s
+                }
+                SegmentKinematics::Hm(k) => {
+                    let mut s: Vec<&mut dyn Cut> = vec![
+                        &mut k.r,
+                        &mut k.rp,
+                        &mut k.omega,
+                        &mut k.alpha,
+                        &mut k.w,
+                        &mut k.h,
+                    ];
+                    s.extend(
+                        k.com
+                            .iter_mut()
+                            .flat_map(|c| [&mut c.v as &mut dyn Cut, &mut c.a]),
+                    );
+                    s
+                }
+                SegmentKinematics::Wq(k) => {
+                    let mut s: Vec<&mut dyn Cut> =
+                        vec![&mut k.r, &mut k.rp, &mut k.omega, &mut k.alpha, &mut k.q];
+                    s.extend(
+                        k.com
+                            .iter_mut()
+                            .flat_map(|c| [&mut c.v as &mut dyn Cut, &mut c.a]),
+                    );
+                    s
+                }
+                SegmentKinematics::Gc(k) => {
+                    vec![&mut k.r, &mut k.rp, &mut k.alpha, &mut k.a, &mut k.qdd]
+                }
+                _ => unreachable!("a method's kinematics"),
+            };
+            for s in series {
+                s.cut(window.clone(), n);
             }
         }
         let short = dynamics(&trial, &short).unwrap();

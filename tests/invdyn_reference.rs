@@ -60,7 +60,7 @@ fn computed(id: &InverseDynamics, trial: &Trial, name: &str) -> Option<Vec<f64>>
                 "Mj" => Some(flat(&j.moment_jcs)),
                 // Φ at the ICS origin, from the wrench at the distal segment's rP
                 "phi" => {
-                    let rp = &id.segments[k].rp;
+                    let rp = id.segments[k].rp();
                     let phi: Vec<Matrix4<f64>> = (0..rp.len())
                         .map(|f| wrench_matrix(&j.force[f], &j.moment[f], &rp[f]))
                         .collect();
@@ -85,14 +85,14 @@ fn computed(id: &InverseDynamics, trial: &Trial, name: &str) -> Option<Vec<f64>>
             }
             let s = id.segments.get(k)?;
             let v = match field.as_str() {
-                "Omega" => flat(&s.omega),
-                "Alpha" => flat(&s.alpha),
-                "V" => flat(&s.v),
-                "A" => flat(&s.a),
-                "Euler" => flat(&s.euler),
-                "W" => flat(&homogeneous(&s.w)),
-                "H" => flat(&homogeneous(&s.h)),
-                "q" => flat(&s.q),
+                "Omega" => flat(s.omega()?),
+                "Alpha" => flat(s.alpha()?),
+                "V" => flat(s.v()?),
+                "A" => flat(s.a()?),
+                "Euler" => flat(s.euler()?),
+                "W" => flat(&homogeneous(s.w()?)),
+                "H" => flat(&homogeneous(s.h()?)),
+                "q" => flat(s.q()?),
                 _ => return None,
             };
             (!v.is_empty()).then_some(v)

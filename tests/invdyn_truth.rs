@@ -189,7 +189,8 @@ fn ve_unwraps_euler_angles_that_cross_pi() {
         "VE default with wrapping angles: {em:.3e}"
     );
     let wrapped = id.segments[1]
-        .euler
+        .euler()
+        .expect("VE's Euler angles")
         .windows(2)
         .any(|w| (w[1][(0, 0)] - w[0][(0, 0)]).abs() > 1.0);
     assert!(!wrapped, "angles must be unwrapped");
@@ -219,10 +220,10 @@ fn kinematics_match_the_analytic_ones_unfiltered() {
                 (2..n - 2).map(|k| (a[k] - b[k]).norm()).fold(0.0, f64::max) / amp
             };
             for (name, e) in [
-                ("omega", rel(&got.omega, &want.omega)),
-                ("alpha", rel(&got.alpha, &want.alpha)),
-                ("v", rel(&got.v, &want.v_com)),
-                ("a", rel(&got.a, &want.a_com)),
+                ("omega", rel(got.omega().expect("ω"), &want.omega)),
+                ("alpha", rel(got.alpha().expect("α"), &want.alpha)),
+                ("v", rel(got.v().expect("v"), &want.v_com)),
+                ("a", rel(got.a().expect("a"), &want.a_com)),
             ] {
                 assert!(e < 1e-4, "{method:?} segment {i} {name}: {e:.3e}");
             }

@@ -35,23 +35,33 @@ fn same_bits(a: &InverseDynamics, b: &InverseDynamics, what: &str) {
     assert_eq!(a.segments.len(), b.segments.len(), "{what}");
     for (i, (x, y)) in a.segments.iter().zip(&b.segments).enumerate() {
         let w = format!("{what}: segment {i}");
-        assert_eq!(bits(&x.r), bits(&y.r), "{w} R");
-        assert_eq!(bits(&x.rp), bits(&y.rp), "{w} rP");
-        assert_eq!(bits(&x.omega), bits(&y.omega), "{w} ω");
-        assert_eq!(bits(&x.alpha), bits(&y.alpha), "{w} α");
-        assert_eq!(bits(&x.v), bits(&y.v), "{w} v");
-        assert_eq!(bits(&x.a), bits(&y.a), "{w} a");
-        assert_eq!(bits(&x.euler), bits(&y.euler), "{w} Euler");
-        assert_eq!(bits(&x.q), bits(&y.q), "{w} q");
-        assert_eq!(bits(&x.w), bits(&y.w), "{w} W");
-        assert_eq!(bits(&x.h), bits(&y.h), "{w} H");
-        let flat = |s: &[kid3d::NaturalCoordinates]| -> Vec<u64> {
-            s.iter()
+        assert_eq!(x.method(), y.method(), "{w} method");
+        let o = |s: Option<&[Vector3<f64>]>| bits(s.unwrap_or_default());
+        assert_eq!(bits(x.rp()), bits(y.rp()), "{w} rP");
+        assert_eq!(
+            bits(x.r().unwrap_or_default()),
+            bits(y.r().unwrap_or_default()),
+            "{w} R"
+        );
+        assert_eq!(o(x.omega()), o(y.omega()), "{w} ω");
+        assert_eq!(o(x.alpha()), o(y.alpha()), "{w} α");
+        assert_eq!(o(x.v()), o(y.v()), "{w} v");
+        assert_eq!(o(x.a()), o(y.a()), "{w} a");
+        let m = |s: Option<&[nalgebra::Matrix3<f64>]>| bits(s.unwrap_or_default());
+        assert_eq!(m(x.euler()), m(y.euler()), "{w} Euler");
+        let q = |s: Option<&[nalgebra::Vector4<f64>]>| bits(s.unwrap_or_default());
+        assert_eq!(q(x.q()), q(y.q()), "{w} q");
+        let h = |s: Option<&[Matrix3x4<f64>]>| bits(s.unwrap_or_default());
+        assert_eq!(h(x.w()), h(y.w()), "{w} W");
+        assert_eq!(h(x.h()), h(y.h()), "{w} H");
+        let flat = |s: Option<&[kid3d::NaturalCoordinates]>| -> Vec<u64> {
+            s.unwrap_or_default()
+                .iter()
                 .flat_map(|q| q.to_array().map(f64::to_bits))
                 .collect()
         };
-        assert_eq!(flat(&x.qdd), flat(&y.qdd), "{w} Q''");
-        assert_eq!(x.gc, y.gc, "{w} GC model");
+        assert_eq!(flat(x.qdd()), flat(y.qdd()), "{w} Q''");
+        assert_eq!(x.gc_model(), y.gc_model(), "{w} GC model");
     }
 }
 

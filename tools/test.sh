@@ -14,6 +14,8 @@ cargo clippy --workspace --all-targets -- -D warnings
 (cd python && cargo clippy --all-targets -- -D warnings)
 echo "== the wheel without the command line"
 bash tools/wheel_deps.sh
+echo "== no import cycle between modules"
+python3 tools/check_cycles.py
 echo "== cargo test"
 cargo test --workspace
 echo "== cargo doc"

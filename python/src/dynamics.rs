@@ -297,7 +297,8 @@ pub fn inverse_dynamics(
         let qdd: Vec<Vec<SMatrix<f64, 12, 1>>> = segs
             .iter()
             .map(|s| {
-                s.qdd
+                s.qdd()
+                    .unwrap_or_default()
                     .iter()
                     .map(|q: &NaturalCoordinates| {
                         SMatrix::<f64, 12, 1>::from_column_slice(&q.to_array())
@@ -316,8 +317,14 @@ pub fn inverse_dynamics(
                 })
                 .collect()
         };
-        let w4: Vec<Vec<Matrix4<f64>>> = segs.iter().map(|s| homogeneous(&s.w)).collect();
-        let h4: Vec<Vec<Matrix4<f64>>> = segs.iter().map(|s| homogeneous(&s.h)).collect();
+        let w4: Vec<Vec<Matrix4<f64>>> = segs
+            .iter()
+            .map(|s| homogeneous(s.w().unwrap_or_default()))
+            .collect();
+        let h4: Vec<Vec<Matrix4<f64>>> = segs
+            .iter()
+            .map(|s| homogeneous(s.h().unwrap_or_default()))
+            .collect();
         let mats = |v: &[Vec<Matrix4<f64>>]| {
             let refs: Vec<&[Matrix4<f64>]> = v.iter().map(|x| x.as_slice()).collect();
             stack(py, &refs, n, true)
@@ -329,7 +336,7 @@ pub fn inverse_dynamics(
                 .iter()
                 .enumerate()
                 .map(|(k, j)| {
-                    let rp = &segs[k].rp;
+                    let rp = segs[k].rp();
                     (0..n.min(rp.len()).min(j.force.len()))
                         .map(|f| hm::wrench_matrix(&j.force[f], &j.moment[f], &rp[f]))
                         .collect()
@@ -358,26 +365,35 @@ pub fn inverse_dynamics(
             moment: nan_if_none(stack(py, &moments, n, false)?, joints.len())?,
             force_jcs: nan_if_none(stack(py, &fj, n, false)?, joints.len())?,
             moment_jcs: nan_if_none(stack(py, &mj, n, false)?, joints.len())?,
-            omega: seg3(|s| &s.omega)?,
-            alpha: seg3(|s| &s.alpha)?,
-            v: seg3(|s| &s.v)?,
-            a: seg3(|s| &s.a)?,
-            rp: seg3(|s| &s.rp)?,
+            omega: seg3(|s| s.omega().unwrap_or_default())?,
+            alpha: seg3(|s| s.alpha().unwrap_or_default())?,
+            v: seg3(|s| s.v().unwrap_or_default())?,
+            a: seg3(|s| s.a().unwrap_or_default())?,
+            rp: seg3(|s| s.rp())?,
             r: stack(
                 py,
-                &segs.iter().map(|s| s.r.as_slice()).collect::<Vec<_>>(),
+                &segs
+                    .iter()
+                    .map(|s| s.r().unwrap_or_default())
+                    .collect::<Vec<_>>(),
                 n,
                 true,
             )?,
             euler: stack(
                 py,
-                &segs.iter().map(|s| s.euler.as_slice()).collect::<Vec<_>>(),
+                &segs
+                    .iter()
+                    .map(|s| s.euler().unwrap_or_default())
+                    .collect::<Vec<_>>(),
                 n,
                 true,
             )?,
             quaternions: stack(
                 py,
-                &segs.iter().map(|s| s.q.as_slice()).collect::<Vec<_>>(),
+                &segs
+                    .iter()
+                    .map(|s| s.q().unwrap_or_default())
+                    .collect::<Vec<_>>(),
                 n,
                 false,
             )?,

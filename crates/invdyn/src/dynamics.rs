@@ -2,17 +2,25 @@
 //! `Inverse_Dynamics_GC`): from the ground (or wheel) wrench at the centre of pressure,
 //! segment by segment from the distal one up, the joint force and moment at each segment's
 //! proximal endpoint, in ICS.
+//!
+//! This module is the dispatcher: it checks the inputs, splits the frames into tiles (in
+//! parallel on long trials) and runs the method's recursion step, which lives beside its
+//! kinematics in the method's file ([`ve::recurse`](crate::ve), [`hm`], [`wq`], [`gc`]),
+//! then the JCS projection of each tile.
 
-use nalgebra::{Cholesky, SVector, Vector3};
+use nalgebra::{SVector, Vector3};
 
-use kid3d_natcoord::{InertialParameters, Trial};
+use kid3d_natcoord::{InertialParameters, NaturalCoordinates, Trial};
+use kid3d_rigid::Compat;
 
 use rayon::prelude::*;
 
-use crate::kinematics::{Kinematics, PARALLEL_MIN_FRAMES, check_shape};
-use crate::lanes::{self, Lanes, M3, V3, WIDTH};
+use crate::common::{Ground, PARALLEL_MIN_FRAMES, check_shape};
+/// The checks of inertial parameters (defined in the shared helpers).
+pub use crate::common::{INERTIA_SYMMETRY_TOLERANCE, check_inertial};
+use crate::kinematics::{Kinematics, SegmentKinematics};
 use crate::memory::FrameBuffer;
-use crate::{InvDynError, Method, gc, hm, ve, wq};
+use crate::{GcSolver, InvDynError, Method, gc, hm, ve, wq};
 use kid3d_simd::kernel;
 
 /// The wrench at one joint over frames: the action of the proximal segment on the distal
@@ -34,44 +42,6 @@ pub struct JointWrench {
     /// GC with [`crate::GcSolver::Direct`] only (joints 1..=3): the Lagrange multipliers
     /// `λʳ` of the six rigid-body constraints of the distal segment.
     pub lagrange: Vec<SVector<f64, 6>>,
-}
-
-/// Relative tolerance on the symmetry of an inertia tensor.
-pub const INERTIA_SYMMETRY_TOLERANCE: f64 = 1e-9;
-
-/// Checks a segment's inertial parameters: mass positive and finite, centre of mass
-/// finite, inertia tensor finite, symmetric (`|I − Iᵀ| ≤ 1e-9 |I|`, elementwise) and
-/// positive definite (Cholesky).
-///
-/// # Errors
-/// [`InvDynError::InvalidMass`] or [`InvDynError::InvalidInertia`] naming the segment.
-pub fn check_inertial(p: &InertialParameters, segment: usize) -> Result<(), InvDynError> {
-    if !(p.mass.is_finite() && p.mass > 0.0) {
-        return Err(InvDynError::InvalidMass {
-            segment,
-            mass: p.mass,
-        });
-    }
-    let bad = |field, reason| InvDynError::InvalidInertia {
-        segment,
-        field,
-        reason,
-    };
-    if !p.com.iter().all(|x| x.is_finite()) {
-        return Err(bad("centre of mass", "non-finite"));
-    }
-    let i = &p.inertia;
-    if !i.iter().all(|x| x.is_finite()) {
-        return Err(bad("inertia tensor", "non-finite"));
-    }
-    let scale = i.amax();
-    if (i - i.transpose()).amax() > INERTIA_SYMMETRY_TOLERANCE * scale {
-        return Err(bad("inertia tensor", "not symmetric"));
-    }
-    if scale == 0.0 || Cholesky::new(*i).is_none() {
-        return Err(bad("inertia tensor", "not positive definite"));
-    }
-    Ok(())
 }
 
 fn inertial(trial: &Trial, segment: usize) -> Result<&InertialParameters, InvDynError> {
@@ -102,8 +72,18 @@ fn check_ground(trial: &Trial) -> Result<(), InvDynError> {
     Ok(())
 }
 
-/// Checks that `kin` holds what `method`'s dynamics reads for segments 1..=3.
-fn check_kinematics(kin: &Kinematics, n: usize) -> Result<(), InvDynError> {
+/// The kinematics of segments 1..=3 as their method's recursion reads them.
+#[derive(Clone, Copy)]
+enum Chain<'a> {
+    Ve([&'a ve::SegmentKinematics; 3]),
+    Hm([&'a hm::SegmentKinematics; 3]),
+    Wq([&'a wq::SegmentKinematics; 3]),
+    Gc([&'a gc::SegmentKinematics; 3]),
+}
+
+/// The kinematics of segments 1..=3 of `kin` for its method's recursion, checked: computed
+/// by that method, with the trial's `n` frames (and a centre of mass for VE and WQ).
+fn check_kinematics(kin: &Kinematics, n: usize) -> Result<Chain<'_>, InvDynError> {
     let bad = |segment: usize, what: &str, got: usize| InvDynError::FrameCount {
         field: format!("segment {segment} {what} kinematics"),
         expected: n,
@@ -115,37 +95,49 @@ fn check_kinematics(kin: &Kinematics, n: usize) -> Result<(), InvDynError> {
             got: kin.segments.len(),
         });
     }
-    if kin.segments[0].rp.len() != n {
-        return Err(bad(0, "rP", kin.segments[0].rp.len()));
+    if kin.segments[0].rp().len() != n {
+        return Err(bad(0, "rP", kin.segments[0].rp().len()));
     }
-    for i in 1..=3 {
-        let s = &kin.segments[i];
-        let lens: &[(&str, usize)] = match kin.method {
-            Method::VE => &[
-                ("R", s.r.len()),
-                ("rP", s.rp.len()),
-                ("omega", s.omega.len()),
-                ("alpha", s.alpha.len()),
-                ("a", s.a.len()),
-            ],
-            Method::WQ => &[
-                ("q", s.q.len()),
-                ("rP", s.rp.len()),
-                ("omega", s.omega.len()),
-                ("alpha", s.alpha.len()),
-                ("a", s.a.len()),
-            ],
-            Method::HM => &[("R", s.r.len()), ("rP", s.rp.len()), ("H", s.h.len())],
-            Method::GC => &[("Q''", s.qdd.len()), ("rP", s.rp.len())],
-        };
-        if let Some((what, got)) = lens.iter().find(|(_, l)| *l != n) {
-            return Err(bad(i, what, *got));
-        }
-        if kin.method == Method::GC && s.gc.is_none() {
-            return Err(bad(i, "GC model", 0));
-        }
+    let check = |i: usize, lens: &[(&str, usize)]| match lens.iter().find(|(_, l)| *l != n) {
+        Some((what, got)) => Err(bad(i, what, *got)),
+        None => Ok(()),
+    };
+    let com_a = |c: &Option<crate::common::CentreOfMass>| c.as_ref().map_or(0, |c| c.a.len());
+    macro_rules! chain {
+        ($variant:ident, |$s:ident| $lens:expr) => {{
+            let mut out = Vec::with_capacity(3);
+            for i in 1..=3 {
+                let SegmentKinematics::$variant($s) = &kin.segments[i] else {
+                    return Err(bad(i, kin.method.name(), 0));
+                };
+                check(i, &$lens)?;
+                out.push($s);
+            }
+            Chain::$variant([out[0], out[1], out[2]])
+        }};
     }
-    Ok(())
+    Ok(match kin.method {
+        Method::VE => chain!(Ve, |s| [
+            ("R", s.r.len()),
+            ("rP", s.rp.len()),
+            ("omega", s.omega.len()),
+            ("alpha", s.alpha.len()),
+            ("a", com_a(&s.com)),
+        ]),
+        Method::WQ => chain!(Wq, |s| [
+            ("q", s.q.len()),
+            ("rP", s.rp.len()),
+            ("omega", s.omega.len()),
+            ("alpha", s.alpha.len()),
+            ("a", com_a(&s.com)),
+        ]),
+        Method::HM => chain!(Hm, |s| [
+            ("R", s.r.len()),
+            ("rP", s.rp.len()),
+            ("H", s.h.len())
+        ]),
+        Method::GC => chain!(Gc, |s| [("Q''", s.qdd.len()), ("rP", s.rp.len())]),
+    })
 }
 
 /// The recursive dynamics of joints 1..=3 from kinematics computed by
@@ -259,12 +251,12 @@ pub(crate) fn dynamics_jcs_into(
         inertial(trial, 2)?,
         inertial(trial, 3)?,
     ];
-    check_kinematics(kin, n)?;
+    let chain = check_kinematics(kin, n)?;
     check_ground(trial)?;
     out.resize_with(4, JointWrench::default);
     out.truncate(4);
     // the multipliers of the direct GC solver are appended frame by frame: sequential
-    let direct = kin.method == Method::GC && opts.gc_solver == crate::GcSolver::Direct;
+    let direct = kin.method == Method::GC && opts.gc_solver == GcSolver::Direct;
     let jcs = jcs && !direct;
     // every series is overwritten whole: sized, not cleared (no zeroing pass when a
     // buffer is reused at the same length)
@@ -283,12 +275,14 @@ pub(crate) fn dynamics_jcs_into(
     let seg = &kin.segments;
     let (j0, rest) = out.split_at_mut(1);
     let frames = Frames {
-        trial,
-        kin,
+        chain,
+        q: [1, 2, 3].map(|i| trial.segments[i].q.as_slice()),
         p,
+        compat: opts.compat,
+        solver: opts.gc_solver,
         f0: &j0[0].force[..n],
         m0: &j0[0].moment[..n],
-        cop: &seg[0].rp[..n],
+        cop: &seg[0].rp()[..n],
         g,
     };
     if direct {
@@ -335,7 +329,7 @@ pub(crate) fn dynamics_jcs_into(
                 force[j],
                 moment[j],
                 &trial.segments[joint + 1].q[frames.clone()],
-                &seg[joint].r[frames.clone()],
+                &seg[joint].r().unwrap_or_default()[frames.clone()],
                 fj,
                 mj,
             );
@@ -360,239 +354,53 @@ pub(crate) fn dynamics_jcs_into(
 }
 
 kernel! {
-    /// [`recurse`] in the copy `level` picks (AVX-512, AVX or portable,
-    /// [`kid3d_simd::kernel!`]).
+    /// The recursion of the method of `fr` over frames `start..start + out_f[0].len()`, into
+    /// the joint outputs (indexed from `start`; the GC multipliers appended to `lagrange`
+    /// when given), in the copy `level` picks ([`kid3d_simd::kernel!`]): [`ve::recurse`],
+    /// [`hm::recurse`], [`wq::recurse`] or [`gc::recurse`].
     fn recurse_dispatch<L>(t; fr: &Frames<'_>,
         start: usize,
         out_f: [&mut [Vector3<f64>]; 3],
         out_m: [&mut [Vector3<f64>]; 3],
         lagrange: Option<[&mut Vec<SVector<f64, 6>>; 3]>,
     ) -> Result<(), InvDynError> {
-        recurse::<L>(t, fr, start, out_f, out_m, lagrange)
+        let frames = start..start + out_f[0].len();
+        let ground = Ground {
+            start,
+            force: &fr.f0[frames.clone()],
+            moment: &fr.m0[frames],
+            cop: fr.cop,
+            g: fr.g,
+        };
+        match fr.chain {
+            Chain::Ve(s) => ve::recurse::<L>(t, &ground, fr.p, s, out_f, out_m),
+            Chain::Hm(s) => hm::recurse::<L>(t, &ground, fr.p, fr.compat, s, out_f, out_m),
+            Chain::Wq(s) => wq::recurse::<L>(t, &ground, fr.p, s, out_f, out_m),
+            Chain::Gc(s) => {
+                return gc::recurse::<L>(t, &ground, fr.q, s, fr.solver, out_f, out_m, lagrange);
+            }
+        }
+        Ok(())
     }
 }
 
 /// What the frame loop of [`dynamics_into`] reads.
 struct Frames<'a> {
-    trial: &'a Trial,
-    kin: &'a Kinematics,
+    /// The kinematics of segments 1..=3, by method.
+    chain: Chain<'a>,
+    /// The natural coordinates of segments 1..=3 (GC).
+    q: [&'a [NaturalCoordinates]; 3],
+    /// The inertial parameters of segments 1..=3.
     p: [&'a InertialParameters; 3],
+    /// HM's pseudo-inertia.
+    compat: Compat,
+    /// GC's solver.
+    solver: GcSolver,
+    /// The ground wrench, every frame.
     f0: &'a [Vector3<f64>],
     m0: &'a [Vector3<f64>],
+    /// The centre of pressure, every frame.
     cop: &'a [Vector3<f64>],
+    /// Gravity.
     g: Vector3<f64>,
 }
-
-/// The frame loop of [`dynamics_into`] over frames `start..start + out_f[0].len()`: frame
-/// by frame, up the chain (the distal wrench stays in registers), into the joint outputs
-/// (indexed from `start`); the GC multipliers are appended to `lagrange` when given.
-#[inline(always)]
-fn recurse<L: Lanes>(
-    t: L::Token,
-    fr: &Frames,
-    start: usize,
-    mut out_f: [&mut [Vector3<f64>]; 3],
-    mut out_m: [&mut [Vector3<f64>]; 3],
-    mut lagrange: Option<[&mut Vec<SVector<f64, 6>>; 3]>,
-) -> Result<(), InvDynError> {
-    let Frames {
-        trial,
-        kin,
-        p,
-        f0,
-        m0,
-        cop,
-        g,
-    } = *fr;
-    let frames = start..start + out_f[0].len();
-    let n = frames.len();
-    let (seg, opts) = (&kin.segments, &kin.options);
-    let ground = (&f0[frames.clone()], &m0[frames.clone()], cop);
-    let s = [&seg[1], &seg[2], &seg[3]];
-    match kin.method {
-        Method::VE | Method::WQ => {
-            let ve = kin.method == Method::VE;
-            // segment by segment over the frames, the distal wrench read back from the
-            // previous segment's output: about ten memory streams at a time instead of
-            // thirty, which the hardware prefetchers follow
-            // four frames at a time (`ve::newton_euler_lanes`, bitwise `ve::newton_euler`)
-            for i in 0..3 {
-                let (fd, md, pd, of, om) = stage(i, &mut out_f, &mut out_m, ground, seg);
-                let si = s[i];
-                let pl = ve::InertiaLanes::<L>::new(t, p[i]);
-                let gl = V3::<L>::splat(t, &g);
-                for o in (0..n).step_by(WIDTH) {
-                    let k = start + o;
-                    if ve {
-                        lanes::prefetch_ahead(&si.r, k);
-                    } else {
-                        lanes::prefetch_ahead(&si.q, k);
-                    }
-                    for x in [&si.rp, &si.omega, &si.alpha, &si.a, pd] {
-                        lanes::prefetch_ahead(x, k);
-                    }
-                    lanes::prefetch_ahead(fd, o);
-                    lanes::prefetch_ahead(md, o);
-                    // VE uses the rotation of the Tuv frame, WQ the one of its quaternion
-                    let r = if ve {
-                        M3::<L>::load(t, &si.r, k)
-                    } else {
-                        wq::rotation_lanes(t, &si.q, k)
-                    };
-                    let (f, m) = ve::newton_euler_lanes(
-                        &pl,
-                        &r,
-                        &V3::load(t, &si.rp, k),
-                        &V3::load(t, &si.omega, k),
-                        &V3::load(t, &si.alpha, k),
-                        &V3::load(t, &si.a, k),
-                        &V3::load(t, fd, o),
-                        &V3::load(t, md, o),
-                        &V3::load(t, pd, k),
-                        &gl,
-                    );
-                    f.store(of, o);
-                    m.store(om, o);
-                }
-            }
-        }
-        Method::HM => {
-            let js = [1, 2, 3].map(|i| hm::pseudo_inertia(p[i - 1], opts.compat));
-            // segment by segment over the frames (see VE/WQ); the distal wrench matrix is
-            // formed again from the previous segment's force and moment at its rP
-            for i in 0..3 {
-                let (fd, md, pd, of, om) = stage(i, &mut out_f, &mut out_m, ground, seg);
-                let si = s[i];
-                let js = &js[i];
-                let j3s = M3::<L> {
-                    cols: [
-                        V3::splat(t, &js.fixed_view::<3, 1>(0, 0).into_owned()),
-                        V3::splat(t, &js.fixed_view::<3, 1>(0, 1).into_owned()),
-                        V3::splat(t, &js.fixed_view::<3, 1>(0, 2).into_owned()),
-                    ],
-                };
-                let jv = V3::<L>::splat(t, &js.fixed_view::<3, 1>(0, 3).into_owned());
-                let (m, gl) = (L::splat(t, js[(3, 3)]), V3::<L>::splat(t, &g));
-                // four frames at a time (`hm::phi_step_lanes`, bitwise `hm::phi_step`)
-                for o in (0..n).step_by(WIDTH) {
-                    let k = start + o;
-                    lanes::prefetch_ahead(&si.h, k);
-                    lanes::prefetch_ahead(&si.r, k);
-                    lanes::prefetch_ahead(&si.rp, k);
-                    lanes::prefetch_ahead(pd, k);
-                    lanes::prefetch_ahead(fd, o);
-                    lanes::prefetch_ahead(md, o);
-                    let rp = V3::load(t, &si.rp, k);
-                    let phi = hm::OriginWrenchLanes::at(
-                        &V3::load(t, fd, o),
-                        &V3::load(t, md, o),
-                        &V3::load(t, pd, k),
-                    );
-                    let h = hm::load_h(t, &si.h, k);
-                    let phi = hm::phi_step_lanes(
-                        &phi,
-                        &j3s,
-                        &jv,
-                        m,
-                        &M3::load(t, &si.r, k),
-                        &rp,
-                        &h,
-                        &gl,
-                    );
-                    let (f, mo) = phi.about(&rp);
-                    f.store(of, o);
-                    mo.store(om, o);
-                }
-            }
-        }
-        Method::GC => {
-            let solver = opts.gc_solver;
-            let models = [1, 2, 3].map(|i| seg[i].gc.expect("checked GC model"));
-            if let Some(lagrange) = lagrange.as_mut() {
-                for l in lagrange.iter_mut() {
-                    l.reserve(n);
-                }
-            }
-            // segment by segment over the frames (see VE/WQ): a singular system is reported
-            // at the lowest segment that has one, at its first such frame
-            for i in 0..3 {
-                let (fd, md, pd, of, om) = stage(i, &mut out_f, &mut out_m, ground, seg);
-                let (q, qdd) = (&trial.segments[i + 1].q, &seg[i + 1].qdd);
-                if solver == crate::GcSolver::NullSpace {
-                    // four frames at a time (`gc::null_space_step_lanes`, bitwise
-                    // `gc::wrench_step`); the null-space form has no singular system
-                    for o in (0..n).step_by(WIDTH) {
-                        let k = start + o;
-                        lanes::prefetch_ahead(q, k);
-                        lanes::prefetch_ahead(qdd, k);
-                        lanes::prefetch_ahead(pd, k);
-                        lanes::prefetch_ahead(fd, o);
-                        lanes::prefetch_ahead(md, o);
-                        let (f, m) = gc::null_space_step_lanes::<L>(
-                            &models[i],
-                            lanes::block(q, k),
-                            lanes::block(qdd, k),
-                            &V3::load(t, fd, o),
-                            &V3::load(t, md, o),
-                            &V3::load(t, pd, k),
-                            &g,
-                        );
-                        f.store(of, o);
-                        m.store(om, o);
-                    }
-                    continue;
-                }
-                for (o, k) in frames.clone().enumerate() {
-                    let (fd, md, pd) = (fd[o], md[o], pd[k]);
-                    let (f, m, l) =
-                        gc::wrench_step(&models[i], &q[k], &qdd[k], &fd, &md, &pd, &g, solver)
-                            .map_err(|what| InvDynError::Singular {
-                                segment: i + 1,
-                                frame: k,
-                                what,
-                            })?;
-                    of[o] = f;
-                    om[o] = m;
-                    if let (Some(l), Some(lagrange)) = (l, lagrange.as_mut()) {
-                        lagrange[i].push(l);
-                    }
-                }
-            }
-        }
-    }
-    Ok(())
-}
-
-/// Segment `i`'s stage of [`recurse`] (body segment `i + 1`): the distal wrench — force and
-/// moment indexed like the outputs (the ground wrench for `i = 0`, else segment `i − 1`'s
-/// outputs), its point indexed by frame (the centre of pressure, else the distal segment's
-/// `rP`) — and the segment's own force and moment outputs.
-#[inline(always)]
-fn stage<'a>(
-    i: usize,
-    out_f: &'a mut [&mut [Vector3<f64>]; 3],
-    out_m: &'a mut [&mut [Vector3<f64>]; 3],
-    ground: (Series<'a>, Series<'a>, Series<'a>),
-    seg: &'a [crate::SegmentKinematics],
-) -> Stage<'a> {
-    let (done_f, todo_f) = out_f.split_at_mut(i);
-    let (done_m, todo_m) = out_m.split_at_mut(i);
-    let (fd, md, pd): (Series, Series, Series) = if i == 0 {
-        ground
-    } else {
-        (&*done_f[i - 1], &*done_m[i - 1], &seg[i].rp)
-    };
-    (fd, md, pd, &mut *todo_f[0], &mut *todo_m[0])
-}
-
-/// A vector series.
-type Series<'a> = &'a [Vector3<f64>];
-
-/// What [`stage`] gives: distal force, moment, point; the segment's force and moment.
-type Stage<'a> = (
-    Series<'a>,
-    Series<'a>,
-    Series<'a>,
-    &'a mut [Vector3<f64>],
-    &'a mut [Vector3<f64>],
-);

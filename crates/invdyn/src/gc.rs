@@ -38,7 +38,7 @@ use kid3d_natcoord::constraints::{block, rigid_jacobian};
 use kid3d_natcoord::{InertialParameters, NaturalCoordinates};
 use kid3d_rigid::Compat;
 
-use crate::kinematics::{Ctx, SegmentKinematics, SegmentScratch, axial};
+use crate::common::{Ctx, Ground, SegmentScratch, axial, stage};
 use crate::lanes::{self, Lanes, M3, V3, WIDTH};
 use crate::memory::FrameBuffer;
 use crate::trig::acos_lanes;
@@ -68,8 +68,27 @@ fn add_block(x: &mut Vector12, b: usize, v: &Vector3<f64>) {
     x[3 * b + 2] += v.z;
 }
 
-/// The constant model of one segment in natural coordinates.
-#[derive(Clone, Copy, Debug, PartialEq)]
+/// The kinematics of one body segment by GC (module docs), in ICS.
+#[derive(Clone, Debug, Default, PartialEq)]
+#[non_exhaustive]
+pub struct SegmentKinematics {
+    /// Rotation `R` (SCS → ICS) of the segment's `Tuv` frame (`Extend_Segment_Fields`).
+    pub r: Vec<Matrix3<f64>>,
+    /// Proximal endpoint `rP` (m).
+    pub rp: Vec<Vector3<f64>>,
+    /// `Q̈`, the filtered second derivative of the natural coordinates.
+    pub qdd: Vec<NaturalCoordinates>,
+    /// Angular acceleration `α` (rad/s²), from the filtered `Q̈`.
+    pub alpha: Vec<Vector3<f64>>,
+    /// Linear acceleration of the centre of mass `a = N^C Q̈` (m/s²).
+    pub a: Vec<Vector3<f64>>,
+    /// The segment's constant model (mean geometry, mass matrix).
+    pub model: SegmentModel,
+}
+
+/// The constant model of one segment in natural coordinates (all zeros by default: a
+/// placeholder until [`SegmentModel::new`] makes one).
+#[derive(Clone, Copy, Debug, Default, PartialEq)]
 #[non_exhaustive]
 pub struct SegmentModel {
     /// Mean segment length `L = mean |rP − rD|` (m).
@@ -234,7 +253,8 @@ pub fn moment_interpolation_t(q: &NaturalCoordinates) -> Option<SMatrix<f64, 12,
     n.iter().all(|x| x.is_finite()).then_some(n)
 }
 
-/// The GC kinematics of one segment (module docs): fills `qdd`, `a`, `alpha`, `gc`.
+/// The GC kinematics of one segment (module docs), `k.r` and `k.rp` computed: fills `qdd`,
+/// `a`, `alpha`, `model`.
 ///
 /// `Q̇` is differentiated into the scratch, `Q̈` straight into `k.qdd` (the same memory
 /// as a series of [`Vector12`]), both over the flat values ([`gradient_kernel`]) and
@@ -290,7 +310,7 @@ pub(crate) fn kinematics(
             what: "[u, rP - rD, w] Buv⁻¹",
         });
     }
-    k.gc = Some(model);
+    k.model = model;
     Ok(())
 }
 
@@ -298,7 +318,7 @@ pub(crate) fn kinematics(
 const STRIDE: usize = 12;
 
 kernel! {
-    /// MATLAB's `gradient` over frames ([`crate::kinematics::grad`], element by element)
+    /// MATLAB's `gradient` over frames ([`crate::common::grad`], element by element)
     /// of a series of frames of [`STRIDE`] contiguous values, `x` flat, into `out` (as
     /// long): one-sided `(x₁ − x₀) f` and `(x_{n−1} − x_{n−2}) f` at the ends,
     /// `(x_{i+1} − x_{i−1}) (f/2)` inside, four values at a time (a frame is three blocks
@@ -609,6 +629,82 @@ pub(crate) fn null_space_step_lanes<L: Lanes>(
     (f, mo - rp.cross(&f))
 }
 
+/// `Inverse_Dynamics_GC`'s recursion over segments 1..=3 and the frames of `ground`
+/// (module docs), `q` the segments' natural coordinates (every frame), into the joint
+/// outputs indexed from `ground.start`; with [`GcSolver::Direct`] the multipliers are
+/// appended to `lagrange` when given. Segment by segment over the frames: with
+/// [`GcSolver::NullSpace`] four frames at a time ([`null_space_step_lanes`], bitwise
+/// [`wrench_step`]; the null-space form has no singular system), with the direct solver
+/// frame by frame.
+///
+/// # Errors
+/// [`InvDynError::Singular`] (direct solver) at the lowest segment with a singular system,
+/// at its first such frame.
+#[allow(clippy::too_many_arguments)]
+#[inline(always)]
+pub(crate) fn recurse<L: Lanes>(
+    t: L::Token,
+    ground: &Ground<'_>,
+    q: [&[NaturalCoordinates]; 3],
+    s: [&SegmentKinematics; 3],
+    solver: GcSolver,
+    mut out_f: [&mut [Vector3<f64>]; 3],
+    mut out_m: [&mut [Vector3<f64>]; 3],
+    mut lagrange: Option<[&mut Vec<SVector<f64, 6>>; 3]>,
+) -> Result<(), InvDynError> {
+    let (start, n) = (ground.start, out_f[0].len());
+    let g = ground.g;
+    if let Some(lagrange) = lagrange.as_mut() {
+        for l in lagrange.iter_mut() {
+            l.reserve(n);
+        }
+    }
+    let points = [ground.cop, &s[0].rp[..], &s[1].rp[..]];
+    for i in 0..3 {
+        let (fd, md, pd, of, om) = stage(i, &mut out_f, &mut out_m, ground, points);
+        let (q, qdd, model) = (q[i], &s[i].qdd, &s[i].model);
+        if solver == GcSolver::NullSpace {
+            for o in (0..n).step_by(WIDTH) {
+                let k = start + o;
+                lanes::prefetch_ahead(q, k);
+                lanes::prefetch_ahead(qdd, k);
+                lanes::prefetch_ahead(pd, k);
+                lanes::prefetch_ahead(fd, o);
+                lanes::prefetch_ahead(md, o);
+                let (f, m) = null_space_step_lanes::<L>(
+                    model,
+                    lanes::block(q, k),
+                    lanes::block(qdd, k),
+                    &V3::load(t, fd, o),
+                    &V3::load(t, md, o),
+                    &V3::load(t, pd, k),
+                    &g,
+                );
+                f.store(of, o);
+                m.store(om, o);
+            }
+            continue;
+        }
+        for (o, k) in (start..start + n).enumerate() {
+            let (fd, md, pd) = (fd[o], md[o], pd[k]);
+            let (f, m, l) =
+                wrench_step(model, &q[k], &qdd[k], &fd, &md, &pd, &g, solver).map_err(|what| {
+                    InvDynError::Singular {
+                        segment: i + 1,
+                        frame: k,
+                        what,
+                    }
+                })?;
+            of[o] = f;
+            om[o] = m;
+            if let (Some(l), Some(lagrange)) = (l, lagrange.as_mut()) {
+                lagrange[i].push(l);
+            }
+        }
+    }
+    Ok(())
+}
+
 #[cfg(test)]
 mod lane_tests {
     use super::*;
@@ -653,7 +749,7 @@ mod lane_tests {
         ctx: &Ctx,
         segment: usize,
     ) -> Result<(), InvDynError> {
-        use crate::kinematics::grad;
+        use crate::common::grad;
         let n = q.len();
         let h = ctx.inv_dt;
         let model = SegmentModel::new_at(ctx.level, q, p, ctx.compat, segment)?;
@@ -681,7 +777,7 @@ mod lane_tests {
         }
         k.a = qdd.iter().map(|x| model.com_of(x)).collect();
         k.qdd = qdd.iter().map(from12).collect();
-        k.gc = Some(model);
+        k.model = model;
         Ok(())
     }
 
@@ -717,7 +813,7 @@ mod lane_tests {
             assert!(same_series(gq, eq), "{what}: Q''");
             assert!(same_series(&got.a, &expected.a), "{what}: a");
             assert!(same_series(&got.alpha, &expected.alpha), "{what}: alpha");
-            assert_eq!(got.gc, expected.gc, "{what}: model");
+            assert_eq!(got.model, expected.model, "{what}: model");
         }
         result
     }
@@ -751,7 +847,7 @@ mod lane_tests {
 
     #[test]
     fn gradient_kernel_is_grad_bit_for_bit() {
-        use crate::kinematics::grad;
+        use crate::common::grad;
         let mut state = SplitMix64::new(7);
         for level in kid3d_simd::Level::ALL {
             for n in [2, 3, 4, 5, 6, 9, 17] {

@@ -24,10 +24,33 @@ use kid3d_rigid::Compat;
 use kid3d_rigid::vector::skew;
 
 use crate::InvDynError;
-use crate::kinematics::{Ctx, SegmentKinematics, SegmentScratch, axial, grad, grad2};
+use crate::common::{CentreOfMass, Ctx, Ground, SegmentScratch, axial, grad, grad2, stage};
 use crate::lanes::{self, Lanes, M3, V3, WIDTH};
 use crate::memory::FrameBuffer;
 use kid3d_simd::kernel;
+
+/// The kinematics of one body segment by HM (module docs), in ICS.
+#[derive(Clone, Debug, Default, PartialEq)]
+#[non_exhaustive]
+pub struct SegmentKinematics {
+    /// Rotation `R` (SCS → ICS) of the segment's `Tuv` frame (`Extend_Segment_Fields`).
+    pub r: Vec<Matrix3<f64>>,
+    /// Proximal endpoint `rP` (m).
+    pub rp: Vec<Vector3<f64>>,
+    /// The homogeneous velocity matrix `W = Ṫ T⁻¹`, filtered: its top three rows (the
+    /// fourth row is zero).
+    pub w: Vec<Matrix3x4<f64>>,
+    /// The homogeneous acceleration matrix `H = T̈ T⁻¹`, filtered: its top three rows (the
+    /// fourth row is zero).
+    pub h: Vec<Matrix3x4<f64>>,
+    /// Angular velocity `ω` (rad/s), the axial vector of the filtered `W`.
+    pub omega: Vec<Vector3<f64>>,
+    /// Angular acceleration `α` (rad/s²), from the filtered `H`.
+    pub alpha: Vec<Vector3<f64>>,
+    /// Velocity and acceleration of the centre of mass (`W rC`, `H rC`); `None` for a
+    /// segment without inertial parameters.
+    pub com: Option<CentreOfMass>,
+}
 
 /// Pseudo-inertia matrix about `rP` in SCS:
 ///
@@ -172,8 +195,8 @@ kernel! {
     }
 }
 
-/// `Segment_Kinematics_HM` for one segment (module docs): fills `w`, `h`, `omega`, `alpha`
-/// and, with a centre of mass, `v`, `a`.
+/// `Segment_Kinematics_HM` for one segment (module docs), `k.r` and `k.rp` computed: fills
+/// `w`, `h`, `omega`, `alpha` and, with a centre of mass, `com`.
 pub(crate) fn kinematics(
     k: &mut SegmentKinematics,
     com: Option<&Vector3<f64>>,
@@ -192,15 +215,23 @@ pub(crate) fn kinematics(
         segment,
         "homogeneous velocity and acceleration matrices",
     )?;
-    let com_frames = if com.is_some() { n } else { 0 };
-    for (x, len) in [
-        (&mut k.omega, n),
-        (&mut k.alpha, n),
-        (&mut k.v, com_frames),
-        (&mut k.a, com_frames),
-    ] {
-        x.resize_frames(len, Vector3::zeros());
+    for x in [&mut k.omega, &mut k.alpha] {
+        x.resize_frames(n, Vector3::zeros());
     }
+    let mut none = (Vec::new(), Vec::new());
+    let (v, a) = match com {
+        Some(_) => {
+            let c = CentreOfMass::reuse(&mut k.com);
+            for x in [&mut c.v, &mut c.a] {
+                x.resize_frames(n, Vector3::zeros());
+            }
+            (&mut c.v, &mut c.a)
+        }
+        None => {
+            k.com = None;
+            (&mut none.0, &mut none.1)
+        }
+    };
     let [c0, c1, c2] = &scratch.columns.rc;
     rates_kernel(
         ctx.level,
@@ -211,8 +242,8 @@ pub(crate) fn kinematics(
         com.is_some(),
         &mut k.omega,
         &mut k.alpha,
-        &mut k.v,
-        &mut k.a,
+        v,
+        a,
     );
     Ok(())
 }
@@ -231,7 +262,7 @@ fn rates_frame(
     (axial(w), axial(h), w * rc4, h * rc4)
 }
 
-/// [`crate::kinematics::axial`] of a 3×3 block in lanes.
+/// [`axial`] of a 3×3 block in lanes.
 #[inline(always)]
 fn axial_lanes<L: Lanes>(m: &M3<L>) -> V3<L> {
     V3::new(
@@ -460,6 +491,60 @@ pub(crate) fn phi_step_lanes<L: Lanes>(
     OriginWrenchLanes {
         force: (phi_d.force + a3k) + a.scale(m),
         moment: phi_d.moment + dm,
+    }
+}
+
+/// `Dynamics_HM` of segments 1..=3 over the frames of `ground` (module docs), into the joint
+/// outputs indexed from `ground.start`: segment by segment over the frames, the distal
+/// wrench matrix formed again from the previous segment's force and moment at its `rP`,
+/// four frames at a time ([`phi_step_lanes`], bitwise [`phi_step`]); `compat` chooses the
+/// pseudo-inertia ([`pseudo_inertia`]).
+#[inline(always)]
+pub(crate) fn recurse<L: Lanes>(
+    t: L::Token,
+    ground: &Ground<'_>,
+    p: [&InertialParameters; 3],
+    compat: Compat,
+    s: [&SegmentKinematics; 3],
+    mut out_f: [&mut [Vector3<f64>]; 3],
+    mut out_m: [&mut [Vector3<f64>]; 3],
+) {
+    let (start, n) = (ground.start, out_f[0].len());
+    let js = p.map(|p| pseudo_inertia(p, compat));
+    let points = [ground.cop, &s[0].rp[..], &s[1].rp[..]];
+    for i in 0..3 {
+        let (fd, md, pd, of, om) = stage(i, &mut out_f, &mut out_m, ground, points);
+        let si = s[i];
+        let js = &js[i];
+        let j3s = M3::<L> {
+            cols: [
+                V3::splat(t, &js.fixed_view::<3, 1>(0, 0).into_owned()),
+                V3::splat(t, &js.fixed_view::<3, 1>(0, 1).into_owned()),
+                V3::splat(t, &js.fixed_view::<3, 1>(0, 2).into_owned()),
+            ],
+        };
+        let jv = V3::<L>::splat(t, &js.fixed_view::<3, 1>(0, 3).into_owned());
+        let (m, gl) = (L::splat(t, js[(3, 3)]), V3::<L>::splat(t, &ground.g));
+        for o in (0..n).step_by(WIDTH) {
+            let k = start + o;
+            lanes::prefetch_ahead(&si.h, k);
+            lanes::prefetch_ahead(&si.r, k);
+            lanes::prefetch_ahead(&si.rp, k);
+            lanes::prefetch_ahead(pd, k);
+            lanes::prefetch_ahead(fd, o);
+            lanes::prefetch_ahead(md, o);
+            let rp = V3::load(t, &si.rp, k);
+            let phi = OriginWrenchLanes::at(
+                &V3::load(t, fd, o),
+                &V3::load(t, md, o),
+                &V3::load(t, pd, k),
+            );
+            let h = load_h(t, &si.h, k);
+            let phi = phi_step_lanes(&phi, &j3s, &jv, m, &M3::load(t, &si.r, k), &rp, &h, &gl);
+            let (f, mo) = phi.about(&rp);
+            f.store(of, o);
+            mo.store(om, o);
+        }
     }
 }
 

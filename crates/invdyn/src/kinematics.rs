@@ -12,133 +12,227 @@
 //! | VE, WQ | `ω`, `α`, `v`, `a` after differentiation |
 //! | HM | `W = Ṫ T⁻¹` and `H = T̈ T⁻¹` (then `ω, v` from `W`, `α, a` from `H`) |
 //! | GC | `Q̇`, then `Q̈ = d/dt(filtered Q̇)` (then `a`, `α` from `Q̈`) |
+//!
+//! This module is the dispatcher: it checks the trial, computes every segment's `Tuv` frame
+//! (with VE's Euler angles and VE's and HM's `R rCˢ` in the same pass), and calls the
+//! method's kinematics in its own file ([`ve`], [`hm`], [`wq`], [`gc`]); each method's
+//! result is its own type, gathered in [`SegmentKinematics`].
 
-use std::ops::{Mul, Sub};
-
-use nalgebra::{Matrix3, Matrix3x4, SMatrix, Vector3};
+use nalgebra::{Matrix3, Matrix3x4, Vector3};
 
 use rayon::prelude::*;
 
 use crate::lanes::{Lanes, M3, V3, WIDTH, block};
 use kid3d_natcoord::basis::{FrameKind, check, q2tuv};
 use kid3d_natcoord::{NaturalCoordinates, Trial};
+use kid3d_rigid::Compat;
 use kid3d_rigid::quaternion::Quat;
-use kid3d_rigid::signal::{Butterworth, FILTFILT_PAD};
-use kid3d_rigid::{Compat, RigidError};
 use kid3d_simd::{Level, kernel};
 
+/// The number of frames from which the work runs in parallel (defined in the shared
+/// helpers).
+pub use crate::common::PARALLEL_MIN_FRAMES;
+use crate::common::{
+    CentreOfMass, Columns, Ctx, Frames, Scratch, SegmentScratch, check_inertial, check_shape,
+};
 use crate::memory::FrameBuffer;
 use crate::{InvDynError, Method, Options, gc, hm, ve, wq};
 
-/// The kinematics of one segment over frames, in ICS. Series a method does not compute are
-/// empty (see each field).
-#[derive(Clone, Debug, Default, PartialEq)]
+/// The kinematics of one segment over frames, in ICS, by the method that computed them:
+/// each method's type holds exactly the series it computes.
+#[derive(Clone, Debug, PartialEq)]
 #[non_exhaustive]
-pub struct SegmentKinematics {
-    /// Rotation `R` (SCS → ICS) of the segment's `Tuv` frame (`Extend_Segment_Fields`),
-    /// every method.
-    pub r: Vec<Matrix3<f64>>,
-    /// Proximal endpoint `rP` (m), every method.
-    pub rp: Vec<Vector3<f64>>,
-    /// Angular velocity `ω` (rad/s), filtered; empty for GC.
-    pub omega: Vec<Vector3<f64>>,
-    /// Angular acceleration `α` (rad/s²), filtered (GC: from the filtered `Q̈`).
-    pub alpha: Vec<Vector3<f64>>,
-    /// Linear velocity `v` of the centre of mass (m/s), filtered; empty for GC, and for a
-    /// segment without inertial parameters.
-    pub v: Vec<Vector3<f64>>,
-    /// Linear acceleration `a` of the centre of mass (m/s²), filtered (GC: `N^C Q̈`);
-    /// empty for a segment without inertial parameters.
-    pub a: Vec<Vector3<f64>>,
-    /// VE only: per frame, the fixed-ZYX Euler angles in row 0 (`[φ, θ, ψ]`, rad), their
-    /// first and second time derivatives (unfiltered) in rows 1 and 2, as the toolbox's
-    /// `Segment.Euler`. With [`Compat::Correct`] the angles are unwrapped over frames.
-    pub euler: Vec<Matrix3<f64>>,
-    /// WQ only: the unit quaternions `q` of `R` used (with [`Compat::Toolbox2016`] the
-    /// toolbox's, which do not represent `R` after frame 0: defect 1).
-    pub q: Vec<Quat>,
-    /// HM only: the homogeneous velocity matrix `W = Ṫ T⁻¹`, filtered: its top three rows
-    /// (the fourth row is zero).
-    pub w: Vec<Matrix3x4<f64>>,
-    /// HM only: the homogeneous acceleration matrix `H = T̈ T⁻¹`, filtered: its top three
-    /// rows (the fourth row is zero).
-    pub h: Vec<Matrix3x4<f64>>,
-    /// GC only: `Q̈`, the filtered second derivative of the natural coordinates.
-    pub qdd: Vec<NaturalCoordinates>,
-    /// GC only: the segment's constant model (mean geometry, mass matrix).
-    pub gc: Option<gc::SegmentModel>,
+// five values a trial, beside series of megabytes: boxing the GC model would save nothing
+#[allow(clippy::large_enum_variant)]
+pub enum SegmentKinematics {
+    /// Segment 0, the force plate or wheel: `rp`, the centre of pressure (m).
+    Plate {
+        /// The centre of pressure (m, ICS), per frame.
+        rp: Vec<Vector3<f64>>,
+    },
+    /// A segment whose `Tuv` frame only is needed (GC: segment 4, the pelvis / thorax).
+    Frames(Frames),
+    /// A body segment by VE.
+    Ve(ve::SegmentKinematics),
+    /// A body segment by HM.
+    Hm(hm::SegmentKinematics),
+    /// A body segment by WQ.
+    Wq(wq::SegmentKinematics),
+    /// A body segment by GC.
+    Gc(gc::SegmentKinematics),
 }
 
-impl SegmentKinematics {
-    /// Empties the series `method` does not produce (`None`: a segment without kinematics),
-    /// keeping the allocations. Each method sets the length of the series it produces
-    /// itself (and `r`, `rp` are always resized), so that a reused output of the same length
-    /// is overwritten in place, with no zero-filling pass.
-    fn clear(&mut self, method: Option<Method>) {
-        let is = |m: Method| method == Some(m);
-        if method.is_none() || is(Method::GC) {
-            self.omega.clear();
-            self.v.clear();
-        }
-        if method.is_none() {
-            self.alpha.clear();
-            self.a.clear();
-        }
-        if !is(Method::VE) {
-            self.euler.clear();
-        }
-        if !is(Method::WQ) {
-            self.q.clear();
-        }
-        if !is(Method::HM) {
-            self.w.clear();
-            self.h.clear();
-        }
-        if !is(Method::GC) {
-            self.qdd.clear();
-            self.gc = None;
-        }
+impl Default for SegmentKinematics {
+    /// An empty plate.
+    fn default() -> Self {
+        SegmentKinematics::Plate { rp: Vec::new() }
     }
 }
 
-/// Series of components (four frames load as one register) written with `R` for the VE and
-/// HM kernels.
-#[derive(Clone, Debug, Default)]
-pub(crate) struct Columns {
-    /// VE: the Euler angles `φ, θ, ψ` (unwrapped with [`Compat::Correct`]); HM: unused.
-    pub angles: [Vec<f64>; 3],
-    /// VE, HM: `R rCˢ`, the centre of mass from `rP` in ICS (zero without inertial
-    /// parameters).
-    pub rc: [Vec<f64>; 3],
+/// `fn $name(&mut self) -> &mut $ty`: the value of variant `$variant`, made (empty) when the
+/// segment holds another one; a reused one keeps its allocations, so that an output of the
+/// same length is overwritten in place, with no zero-filling pass.
+macro_rules! variant_mut {
+    ($name:ident, $variant:ident, $ty:ty) => {
+        fn $name(&mut self) -> &mut $ty {
+            if !matches!(self, SegmentKinematics::$variant(_)) {
+                *self = SegmentKinematics::$variant(Default::default());
+            }
+            match self {
+                SegmentKinematics::$variant(k) => k,
+                _ => unreachable!("just set"),
+            }
+        }
+    };
 }
 
-/// Reusable work buffers of one segment's kinematics.
-#[derive(Clone, Debug, Default)]
-pub(crate) struct SegmentScratch {
-    /// VE, HM: series of components.
-    pub columns: Columns,
-    /// GC: `Q̇`.
-    pub v12: Vec<gc::Vector12>,
-    pub filter: Vec<f64>,
-    /// WQ: the components of `q⁻¹`, a series each.
-    pub quat: [Vec<f64>; 4],
-}
+impl SegmentKinematics {
+    variant_mut!(frames_mut, Frames, Frames);
+    variant_mut!(ve_mut, Ve, ve::SegmentKinematics);
+    variant_mut!(hm_mut, Hm, hm::SegmentKinematics);
+    variant_mut!(wq_mut, Wq, wq::SegmentKinematics);
+    variant_mut!(gc_mut, Gc, gc::SegmentKinematics);
 
-/// Reusable work buffers, one set a segment (segments run in parallel on long trials);
-/// their contents are not part of any result (two scratches always compare equal).
-#[derive(Clone, Debug, Default)]
-pub(crate) struct Scratch {
-    pub segments: [SegmentScratch; 5],
-}
+    /// The plate's centre of pressure, made (empty) when the segment holds something else.
+    fn plate_mut(&mut self) -> &mut Vec<Vector3<f64>> {
+        if !matches!(self, SegmentKinematics::Plate { .. }) {
+            *self = SegmentKinematics::default();
+        }
+        match self {
+            SegmentKinematics::Plate { rp } => rp,
+            _ => unreachable!("just set"),
+        }
+    }
 
-/// From this many frames on, the segments' kinematics run in parallel (rayon), and so do
-/// the recursive dynamics (in blocks of frames) and the JCS projections (per joint); below
-/// it the work is too short to pay for the threads.
-pub const PARALLEL_MIN_FRAMES: usize = 2048;
+    /// The method that computed the kinematics (`None` for the plate and a frames-only
+    /// segment).
+    pub fn method(&self) -> Option<Method> {
+        match self {
+            SegmentKinematics::Ve(_) => Some(Method::VE),
+            SegmentKinematics::Hm(_) => Some(Method::HM),
+            SegmentKinematics::Wq(_) => Some(Method::WQ),
+            SegmentKinematics::Gc(_) => Some(Method::GC),
+            SegmentKinematics::Plate { .. } | SegmentKinematics::Frames(_) => None,
+        }
+    }
 
-impl PartialEq for Scratch {
-    fn eq(&self, _: &Self) -> bool {
-        true
+    /// Proximal endpoint `rP` (m) of a segment's `Tuv` frame; the plate's centre of
+    /// pressure.
+    pub fn rp(&self) -> &[Vector3<f64>] {
+        match self {
+            SegmentKinematics::Plate { rp } => rp,
+            SegmentKinematics::Frames(k) => &k.rp,
+            SegmentKinematics::Ve(k) => &k.rp,
+            SegmentKinematics::Hm(k) => &k.rp,
+            SegmentKinematics::Wq(k) => &k.rp,
+            SegmentKinematics::Gc(k) => &k.rp,
+        }
+    }
+
+    /// Rotation `R` (SCS → ICS) of the segment's `Tuv` frame; `None` for the plate.
+    pub fn r(&self) -> Option<&[Matrix3<f64>]> {
+        match self {
+            SegmentKinematics::Plate { .. } => None,
+            SegmentKinematics::Frames(k) => Some(&k.r),
+            SegmentKinematics::Ve(k) => Some(&k.r),
+            SegmentKinematics::Hm(k) => Some(&k.r),
+            SegmentKinematics::Wq(k) => Some(&k.r),
+            SegmentKinematics::Gc(k) => Some(&k.r),
+        }
+    }
+
+    /// Angular velocity `ω` (rad/s), filtered: VE, HM, WQ.
+    pub fn omega(&self) -> Option<&[Vector3<f64>]> {
+        match self {
+            SegmentKinematics::Ve(k) => Some(&k.omega),
+            SegmentKinematics::Hm(k) => Some(&k.omega),
+            SegmentKinematics::Wq(k) => Some(&k.omega),
+            _ => None,
+        }
+    }
+
+    /// Angular acceleration `α` (rad/s²), filtered (GC: from the filtered `Q̈`).
+    pub fn alpha(&self) -> Option<&[Vector3<f64>]> {
+        match self {
+            SegmentKinematics::Ve(k) => Some(&k.alpha),
+            SegmentKinematics::Hm(k) => Some(&k.alpha),
+            SegmentKinematics::Wq(k) => Some(&k.alpha),
+            SegmentKinematics::Gc(k) => Some(&k.alpha),
+            _ => None,
+        }
+    }
+
+    /// Velocity and acceleration of the centre of mass: VE, HM, WQ, for a segment with
+    /// inertial parameters.
+    pub fn centre_of_mass(&self) -> Option<&CentreOfMass> {
+        match self {
+            SegmentKinematics::Ve(k) => k.com.as_ref(),
+            SegmentKinematics::Hm(k) => k.com.as_ref(),
+            SegmentKinematics::Wq(k) => k.com.as_ref(),
+            _ => None,
+        }
+    }
+
+    /// Linear velocity `v` of the centre of mass (m/s), filtered
+    /// ([`SegmentKinematics::centre_of_mass`]).
+    pub fn v(&self) -> Option<&[Vector3<f64>]> {
+        self.centre_of_mass().map(|c| c.v.as_slice())
+    }
+
+    /// Linear acceleration `a` of the centre of mass (m/s²), filtered (GC: `N^C Q̈`).
+    pub fn a(&self) -> Option<&[Vector3<f64>]> {
+        match self {
+            SegmentKinematics::Gc(k) => Some(&k.a),
+            _ => self.centre_of_mass().map(|c| c.a.as_slice()),
+        }
+    }
+
+    /// VE: the Euler angles and their derivatives ([`ve::SegmentKinematics::euler`]).
+    pub fn euler(&self) -> Option<&[Matrix3<f64>]> {
+        match self {
+            SegmentKinematics::Ve(k) => Some(&k.euler),
+            _ => None,
+        }
+    }
+
+    /// WQ: the quaternions of `R` used ([`wq::SegmentKinematics::q`]).
+    pub fn q(&self) -> Option<&[Quat]> {
+        match self {
+            SegmentKinematics::Wq(k) => Some(&k.q),
+            _ => None,
+        }
+    }
+
+    /// HM: the top rows of `W = Ṫ T⁻¹`, filtered.
+    pub fn w(&self) -> Option<&[Matrix3x4<f64>]> {
+        match self {
+            SegmentKinematics::Hm(k) => Some(&k.w),
+            _ => None,
+        }
+    }
+
+    /// HM: the top rows of `H = T̈ T⁻¹`, filtered.
+    pub fn h(&self) -> Option<&[Matrix3x4<f64>]> {
+        match self {
+            SegmentKinematics::Hm(k) => Some(&k.h),
+            _ => None,
+        }
+    }
+
+    /// GC: `Q̈`, the filtered second derivative of the natural coordinates.
+    pub fn qdd(&self) -> Option<&[NaturalCoordinates]> {
+        match self {
+            SegmentKinematics::Gc(k) => Some(&k.qdd),
+            _ => None,
+        }
+    }
+
+    /// GC: the segment's constant model (mean geometry, mass matrix).
+    pub fn gc_model(&self) -> Option<&gc::SegmentModel> {
+        match self {
+            SegmentKinematics::Gc(k) => Some(&k.model),
+            _ => None,
+        }
     }
 }
 
@@ -172,112 +266,7 @@ impl Default for Kinematics {
 impl Kinematics {
     /// Number of frames.
     pub fn n_frames(&self) -> usize {
-        self.segments.first().map_or(0, |s| s.rp.len())
-    }
-}
-
-/// Time step, filter and compatibility mode, shared by the kinematics of every method.
-pub(crate) struct Ctx {
-    /// `1/dt = f`.
-    pub inv_dt: f64,
-    pub filter: Option<Butterworth>,
-    pub compat: Compat,
-    /// The copies of the kernels that may run.
-    pub level: Level,
-}
-
-impl Ctx {
-    pub fn new(options: &Options) -> Result<Self, InvDynError> {
-        Ok(Self {
-            inv_dt: 1.0 / options.dt(),
-            filter: options.filter()?,
-            compat: options.compat,
-            level: options.level,
-        })
-    }
-
-    /// Low-pass filters the series in place, together (unchanged without a cut-off), with
-    /// the work buffer `work`; `what` names them in an error.
-    ///
-    /// # Errors
-    /// [`InvDynError::NonFiniteResult`] when a series holds NaN or infinity.
-    pub fn smooth<const R: usize, const C: usize, const N: usize>(
-        &self,
-        series: [&mut [SMatrix<f64, R, C>]; N],
-        work: &mut Vec<f64>,
-        segment: usize,
-        what: &'static str,
-    ) -> Result<(), InvDynError> {
-        let non_finite = |frame| InvDynError::NonFiniteResult {
-            segment,
-            frame,
-            what,
-        };
-        match &self.filter {
-            None => {
-                let first_bad = series
-                    .iter()
-                    .filter_map(|s| s.iter().position(|m| m.iter().any(|v| !v.is_finite())))
-                    .min();
-                if let Some(frame) = first_bad {
-                    return Err(non_finite(frame));
-                }
-            }
-            Some(bw) => bw
-                .filtfilt_in_place_with(series, work)
-                .map_err(|e| match e {
-                    RigidError::NonFinite { frame, .. } => non_finite(frame),
-                    _ => non_finite(0),
-                })?,
-        }
-        Ok(())
-    }
-}
-
-/// MATLAB's `gradient` of the series `x(0..n)` at frame `i` (`x` given by index), as
-/// [`kid3d_rigid::signal::derivative`]: `(x_{i+1} − x_{i−1}) f/2` inside, one-sided
-/// `(x_1 − x_0) f` and `(x_{n−1} − x_{n−2}) f` at the ends.
-#[inline(always)]
-pub(crate) fn grad<T, F>(n: usize, i: usize, inv_dt: f64, x: F) -> T
-where
-    T: Copy + Sub<Output = T> + Mul<f64, Output = T>,
-    F: Fn(usize) -> T,
-{
-    if i == 0 {
-        (x(1) - x(0)) * inv_dt
-    } else if i + 1 == n {
-        (x(n - 1) - x(n - 2)) * inv_dt
-    } else {
-        (x(i + 1) - x(i - 1)) * (0.5 * inv_dt)
-    }
-}
-
-/// `gradient(gradient(x))` at frame `i` (see [`grad`]).
-#[inline(always)]
-pub(crate) fn grad2<T, F>(n: usize, i: usize, inv_dt: f64, x: F) -> T
-where
-    T: Copy + Sub<Output = T> + Mul<f64, Output = T>,
-    F: Fn(usize) -> T,
-{
-    if i >= 2 && i + 2 < n {
-        let h = 0.5 * inv_dt;
-        ((x(i + 2) - x(i)) * h - (x(i) - x(i - 2)) * h) * h
-    } else {
-        let g = |j: usize| grad(n, j, inv_dt, &x);
-        grad(n, i, inv_dt, g)
-    }
-}
-
-/// The minimum number of frames: more than the filter's padding when filtering, 2 for the
-/// derivatives otherwise.
-pub(crate) fn frames_needed(options: &Options) -> (usize, &'static str) {
-    if options.fc.is_some() {
-        (
-            FILTFILT_PAD + 1,
-            "zero-phase filtering pads 12 frames at each end",
-        )
-    } else {
-        (2, "a time derivative needs two frames")
+        self.segments.first().map_or(0, |s| s.rp().len())
     }
 }
 
@@ -474,47 +463,6 @@ kernel! {
     }
 }
 
-/// Checks the trial's shape (segments, frame counts) for `options`.
-pub(crate) fn check_shape(trial: &Trial, options: &Options) -> Result<usize, InvDynError> {
-    if trial.segments.len() < 5 {
-        return Err(InvDynError::SegmentCount {
-            expected: 5,
-            got: trial.segments.len(),
-        });
-    }
-    let n = trial.segments[0].q.len();
-    for (i, s) in trial.segments.iter().enumerate().take(5) {
-        if s.q.len() != n {
-            return Err(InvDynError::FrameCount {
-                field: format!("segment {i} Q"),
-                expected: n,
-                got: s.q.len(),
-            });
-        }
-    }
-    for (field, len) in [
-        ("ground force", trial.grf_force.len()),
-        ("ground moment", trial.grf_moment.len()),
-    ] {
-        if len != n {
-            return Err(InvDynError::FrameCount {
-                field: field.into(),
-                expected: n,
-                got: len,
-            });
-        }
-    }
-    let (needed, why) = frames_needed(options);
-    if n < needed {
-        return Err(InvDynError::TooFewFrames {
-            got: n,
-            needed,
-            why,
-        });
-    }
-    Ok(n)
-}
-
 /// Segment kinematics of a trial by `method` (the kinematic half of `Inverse_Dynamics_*`).
 ///
 /// Segments 1..=4 (foot to pelvis) for VE, HM and WQ; 1..=3 for GC, as the toolbox. Every
@@ -537,8 +485,10 @@ pub(crate) fn check_shape(trial: &Trial, options: &Options) -> Result<usize, Inv
 /// use kid3d_synth::chain::{ChainSpec, chain_trial};
 /// let s = chain_trial(&ChainSpec::default(), 40, 100.0);
 /// let k = segment_kinematics(&s.trial, Method::HM, &Options::default()).unwrap();
-/// assert_eq!(k.segments[1].omega.len(), 40);
-/// assert_eq!(k.segments[1].w.len(), 40);
+/// assert_eq!(k.segments[1].omega().unwrap().len(), 40);
+/// assert_eq!(k.segments[1].w().unwrap().len(), 40);
+/// // GC computes no ω; HM no quaternions
+/// assert!(k.segments[1].q().is_none());
 /// ```
 pub fn segment_kinematics(
     trial: &Trial,
@@ -567,16 +517,11 @@ pub fn segment_kinematics_into(
     out.options = *options;
     out.segments.resize_with(5, SegmentKinematics::default);
     out.segments.truncate(5);
-    let last_kinematic = if method == Method::GC { 3 } else { 4 };
-    for (i, s) in out.segments.iter_mut().enumerate() {
-        s.clear((1..=last_kinematic).contains(&i).then_some(method));
-    }
-    let plate = &mut out.segments[0];
-    plate.r.clear();
-    plate.rp.resize_frames(n, Vector3::zeros());
-    for (frame, (q, rp)) in trial.segments[0].q.iter().zip(&mut plate.rp).enumerate() {
+    let plate = out.segments[0].plate_mut();
+    plate.resize_frames(n, Vector3::zeros());
+    for (frame, (q, rp)) in trial.segments[0].q.iter().zip(plate.iter_mut()).enumerate() {
         if !q.rp.iter().all(|x| x.is_finite()) {
-            plate.rp.truncate(frame);
+            plate.truncate(frame);
             return Err(InvDynError::NonFinite {
                 segment: 0,
                 frame,
@@ -637,36 +582,39 @@ fn segment_job(
         method,
         unwrap: ctx.compat == Compat::Correct,
     });
-    tuv_frames(ctx.level, &seg.q, i, &mut k.r, &mut k.rp, columns)?;
-    let last_kinematic = if method == Method::GC { 3 } else { 4 };
-    if i > last_kinematic {
-        return Ok(());
-    }
+    let (q, level) = (&seg.q, ctx.level);
     match method {
-        Method::VE => ve::kinematics(k, com.as_ref(), ctx, i, scratch),
-        Method::HM => hm::kinematics(k, com.as_ref(), ctx, i, scratch),
-        Method::WQ => wq::kinematics(k, com.as_ref(), ctx, i, scratch),
+        // the pelvis / thorax: its frame only (joint 3's JCS)
+        Method::GC if i > 3 => {
+            let k = k.frames_mut();
+            tuv_frames(level, q, i, &mut k.r, &mut k.rp, columns)
+        }
+        Method::VE => {
+            let k = k.ve_mut();
+            tuv_frames(level, q, i, &mut k.r, &mut k.rp, columns)?;
+            ve::kinematics(k, com.as_ref(), ctx, i, scratch)
+        }
+        Method::HM => {
+            let k = k.hm_mut();
+            tuv_frames(level, q, i, &mut k.r, &mut k.rp, columns)?;
+            hm::kinematics(k, com.as_ref(), ctx, i, scratch)
+        }
+        Method::WQ => {
+            let k = k.wq_mut();
+            tuv_frames(level, q, i, &mut k.r, &mut k.rp, columns)?;
+            wq::kinematics(k, com.as_ref(), ctx, i, scratch)
+        }
         Method::GC => {
+            let k = k.gc_mut();
+            tuv_frames(level, q, i, &mut k.r, &mut k.rp, columns)?;
             let p = seg
                 .inertial
                 .as_ref()
                 .ok_or(InvDynError::MissingInertia { segment: i })?;
-            crate::dynamics::check_inertial(p, i)?;
-            gc::kinematics(k, &seg.q, p, ctx, i, scratch)
+            check_inertial(p, i)?;
+            gc::kinematics(k, q, p, ctx, i, scratch)
         }
     }
-}
-
-/// Vector of the antisymmetric part of `m`'s upper-left 3×3 block:
-/// `[(m₃₂ − m₂₃)/2, (m₁₃ − m₃₁)/2, (m₂₁ − m₁₂)/2]` (the toolbox's extraction of `ω` from
-/// `W` and of `α` from `H`).
-#[inline]
-pub(crate) fn axial<const R: usize, const C: usize>(m: &SMatrix<f64, R, C>) -> Vector3<f64> {
-    Vector3::new(
-        (-m[(1, 2)] + m[(2, 1)]) / 2.0,
-        (m[(0, 2)] - m[(2, 0)]) / 2.0,
-        (-m[(0, 1)] + m[(1, 0)]) / 2.0,
-    )
 }
 
 #[cfg(test)]

@@ -44,6 +44,7 @@
 //! system allows it (`madvise`), which spares the address translations of the passes over
 //! them.
 
+mod common;
 pub mod dynamics;
 pub mod error;
 pub mod gc;

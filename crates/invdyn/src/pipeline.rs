@@ -5,11 +5,10 @@ use rayon::prelude::*;
 
 use kid3d_natcoord::Trial;
 
+use crate::common::{PARALLEL_MIN_FRAMES, Scratch};
 use crate::dynamics::{JointWrench, dynamics_jcs_into};
 use crate::jcs::{Expression, express, project_pair_into};
-use crate::kinematics::{
-    Kinematics, PARALLEL_MIN_FRAMES, Scratch, SegmentKinematics, segment_kinematics_into,
-};
+use crate::kinematics::{Kinematics, SegmentKinematics, segment_kinematics_into};
 use crate::{InvDynError, Method, Options};
 
 /// A joint's force and moment series (as components of some basis).
@@ -69,8 +68,8 @@ impl InverseDynamics {
         let w = &self.joints[joint];
         let (q, rp, rd) = (
             &trial.segments[joint + 1].q,
-            &self.segments[joint + 1].r,
-            &self.segments[joint].r,
+            self.segments[joint + 1].r().unwrap_or_default(),
+            self.segments[joint].r().unwrap_or_default(),
         );
         Ok((
             express(joint, &w.force, q, rp, rd, expression)?,
@@ -166,7 +165,7 @@ fn run(
             j,
             [force, moment],
             &trial.segments[j + 1].q,
-            &kin.segments[j].r,
+            kin.segments[j].r().unwrap_or_default(),
             [force_jcs, moment_jcs],
         )
     };
@@ -216,7 +215,7 @@ mod tests {
                         j,
                         [&w.force, &w.moment],
                         &s.trial.segments[j + 1].q,
-                        &kin.segments[j].r,
+                        kin.segments[j].r().unwrap_or_default(),
                         [&mut f, &mut m],
                     )
                     .unwrap();
@@ -280,7 +279,7 @@ mod tests {
         // frame 300; joint 1 (ankle): w of the shank (segment 2) along X = u of the foot at
         // frame 1100
         let (k2, k1) = (300, 1100);
-        trial.segments[3].q[k2].w = kin.segments[2].r[k2].column(1).into_owned();
+        trial.segments[3].q[k2].w = kin.segments[2].r().unwrap()[k2].column(1).into_owned();
         let e = inverse_dynamics(&trial, Method::VE, &opts).unwrap_err();
         assert_eq!(
             e,

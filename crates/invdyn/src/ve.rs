@@ -30,11 +30,32 @@ use kid3d_natcoord::InertialParameters;
 use kid3d_rigid::Compat;
 
 use crate::InvDynError;
-use crate::kinematics::{Ctx, SegmentKinematics, SegmentScratch, grad, grad2};
+use crate::common::{CentreOfMass, Ctx, Ground, SegmentScratch, grad, grad2, stage};
 use crate::lanes::{self, Lanes, M3, V3, WIDTH, block};
 use crate::memory::FrameBuffer;
 use crate::trig::{atan2, atan2_lanes};
 use kid3d_simd::kernel;
+
+/// The kinematics of one body segment by VE (module docs), in ICS.
+#[derive(Clone, Debug, Default, PartialEq)]
+#[non_exhaustive]
+pub struct SegmentKinematics {
+    /// Rotation `R` (SCS → ICS) of the segment's `Tuv` frame (`Extend_Segment_Fields`).
+    pub r: Vec<Matrix3<f64>>,
+    /// Proximal endpoint `rP` (m).
+    pub rp: Vec<Vector3<f64>>,
+    /// Angular velocity `ω` (rad/s), filtered.
+    pub omega: Vec<Vector3<f64>>,
+    /// Angular acceleration `α` (rad/s²), filtered.
+    pub alpha: Vec<Vector3<f64>>,
+    /// Per frame, the fixed-ZYX Euler angles in row 0 (`[φ, θ, ψ]`, rad), their first and
+    /// second time derivatives (unfiltered) in rows 1 and 2, as the toolbox's
+    /// `Segment.Euler`. With [`Compat::Correct`] the angles are unwrapped over frames.
+    pub euler: Vec<Matrix3<f64>>,
+    /// Velocity and acceleration of the centre of mass; `None` for a segment without
+    /// inertial parameters.
+    pub com: Option<CentreOfMass>,
+}
 
 /// Unwraps an angle series in place as MATLAB's `unwrap`: wherever consecutive values
 /// differ by more than π, a multiple of 2π is added to that value and all later ones so
@@ -299,8 +320,8 @@ pub(crate) fn fixed_zyx_angles_lanes<L: Lanes>(r: &M3<L>) -> V3<L> {
     )
 }
 
-/// `Segment_Kinematics_VE` for one segment (module docs). Fills `omega`, `alpha`, `euler`
-/// and, with a centre of mass, `v`, `a`.
+/// `Segment_Kinematics_VE` for one segment (module docs), `k.r` and `k.rp` computed: fills
+/// `omega`, `alpha`, `euler` and, with a centre of mass, `com`.
 pub(crate) fn kinematics(
     k: &mut SegmentKinematics,
     com: Option<&Vector3<f64>>,
@@ -310,7 +331,7 @@ pub(crate) fn kinematics(
 ) -> Result<(), InvDynError> {
     let n = k.r.len();
     // the angles of each R, computed with it, unwrapped with `Compat::Correct`
-    // (`kinematics::tuv_frames`)
+    // (by the dispatcher, with `R`: `crate::kinematics`)
     let correct = ctx.compat == Compat::Correct;
     let [phi, theta, psi] = &scratch.columns.angles;
     assert!(phi.len() == n && theta.len() == n && psi.len() == n);
@@ -336,7 +357,8 @@ pub(crate) fn kinematics(
     )?;
     // with a centre of mass, `R rCˢ` is in `scratch.columns.rc` (written with `R`)
     if com.is_some() {
-        for s in [&mut k.v, &mut k.a] {
+        let c = CentreOfMass::reuse(&mut k.com);
+        for s in [&mut c.v, &mut c.a] {
             s.resize_frames(n, Vector3::zeros());
         }
         let [c0, c1, c2] = &scratch.columns.rc;
@@ -347,18 +369,17 @@ pub(crate) fn kinematics(
             &k.omega,
             &k.alpha,
             ctx.inv_dt,
-            &mut k.v,
-            &mut k.a,
+            &mut c.v,
+            &mut c.a,
         );
         ctx.smooth(
-            [&mut k.v, &mut k.a],
+            [&mut c.v, &mut c.a],
             &mut scratch.filter,
             segment,
             "centre of mass velocity and acceleration",
         )?;
     } else {
-        k.v.clear();
-        k.a.clear();
+        k.com = None;
     }
     Ok(())
 }
@@ -582,6 +603,57 @@ pub fn newton_euler(
     let c = r * p.com;
     let m = ia + omega.cross(&iw) + m_d + c.cross(&f) + (rp_d - rp - c).cross(f_d);
     (f, m)
+}
+
+/// `Dynamics_VE` of segments 1..=3 over the frames of `ground` (module docs), into the joint
+/// outputs indexed from `ground.start`: segment by segment over the frames, the distal
+/// wrench read back from the previous segment's output (about ten memory streams at a time
+/// instead of thirty, which the hardware prefetchers follow), four frames at a time
+/// ([`newton_euler_lanes`], bitwise [`newton_euler`]).
+///
+/// # Panics
+/// When a segment has no centre-of-mass kinematics (the dispatcher checks it).
+#[inline(always)]
+pub(crate) fn recurse<L: Lanes>(
+    t: L::Token,
+    ground: &Ground<'_>,
+    p: [&InertialParameters; 3],
+    s: [&SegmentKinematics; 3],
+    mut out_f: [&mut [Vector3<f64>]; 3],
+    mut out_m: [&mut [Vector3<f64>]; 3],
+) {
+    let (start, n) = (ground.start, out_f[0].len());
+    let points = [ground.cop, &s[0].rp[..], &s[1].rp[..]];
+    for i in 0..3 {
+        let (fd, md, pd, of, om) = stage(i, &mut out_f, &mut out_m, ground, points);
+        let si = s[i];
+        let a = &si.com.as_ref().expect("checked: a centre of mass").a;
+        let pl = InertiaLanes::<L>::new(t, p[i]);
+        let gl = V3::<L>::splat(t, &ground.g);
+        for o in (0..n).step_by(WIDTH) {
+            let k = start + o;
+            lanes::prefetch_ahead(&si.r, k);
+            for x in [&si.rp[..], &si.omega, &si.alpha, a, pd] {
+                lanes::prefetch_ahead(x, k);
+            }
+            lanes::prefetch_ahead(fd, o);
+            lanes::prefetch_ahead(md, o);
+            let (f, m) = newton_euler_lanes(
+                &pl,
+                &M3::<L>::load(t, &si.r, k),
+                &V3::load(t, &si.rp, k),
+                &V3::load(t, &si.omega, k),
+                &V3::load(t, &si.alpha, k),
+                &V3::load(t, a, k),
+                &V3::load(t, fd, o),
+                &V3::load(t, md, o),
+                &V3::load(t, pd, k),
+                &gl,
+            );
+            f.store(of, o);
+            m.store(om, o);
+        }
+    }
 }
 
 #[cfg(test)]

@@ -31,17 +31,41 @@ use kid3d_simd::kernel;
 
 use crate::quat_series::quaternion_columns_kernel;
 
+use kid3d_natcoord::InertialParameters;
+
 use crate::InvDynError;
-use crate::kinematics::{Ctx, SegmentKinematics, SegmentScratch, grad, grad2};
+use crate::common::{CentreOfMass, Ctx, Ground, SegmentScratch, grad, grad2, stage};
 use crate::memory::FrameBuffer;
+use crate::ve::{InertiaLanes, newton_euler_lanes};
+
+/// The kinematics of one body segment by WQ (module docs), in ICS.
+#[derive(Clone, Debug, Default, PartialEq)]
+#[non_exhaustive]
+pub struct SegmentKinematics {
+    /// Rotation `R` (SCS → ICS) of the segment's `Tuv` frame (`Extend_Segment_Fields`).
+    pub r: Vec<Matrix3<f64>>,
+    /// Proximal endpoint `rP` (m).
+    pub rp: Vec<Vector3<f64>>,
+    /// The unit quaternions `q` of `R` used (with
+    /// [`Compat::Toolbox2016`](kid3d_rigid::Compat::Toolbox2016) the toolbox's, which do not
+    /// represent `R` after frame 0: defect 1).
+    pub q: Vec<Quat>,
+    /// Angular velocity `ω` (rad/s), filtered.
+    pub omega: Vec<Vector3<f64>>,
+    /// Angular acceleration `α` (rad/s²), filtered.
+    pub alpha: Vec<Vector3<f64>>,
+    /// Velocity and acceleration of the centre of mass; `None` for a segment without
+    /// inertial parameters.
+    pub com: Option<CentreOfMass>,
+}
 
 #[inline]
 fn vec3(q: &Quat) -> Vector3<f64> {
     Vector3::new(q[1], q[2], q[3])
 }
 
-/// `Segment_Kinematics_WQ` for one segment (module docs): fills `q`, `omega`, `alpha` and,
-/// with a centre of mass, `v`, `a`.
+/// `Segment_Kinematics_WQ` for one segment (module docs), `k.r` and `k.rp` computed: fills
+/// `q`, `omega`, `alpha` and, with a centre of mass, `com`.
 pub(crate) fn kinematics(
     k: &mut SegmentKinematics,
     com: Option<&Vector3<f64>>,
@@ -64,10 +88,20 @@ pub(crate) fn kinematics(
     for x in [&mut k.omega, &mut k.alpha] {
         x.resize_frames(n, Vector3::zeros());
     }
-    let com_frames = if com.is_some() { n } else { 0 };
-    for x in [&mut k.v, &mut k.a] {
-        x.resize_frames(com_frames, Vector3::zeros());
-    }
+    let mut none = (Vec::new(), Vec::new());
+    let (v, a) = match com {
+        Some(_) => {
+            let c = CentreOfMass::reuse(&mut k.com);
+            for x in [&mut c.v, &mut c.a] {
+                x.resize_frames(n, Vector3::zeros());
+            }
+            (&mut c.v, &mut c.a)
+        }
+        None => {
+            k.com = None;
+            (&mut none.0, &mut none.1)
+        }
+    };
     rates_kernel(
         ctx.level,
         &k.q,
@@ -77,13 +111,13 @@ pub(crate) fn kinematics(
         ctx.inv_dt,
         &mut k.omega,
         &mut k.alpha,
-        &mut k.v,
-        &mut k.a,
+        v,
+        a,
     );
-    let (rw, ra, rv, rc) = (&mut k.omega, &mut k.alpha, &mut k.v, &mut k.a);
+    let (rw, ra) = (&mut k.omega, &mut k.alpha);
     if com.is_some() {
         ctx.smooth(
-            [rw, ra, rv, rc],
+            [rw, ra, v, a],
             &mut scratch.filter,
             segment,
             "angular and centre of mass velocity and acceleration",
@@ -349,6 +383,56 @@ pub(crate) fn rotation_lanes<L: Lanes>(t: L::Token, q: &[Quat], first: usize) ->
 #[inline(always)]
 pub fn rotation(q: &Quat) -> Matrix3<f64> {
     q2r(q)
+}
+
+/// `Dynamics_WQ` of segments 1..=3 over the frames of `ground` (module docs): the
+/// Newton–Euler step of VE ([`newton_euler_lanes`], bitwise
+/// [`crate::ve::newton_euler`]) with the rotation of each frame's quaternion
+/// ([`rotation_lanes`]), segment by segment, four frames at a time.
+///
+/// # Panics
+/// When a segment has no centre-of-mass kinematics (the dispatcher checks it).
+#[inline(always)]
+pub(crate) fn recurse<L: Lanes>(
+    t: L::Token,
+    ground: &Ground<'_>,
+    p: [&InertialParameters; 3],
+    s: [&SegmentKinematics; 3],
+    mut out_f: [&mut [Vector3<f64>]; 3],
+    mut out_m: [&mut [Vector3<f64>]; 3],
+) {
+    let (start, n) = (ground.start, out_f[0].len());
+    let points = [ground.cop, &s[0].rp[..], &s[1].rp[..]];
+    for i in 0..3 {
+        let (fd, md, pd, of, om) = stage(i, &mut out_f, &mut out_m, ground, points);
+        let si = s[i];
+        let a = &si.com.as_ref().expect("checked: a centre of mass").a;
+        let pl = InertiaLanes::<L>::new(t, p[i]);
+        let gl = V3::<L>::splat(t, &ground.g);
+        for o in (0..n).step_by(WIDTH) {
+            let k = start + o;
+            lanes::prefetch_ahead(&si.q, k);
+            for x in [&si.rp[..], &si.omega, &si.alpha, a, pd] {
+                lanes::prefetch_ahead(x, k);
+            }
+            lanes::prefetch_ahead(fd, o);
+            lanes::prefetch_ahead(md, o);
+            let (f, m) = newton_euler_lanes(
+                &pl,
+                &rotation_lanes(t, &si.q, k),
+                &V3::load(t, &si.rp, k),
+                &V3::load(t, &si.omega, k),
+                &V3::load(t, &si.alpha, k),
+                &V3::load(t, a, k),
+                &V3::load(t, fd, o),
+                &V3::load(t, md, o),
+                &V3::load(t, pd, k),
+                &gl,
+            );
+            f.store(of, o);
+            m.store(om, o);
+        }
+    }
 }
 
 #[cfg(test)]
