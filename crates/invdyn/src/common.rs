@@ -14,6 +14,7 @@ use kid3d_rigid::signal::{Butterworth, FILTFILT_PAD};
 use kid3d_rigid::{Compat, RigidError};
 use kid3d_simd::Level;
 
+use crate::memory::FrameBuffer;
 use crate::{InvDynError, Options};
 
 /// From this many frames on, the segments' kinematics run in parallel (rayon), and so do
@@ -33,9 +34,22 @@ pub struct CentreOfMass {
 }
 
 impl CentreOfMass {
-    /// The buffers of `com` when there is one (reused), an empty value otherwise.
-    pub(crate) fn reuse(com: &mut Option<CentreOfMass>) -> &mut CentreOfMass {
-        com.get_or_insert_with(CentreOfMass::default)
+    /// The outputs `[v, a]` of a segment's centre-of-mass kinematics: with a centre of mass,
+    /// the series of `com` (made if needed, reused otherwise) of `n` frames; without one,
+    /// `com` set to `None` and two empty series.
+    pub(crate) fn outputs(
+        com: &mut Option<CentreOfMass>,
+        with: bool,
+        n: usize,
+    ) -> [&mut [Vector3<f64>]; 2] {
+        if !with {
+            *com = None;
+            return [&mut [], &mut []];
+        }
+        let c = com.get_or_insert_with(CentreOfMass::default);
+        c.v.resize_frames(n, Vector3::zeros());
+        c.a.resize_frames(n, Vector3::zeros());
+        [&mut c.v, &mut c.a]
     }
 }
 

@@ -5,7 +5,8 @@
 //!
 //! This module is the dispatcher: it checks the inputs, splits the frames into tiles (in
 //! parallel on long trials) and runs the method's recursion step, which lives beside its
-//! kinematics in the method's file ([`ve::recurse`](crate::ve), [`hm`], [`wq`], [`gc`]),
+//! kinematics in the method's file ([`ve`], [`hm`], [`gc`]; [`wq`] runs VE's with its own
+//! rotations),
 //! then the JCS projection of each tile.
 
 use nalgebra::{SVector, Vector3};
@@ -356,8 +357,8 @@ pub(crate) fn dynamics_jcs_into(
 kernel! {
     /// The recursion of the method of `fr` over frames `start..start + out_f[0].len()`, into
     /// the joint outputs (indexed from `start`; the GC multipliers appended to `lagrange`
-    /// when given), in the copy `level` picks ([`kid3d_simd::kernel!`]): [`ve::recurse`],
-    /// [`hm::recurse`], [`wq::recurse`] or [`gc::recurse`].
+    /// when given), in the copy `level` picks ([`kid3d_simd::kernel!`]): `ve::recurse`
+    /// (VE, and WQ with its rotations), `hm::recurse` or `gc::recurse`.
     fn recurse_dispatch<L>(t; fr: &Frames<'_>,
         start: usize,
         out_f: [&mut [Vector3<f64>]; 3],
@@ -373,9 +374,9 @@ kernel! {
             g: fr.g,
         };
         match fr.chain {
-            Chain::Ve(s) => ve::recurse::<L>(t, &ground, fr.p, s, out_f, out_m),
+            Chain::Ve(s) => ve::recurse::<L, _>(t, &ground, fr.p, s, out_f, out_m),
             Chain::Hm(s) => hm::recurse::<L>(t, &ground, fr.p, fr.compat, s, out_f, out_m),
-            Chain::Wq(s) => wq::recurse::<L>(t, &ground, fr.p, s, out_f, out_m),
+            Chain::Wq(s) => ve::recurse::<L, _>(t, &ground, fr.p, s, out_f, out_m),
             Chain::Gc(s) => {
                 return gc::recurse::<L>(t, &ground, fr.q, s, fr.solver, out_f, out_m, lagrange);
             }

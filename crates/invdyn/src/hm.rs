@@ -218,20 +218,7 @@ pub(crate) fn kinematics(
     for x in [&mut k.omega, &mut k.alpha] {
         x.resize_frames(n, Vector3::zeros());
     }
-    let mut none = (Vec::new(), Vec::new());
-    let (v, a) = match com {
-        Some(_) => {
-            let c = CentreOfMass::reuse(&mut k.com);
-            for x in [&mut c.v, &mut c.a] {
-                x.resize_frames(n, Vector3::zeros());
-            }
-            (&mut c.v, &mut c.a)
-        }
-        None => {
-            k.com = None;
-            (&mut none.0, &mut none.1)
-        }
-    };
+    let [v, a] = CentreOfMass::outputs(&mut k.com, com.is_some(), n);
     let [c0, c1, c2] = &scratch.columns.rc;
     rates_kernel(
         ctx.level,

@@ -357,10 +357,7 @@ pub(crate) fn kinematics(
     )?;
     // with a centre of mass, `R rCˢ` is in `scratch.columns.rc` (written with `R`)
     if com.is_some() {
-        let c = CentreOfMass::reuse(&mut k.com);
-        for s in [&mut c.v, &mut c.a] {
-            s.resize_frames(n, Vector3::zeros());
-        }
+        let [v, a] = CentreOfMass::outputs(&mut k.com, true, n);
         let [c0, c1, c2] = &scratch.columns.rc;
         com_kernel(
             ctx.level,
@@ -369,11 +366,11 @@ pub(crate) fn kinematics(
             &k.omega,
             &k.alpha,
             ctx.inv_dt,
-            &mut c.v,
-            &mut c.a,
+            v,
+            a,
         );
         ctx.smooth(
-            [&mut c.v, &mut c.a],
+            [v, a],
             &mut scratch.filter,
             segment,
             "centre of mass velocity and acceleration",
@@ -605,45 +602,87 @@ pub fn newton_euler(
     (f, m)
 }
 
+/// What the Newton–Euler recursion reads of a segment's kinematics (VE's, or WQ's with the
+/// rotation of its quaternions): `rP`, `ω`, `α`, the centre of mass's `a`, and `R` four
+/// frames at a time.
+pub(crate) trait NewtonEulerInputs {
+    /// `rP`, `ω`, `α`, `a` of the centre of mass.
+    ///
+    /// # Panics
+    /// When the segment has no centre-of-mass kinematics (the dispatcher checks it).
+    fn series(&self) -> [&[Vector3<f64>]; 4];
+    /// Asks the cache for the frames of `R` (or what it is made of) four from `first`.
+    fn prefetch_rotation(&self, first: usize);
+    /// `R` of frames `first..first + 4`.
+    fn rotation<L: Lanes>(&self, t: L::Token, first: usize) -> M3<L>;
+}
+
+/// `[rP, ω, α, a]` for [`NewtonEulerInputs::series`], `a` that of the centre of mass `com`.
+///
+/// # Panics
+/// Without a centre of mass.
+#[inline(always)]
+pub(crate) fn newton_euler_series<'a>(
+    rp: &'a [Vector3<f64>],
+    omega: &'a [Vector3<f64>],
+    alpha: &'a [Vector3<f64>],
+    com: &'a Option<CentreOfMass>,
+) -> [&'a [Vector3<f64>]; 4] {
+    let a = &com.as_ref().expect("checked: a centre of mass").a;
+    [rp, omega, alpha, a]
+}
+
+impl NewtonEulerInputs for SegmentKinematics {
+    #[inline(always)]
+    fn series(&self) -> [&[Vector3<f64>]; 4] {
+        newton_euler_series(&self.rp, &self.omega, &self.alpha, &self.com)
+    }
+    #[inline(always)]
+    fn prefetch_rotation(&self, first: usize) {
+        lanes::prefetch_ahead(&self.r, first);
+    }
+    #[inline(always)]
+    fn rotation<L: Lanes>(&self, t: L::Token, first: usize) -> M3<L> {
+        M3::load(t, &self.r, first)
+    }
+}
+
 /// `Dynamics_VE` of segments 1..=3 over the frames of `ground` (module docs), into the joint
 /// outputs indexed from `ground.start`: segment by segment over the frames, the distal
 /// wrench read back from the previous segment's output (about ten memory streams at a time
 /// instead of thirty, which the hardware prefetchers follow), four frames at a time
-/// ([`newton_euler_lanes`], bitwise [`newton_euler`]).
-///
-/// # Panics
-/// When a segment has no centre-of-mass kinematics (the dispatcher checks it).
+/// ([`newton_euler_lanes`], bitwise [`newton_euler`]). WQ runs it with its own rotations.
 #[inline(always)]
-pub(crate) fn recurse<L: Lanes>(
+pub(crate) fn recurse<L: Lanes, S: NewtonEulerInputs>(
     t: L::Token,
     ground: &Ground<'_>,
     p: [&InertialParameters; 3],
-    s: [&SegmentKinematics; 3],
+    s: [&S; 3],
     mut out_f: [&mut [Vector3<f64>]; 3],
     mut out_m: [&mut [Vector3<f64>]; 3],
 ) {
     let (start, n) = (ground.start, out_f[0].len());
-    let points = [ground.cop, &s[0].rp[..], &s[1].rp[..]];
+    let points = [ground.cop, s[0].series()[0], s[1].series()[0]];
     for i in 0..3 {
         let (fd, md, pd, of, om) = stage(i, &mut out_f, &mut out_m, ground, points);
         let si = s[i];
-        let a = &si.com.as_ref().expect("checked: a centre of mass").a;
+        let [rp, omega, alpha, a] = si.series();
         let pl = InertiaLanes::<L>::new(t, p[i]);
         let gl = V3::<L>::splat(t, &ground.g);
         for o in (0..n).step_by(WIDTH) {
             let k = start + o;
-            lanes::prefetch_ahead(&si.r, k);
-            for x in [&si.rp[..], &si.omega, &si.alpha, a, pd] {
+            si.prefetch_rotation(k);
+            for x in [rp, omega, alpha, a, pd] {
                 lanes::prefetch_ahead(x, k);
             }
             lanes::prefetch_ahead(fd, o);
             lanes::prefetch_ahead(md, o);
             let (f, m) = newton_euler_lanes(
                 &pl,
-                &M3::<L>::load(t, &si.r, k),
-                &V3::load(t, &si.rp, k),
-                &V3::load(t, &si.omega, k),
-                &V3::load(t, &si.alpha, k),
+                &si.rotation(t, k),
+                &V3::load(t, rp, k),
+                &V3::load(t, omega, k),
+                &V3::load(t, alpha, k),
                 &V3::load(t, a, k),
                 &V3::load(t, fd, o),
                 &V3::load(t, md, o),

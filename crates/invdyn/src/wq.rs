@@ -31,12 +31,10 @@ use kid3d_simd::kernel;
 
 use crate::quat_series::quaternion_columns_kernel;
 
-use kid3d_natcoord::InertialParameters;
-
 use crate::InvDynError;
-use crate::common::{CentreOfMass, Ctx, Ground, SegmentScratch, grad, grad2, stage};
+use crate::common::{CentreOfMass, Ctx, SegmentScratch, grad, grad2};
 use crate::memory::FrameBuffer;
-use crate::ve::{InertiaLanes, newton_euler_lanes};
+use crate::ve::{NewtonEulerInputs, newton_euler_series};
 
 /// The kinematics of one body segment by WQ (module docs), in ICS.
 #[derive(Clone, Debug, Default, PartialEq)]
@@ -88,20 +86,7 @@ pub(crate) fn kinematics(
     for x in [&mut k.omega, &mut k.alpha] {
         x.resize_frames(n, Vector3::zeros());
     }
-    let mut none = (Vec::new(), Vec::new());
-    let (v, a) = match com {
-        Some(_) => {
-            let c = CentreOfMass::reuse(&mut k.com);
-            for x in [&mut c.v, &mut c.a] {
-                x.resize_frames(n, Vector3::zeros());
-            }
-            (&mut c.v, &mut c.a)
-        }
-        None => {
-            k.com = None;
-            (&mut none.0, &mut none.1)
-        }
-    };
+    let [v, a] = CentreOfMass::outputs(&mut k.com, com.is_some(), n);
     rates_kernel(
         ctx.level,
         &k.q,
@@ -385,53 +370,20 @@ pub fn rotation(q: &Quat) -> Matrix3<f64> {
     q2r(q)
 }
 
-/// `Dynamics_WQ` of segments 1..=3 over the frames of `ground` (module docs): the
-/// Newton–Euler step of VE ([`newton_euler_lanes`], bitwise
-/// [`crate::ve::newton_euler`]) with the rotation of each frame's quaternion
-/// ([`rotation_lanes`]), segment by segment, four frames at a time.
-///
-/// # Panics
-/// When a segment has no centre-of-mass kinematics (the dispatcher checks it).
-#[inline(always)]
-pub(crate) fn recurse<L: Lanes>(
-    t: L::Token,
-    ground: &Ground<'_>,
-    p: [&InertialParameters; 3],
-    s: [&SegmentKinematics; 3],
-    mut out_f: [&mut [Vector3<f64>]; 3],
-    mut out_m: [&mut [Vector3<f64>]; 3],
-) {
-    let (start, n) = (ground.start, out_f[0].len());
-    let points = [ground.cop, &s[0].rp[..], &s[1].rp[..]];
-    for i in 0..3 {
-        let (fd, md, pd, of, om) = stage(i, &mut out_f, &mut out_m, ground, points);
-        let si = s[i];
-        let a = &si.com.as_ref().expect("checked: a centre of mass").a;
-        let pl = InertiaLanes::<L>::new(t, p[i]);
-        let gl = V3::<L>::splat(t, &ground.g);
-        for o in (0..n).step_by(WIDTH) {
-            let k = start + o;
-            lanes::prefetch_ahead(&si.q, k);
-            for x in [&si.rp[..], &si.omega, &si.alpha, a, pd] {
-                lanes::prefetch_ahead(x, k);
-            }
-            lanes::prefetch_ahead(fd, o);
-            lanes::prefetch_ahead(md, o);
-            let (f, m) = newton_euler_lanes(
-                &pl,
-                &rotation_lanes(t, &si.q, k),
-                &V3::load(t, &si.rp, k),
-                &V3::load(t, &si.omega, k),
-                &V3::load(t, &si.alpha, k),
-                &V3::load(t, a, k),
-                &V3::load(t, fd, o),
-                &V3::load(t, md, o),
-                &V3::load(t, pd, k),
-                &gl,
-            );
-            f.store(of, o);
-            m.store(om, o);
-        }
+/// `Dynamics_WQ` (module docs) is [`crate::ve::recurse`] with the rotation of each frame's
+/// quaternion ([`rotation_lanes`]).
+impl NewtonEulerInputs for SegmentKinematics {
+    #[inline(always)]
+    fn series(&self) -> [&[Vector3<f64>]; 4] {
+        newton_euler_series(&self.rp, &self.omega, &self.alpha, &self.com)
+    }
+    #[inline(always)]
+    fn prefetch_rotation(&self, first: usize) {
+        lanes::prefetch_ahead(&self.q, first);
+    }
+    #[inline(always)]
+    fn rotation<L: Lanes>(&self, t: L::Token, first: usize) -> M3<L> {
+        rotation_lanes(t, &self.q, first)
     }
 }
 
