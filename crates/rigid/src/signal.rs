@@ -612,7 +612,7 @@ fn direct<L: Lanes, const SYM: bool, const R: usize, const C: usize, const G: us
         }
         for (r, row) in tile.iter_mut().enumerate() {
             // the next tile, a row at a time, while this one is filtered
-            rows.frames((t + 1) * TILE + r, 1);
+            rows.frame((t + 1) * TILE + r);
             step::<L, G, SYM>(row, &mut z, k);
         }
     }
@@ -624,7 +624,7 @@ fn direct<L: Lanes, const SYM: bool, const R: usize, const C: usize, const G: us
         step::<L, G, SYM>(row, &mut z, k);
     }
     for (r, row) in frames.iter_mut().enumerate().rev() {
-        rows.frames(r.wrapping_sub(PREFETCH_ROWS), 1);
+        rows.frame(r.wrapping_sub(PREFETCH_ROWS));
         step::<L, G, SYM>(row, &mut z, k);
     }
     usize::MAX

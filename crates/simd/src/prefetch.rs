@@ -47,6 +47,31 @@ impl Prefetch {
         let _ = (first, count);
     }
 
+    /// Asks the cache for the lines of frame `r` (nothing past the end):
+    /// [`Prefetch::frames`]`(r, 1)`, with one comparison.
+    #[inline(always)]
+    pub fn frame(&self, r: usize) {
+        #[cfg(target_arch = "x86_64")]
+        if r < self.frames {
+            let mut at = 0;
+            while at < self.frame_bytes {
+                let line = self
+                    .base
+                    .wrapping_add(r * self.frame_bytes + at)
+                    .cast::<i8>();
+                // SAFETY: as in `frames`: a hint that cannot fault; `line` lies inside frame
+                // `r` of the series
+                #[allow(unsafe_code)]
+                unsafe {
+                    std::arch::x86_64::_mm_prefetch::<{ std::arch::x86_64::_MM_HINT_T0 }>(line);
+                }
+                at += 64;
+            }
+        }
+        #[cfg(not(target_arch = "x86_64"))]
+        let _ = r;
+    }
+
     /// [`Prefetch::of`]`(s).frames(first, count)`.
     #[inline(always)]
     pub fn series<T>(s: &[T], first: usize, count: usize) {
@@ -68,6 +93,7 @@ mod tests {
         for first in [0, 3, 62, 66, 67, 70, usize::MAX - 1, usize::MAX] {
             p.frames(first, 4);
             p.frames(first, 1);
+            p.frame(first);
         }
         assert!(s.iter().all(|x| *x == [0.5; 9]));
     }
