@@ -5,6 +5,7 @@
 
 pub use kid3d_invdyn as invdyn;
 pub use kid3d_mbo as mbo;
+pub use kid3d_model as model;
 pub use kid3d_natcoord as natcoord;
 pub use kid3d_rigid as rigid;
 
@@ -12,3 +13,8 @@ pub use kid3d_natcoord::{InertialParameters, Markers, NaturalCoordinates, Segmen
 
 pub mod mat;
 pub mod synth;
+
+/// The README's Rust example, run as a doctest (on the embedded trial).
+#[cfg(doctest)]
+#[doc = include_str!("../README.md")]
+pub struct ReadmeExamples;

@@ -29,8 +29,8 @@ Example
 >>> dyn = kid3d.inverse_dynamics(trial, "GC", f=100.0, fc=6.0)  # doctest: +SKIP
 """
 
-from __future__ import annotations
-
+# No `from __future__ import annotations` here: it would bind `annotations` in the package's
+# namespace (nothing below needs it).
 from . import _kid3d
 from ._errors import (
     DegenerateGeometryError,
@@ -57,6 +57,7 @@ from ._kid3d import (
     landmark_kinematics,
     load_mat,
     lowpass,
+    markersets,
     optimise,
     q2tuv,
     q2tuw,
@@ -66,6 +67,7 @@ from ._kid3d import (
     save_mat,
     score,
     segment_frames,
+    trial_from_markers,
     write_mat_arrays,
 )
 from ._matlab import from_matlab, to_matlab
@@ -91,6 +93,9 @@ __all__ = [
     "SegmentFrames",
     "joint_kinematics",
     "JointKinematics",
+    # segments from markers
+    "markersets",
+    "trial_from_markers",
     # optimisation and dynamics
     "optimise",
     "Report",
