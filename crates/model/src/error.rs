@@ -3,7 +3,7 @@
 
 use thiserror::Error;
 
-use crate::input::Side;
+use crate::side::Side;
 
 /// What went wrong while building segments from markers, and where.
 ///

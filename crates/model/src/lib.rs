@@ -39,6 +39,7 @@ pub mod input;
 pub mod markerset;
 mod memory;
 pub mod options;
+mod side;
 pub mod testing;
 
 pub use build::{
