@@ -32,16 +32,38 @@ use kid3d_simd::kernel;
 use crate::quat_series::quaternion_columns_kernel;
 
 use crate::InvDynError;
-use crate::kinematics::{Ctx, SegmentKinematics, SegmentScratch, grad, grad2};
+use crate::common::{CentreOfMass, Ctx, SegmentScratch, grad, grad2};
 use crate::memory::FrameBuffer;
+use crate::ve::{NewtonEulerInputs, newton_euler_series};
+
+/// The kinematics of one body segment by WQ (module docs), in ICS.
+#[derive(Clone, Debug, Default, PartialEq)]
+#[non_exhaustive]
+pub struct SegmentKinematics {
+    /// Rotation `R` (SCS → ICS) of the segment's `Tuv` frame (`Extend_Segment_Fields`).
+    pub r: Vec<Matrix3<f64>>,
+    /// Proximal endpoint `rP` (m).
+    pub rp: Vec<Vector3<f64>>,
+    /// The unit quaternions `q` of `R` used (with
+    /// [`Compat::Toolbox2016`](kid3d_rigid::Compat::Toolbox2016) the toolbox's, which do not
+    /// represent `R` after frame 0: defect 1).
+    pub q: Vec<Quat>,
+    /// Angular velocity `ω` (rad/s), filtered.
+    pub omega: Vec<Vector3<f64>>,
+    /// Angular acceleration `α` (rad/s²), filtered.
+    pub alpha: Vec<Vector3<f64>>,
+    /// Velocity and acceleration of the centre of mass; `None` for a segment without
+    /// inertial parameters.
+    pub com: Option<CentreOfMass>,
+}
 
 #[inline]
 fn vec3(q: &Quat) -> Vector3<f64> {
     Vector3::new(q[1], q[2], q[3])
 }
 
-/// `Segment_Kinematics_WQ` for one segment (module docs): fills `q`, `omega`, `alpha` and,
-/// with a centre of mass, `v`, `a`.
+/// `Segment_Kinematics_WQ` for one segment (module docs), `k.r` and `k.rp` computed: fills
+/// `q`, `omega`, `alpha` and, with a centre of mass, `com`.
 pub(crate) fn kinematics(
     k: &mut SegmentKinematics,
     com: Option<&Vector3<f64>>,
@@ -64,10 +86,7 @@ pub(crate) fn kinematics(
     for x in [&mut k.omega, &mut k.alpha] {
         x.resize_frames(n, Vector3::zeros());
     }
-    let com_frames = if com.is_some() { n } else { 0 };
-    for x in [&mut k.v, &mut k.a] {
-        x.resize_frames(com_frames, Vector3::zeros());
-    }
+    let [v, a] = CentreOfMass::outputs(&mut k.com, com.is_some(), n);
     rates_kernel(
         ctx.level,
         &k.q,
@@ -77,13 +96,13 @@ pub(crate) fn kinematics(
         ctx.inv_dt,
         &mut k.omega,
         &mut k.alpha,
-        &mut k.v,
-        &mut k.a,
+        v,
+        a,
     );
-    let (rw, ra, rv, rc) = (&mut k.omega, &mut k.alpha, &mut k.v, &mut k.a);
+    let (rw, ra) = (&mut k.omega, &mut k.alpha);
     if com.is_some() {
         ctx.smooth(
-            [rw, ra, rv, rc],
+            [rw, ra, v, a],
             &mut scratch.filter,
             segment,
             "angular and centre of mass velocity and acceleration",
@@ -349,6 +368,23 @@ pub(crate) fn rotation_lanes<L: Lanes>(t: L::Token, q: &[Quat], first: usize) ->
 #[inline(always)]
 pub fn rotation(q: &Quat) -> Matrix3<f64> {
     q2r(q)
+}
+
+/// `Dynamics_WQ` (module docs) is [`crate::ve::recurse`] with the rotation of each frame's
+/// quaternion ([`rotation_lanes`]).
+impl NewtonEulerInputs for SegmentKinematics {
+    #[inline(always)]
+    fn series(&self) -> [&[Vector3<f64>]; 4] {
+        newton_euler_series(&self.rp, &self.omega, &self.alpha, &self.com)
+    }
+    #[inline(always)]
+    fn prefetch_rotation(&self, first: usize) {
+        lanes::prefetch_ahead(&self.q, first);
+    }
+    #[inline(always)]
+    fn rotation<L: Lanes>(&self, t: L::Token, first: usize) -> M3<L> {
+        rotation_lanes(t, &self.q, first)
+    }
 }
 
 #[cfg(test)]
