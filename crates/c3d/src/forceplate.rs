@@ -1,0 +1,422 @@
+//! Force platforms (C3D user guide, "The FORCE_PLATFORM group"; types 1–4).
+//!
+//! Each plate's analog channels (`FORCE_PLATFORM:CHANNEL`), after removing the `ZERO`
+//! baseline, give the force `F` and the moment `M_O` about the plate's measurement origin
+//! in the plate's frame:
+//!
+//! * type 1: `Fx Fy Fz Px Py Tz`: the centre of pressure `(Px, Py)` on the surface,
+//!   relative to its centre, and the free moment `Tz`; `M_C = (Px, Py, 0) × F + (0, 0, Tz)`;
+//! * type 2: `Fx Fy Fz Mx My Mz` about the origin;
+//! * type 3 (Kistler, 8 channels): `fx12 fx34 fy14 fy23 fz1 fz2 fz3 fz4`, with `a`, `b` the
+//!   sensor offsets `ORIGIN(1)`, `ORIGIN(2)`: `F = (fx12 + fx34, fy14 + fy23, Σ fz)`,
+//!   `Mx = b (fz1 + fz2 − fz3 − fz4)`, `My = a (−fz1 + fz2 + fz3 − fz4)`,
+//!   `Mz = b (fx34 − fx12) + a (fy14 − fy23)`;
+//! * type 4: type 2 after the 6 × 6 calibration matrix: `[F; M] = CAL_MATRIX · s`.
+//!
+//! For types 2–4 the moment about the centre of the working surface is
+//! `M_C = M_O − o × F`, where `o` (plate frame) locates the surface centre from the
+//! measurement origin: `ORIGIN` for types 2 and 4, `(0, 0, ORIGIN(3))` for type 3. The
+//! plate frame's axes in the laboratory come from the corners (numbered in the quadrants
+//! `+x+y, −x+y, −x−y, +x−y` of the plate frame): `x ∥ c1 + c4 − c2 − c3`,
+//! `y ∥ c1 + c2 − c3 − c4`, `z = x × y`, made orthonormal. The surface centre `C` is the
+//! mean of the corners. With `R` the plate-to-laboratory rotation:
+//!
+//! * force `R F`, moment about `C` `R M_C`;
+//! * centre of pressure `C + R (−M_Cy / Fz, M_Cx / Fz, 0)` and free moment
+//!   `R (0, 0, M_Cz − (x Fy − y Fx))` about it, NaN while `|Fz|` is below the contact
+//!   threshold.
+//!
+//! Lengths are converted from `POINT:UNITS` to metres; moment channels are read in the unit
+//! their `ANALOG:UNITS` names (`Nmm`, `Nm` …), else in N × `POINT:UNITS` (so that
+//! `ORIGIN × F` and the moments agree).
+
+use crate::error::Result;
+use crate::parameter::Parameter;
+use crate::trial::{C3d, ReadOptions};
+use crate::units::{PointKind, length_factor, si_factor};
+use crate::warning::{WarningCode, Warnings};
+
+/// A force platform's geometry and its load, in the laboratory frame, at the analog rate.
+#[derive(Clone, Debug, PartialEq)]
+pub struct ForcePlate {
+    /// The plate's 0-based number in `FORCE_PLATFORM` (plates that cannot be processed
+    /// are left out, so this may differ from the position in [`C3d::force_plates`]).
+    pub index: usize,
+    /// `FORCE_PLATFORM:TYPE` (1 to 4).
+    pub plate_type: u8,
+    /// The corners (m, laboratory frame), in the plate's quadrant order.
+    pub corners: [[f64; 3]; 4],
+    /// `FORCE_PLATFORM:ORIGIN` (m, plate frame), as stored.
+    pub origin: [f64; 3],
+    /// The centre of the working surface, the mean of the corners (m).
+    pub centre: [f64; 3],
+    /// The plate frame's axes in the laboratory frame (unit vectors: `axes[0]` is the
+    /// plate's x axis …): the columns of the plate-to-laboratory rotation.
+    pub axes: [[f64; 3]; 3],
+    /// The analog channels (0-based) the plate's signals are on.
+    pub channels: Vec<usize>,
+    /// The calibration matrix of a type-4 plate (row-major: `cal[r][c]` multiplies channel
+    /// `c` into output `r`).
+    pub cal_matrix: Option<[[f64; 6]; 6]>,
+    /// The frames (1-based, inclusive, counted from the first stored frame) whose mean was
+    /// removed from each channel, when a baseline was removed.
+    pub zero: Option<[usize; 2]>,
+    /// The contact threshold (N) used for [`ForcePlate::cop`] and
+    /// [`ForcePlate::free_moment`].
+    pub contact_threshold: f64,
+    /// Analog samples a point frame (for [`ForcePlate::at_point_rate`]).
+    pub samples_per_frame: usize,
+    /// Force measured by the plate (N), laboratory frame, one a sample.
+    pub force: Vec<[f64; 3]>,
+    /// Moment about the surface centre (N m), laboratory frame.
+    pub moment: Vec<[f64; 3]>,
+    /// Centre of pressure (m), laboratory frame; NaN below the contact threshold.
+    pub cop: Vec<[f64; 3]>,
+    /// Free moment about the centre of pressure (N m), along the plate's normal; NaN below
+    /// the contact threshold.
+    pub free_moment: Vec<[f64; 3]>,
+}
+
+/// A plate's load at one rate.
+#[derive(Clone, Debug, PartialEq)]
+pub struct PlateSeries {
+    /// Force (N).
+    pub force: Vec<[f64; 3]>,
+    /// Moment about the surface centre (N m).
+    pub moment: Vec<[f64; 3]>,
+    /// Centre of pressure (m), NaN below the contact threshold.
+    pub cop: Vec<[f64; 3]>,
+    /// Free moment (N m), NaN below the contact threshold.
+    pub free_moment: Vec<[f64; 3]>,
+}
+
+type V3 = [f64; 3];
+
+fn sub(a: V3, b: V3) -> V3 {
+    [a[0] - b[0], a[1] - b[1], a[2] - b[2]]
+}
+fn add(a: V3, b: V3) -> V3 {
+    [a[0] + b[0], a[1] + b[1], a[2] + b[2]]
+}
+fn scale(a: V3, s: f64) -> V3 {
+    [a[0] * s, a[1] * s, a[2] * s]
+}
+fn cross(a: V3, b: V3) -> V3 {
+    [
+        a[1] * b[2] - a[2] * b[1],
+        a[2] * b[0] - a[0] * b[2],
+        a[0] * b[1] - a[1] * b[0],
+    ]
+}
+fn dot(a: V3, b: V3) -> f64 {
+    a[0] * b[0] + a[1] * b[1] + a[2] * b[2]
+}
+fn unit(a: V3) -> Option<V3> {
+    let n = dot(a, a).sqrt();
+    (n > 0.0 && n.is_finite()).then(|| scale(a, 1.0 / n))
+}
+
+impl ForcePlate {
+    /// `R v`: a plate-frame vector in the laboratory frame.
+    fn to_lab(&self, v: V3) -> V3 {
+        let [x, y, z] = self.axes;
+        add(add(scale(x, v[0]), scale(y, v[1])), scale(z, v[2]))
+    }
+
+    /// `Rᵀ v`: a laboratory vector in the plate frame.
+    fn to_plate(&self, v: V3) -> V3 {
+        [dot(self.axes[0], v), dot(self.axes[1], v), dot(self.axes[2], v)]
+    }
+
+    /// Centre of pressure and free moment of the load `(force, moment about the centre)`
+    /// in the laboratory frame; NaN below the threshold.
+    pub fn cop_of(&self, force: V3, moment: V3) -> (V3, V3) {
+        let f = self.to_plate(force);
+        let m = self.to_plate(moment);
+        if !(f[2].abs() >= self.contact_threshold) {
+            return ([f64::NAN; 3], [f64::NAN; 3]);
+        }
+        let x = -m[1] / f[2];
+        let y = m[0] / f[2];
+        let tz = m[2] - (x * f[1] - y * f[0]);
+        (
+            add(self.centre, self.to_lab([x, y, 0.0])),
+            self.to_lab([0.0, 0.0, tz]),
+        )
+    }
+
+    /// The load at the point rate: force and moment are the means of each point frame's
+    /// analog samples; the centre of pressure and the free moment are those of that mean
+    /// load (the mean of the samples' centres of pressure is not a centre of pressure, and
+    /// is undefined where some samples are below the threshold).
+    pub fn at_point_rate(&self) -> PlateSeries {
+        let r = self.samples_per_frame.max(1);
+        let mean = |v: &[V3]| -> Vec<V3> {
+            v.chunks_exact(r)
+                .map(|c| {
+                    let s = c.iter().fold([0.0; 3], |a, &b| add(a, b));
+                    scale(s, 1.0 / r as f64)
+                })
+                .collect()
+        };
+        let force = mean(&self.force);
+        let moment = mean(&self.moment);
+        let (cop, free_moment) = force
+            .iter()
+            .zip(&moment)
+            .map(|(&f, &m)| self.cop_of(f, m))
+            .unzip();
+        PlateSeries {
+            force,
+            moment,
+            cop,
+            free_moment,
+        }
+    }
+}
+
+/// The plates of `FORCE_PLATFORM` that can be processed.
+pub(crate) fn force_plates(
+    c3d: &C3d,
+    options: &ReadOptions,
+    warn: &mut Warnings,
+) -> Result<Vec<ForcePlate>> {
+    let params = &c3d.parameters;
+    let Some(g) = params.group("FORCE_PLATFORM") else {
+        return Ok(Vec::new());
+    };
+    let used = g.get("USED").and_then(Parameter::i64).unwrap_or(0);
+    if used <= 0 {
+        return Ok(Vec::new());
+    }
+    let used = used as usize;
+    let types = g.get("TYPE").and_then(Parameter::i64s).unwrap_or_default();
+    let corners = g.get("CORNERS").and_then(Parameter::f64s).unwrap_or_default();
+    let origins = g.get("ORIGIN").and_then(Parameter::f64s).unwrap_or_default();
+    let channel_p = g.get("CHANNEL");
+    let channels = channel_p.and_then(Parameter::i64s).unwrap_or_default();
+    let rows = channel_p
+        .and_then(|p| p.dimensions.first().copied())
+        .filter(|&r| r > 0)
+        .unwrap_or(6);
+    let cal = g.get("CAL_MATRIX");
+    let cal_values = cal.and_then(Parameter::f64s).unwrap_or_default();
+    let zero = g.get("ZERO").and_then(Parameter::i64s).unwrap_or_default();
+    let length = c3d
+        .parameters
+        .get("POINT", "UNITS")
+        .and_then(|p| p.string_value())
+        .and_then(|u| length_factor(&u))
+        .unwrap_or(1e-3);
+    let nch = c3d.n_channels();
+    let spf = c3d.analog_samples_per_frame;
+    let n_samples = c3d.n_analog_frames();
+
+    // The ZERO range, in analog samples.
+    let zero_range = if options.zero_baseline && zero.len() >= 2 && zero[0] > 0 && zero[1] > 0 {
+        let (a, b) = (zero[0] as usize, zero[1] as usize);
+        if a > b || a > c3d.n_frames {
+            warn.push(
+                WarningCode::ZeroBaseline,
+                format!(
+                    "FORCE_PLATFORM:ZERO is [{a}, {b}] but the trial has {} frames; no baseline is removed",
+                    c3d.n_frames
+                ),
+            );
+            None
+        } else {
+            Some([a, b.min(c3d.n_frames)])
+        }
+    } else {
+        None
+    };
+
+    let mut skip = |i: usize, why: String| {
+        warn.push(
+            WarningCode::ForcePlate,
+            format!("force platform {} (0-based {i}): {why}; it is left out", i + 1),
+        );
+    };
+    let mut plates = Vec::new();
+    for i in 0..used {
+        let Some(&t) = types.get(i) else {
+            skip(i, "FORCE_PLATFORM:TYPE has no value for it".into());
+            continue;
+        };
+        let need = match t {
+            1 | 2 | 4 => 6,
+            3 => 8,
+            _ => {
+                skip(i, format!("type {t} is not supported (types 1 to 4)"));
+                continue;
+            }
+        };
+        if rows < need || channels.len() < rows * (i + 1) {
+            skip(
+                i,
+                format!("FORCE_PLATFORM:CHANNEL has {rows} rows and {} values; type {t} needs {need} channels", channels.len()),
+            );
+            continue;
+        }
+        let chans = &channels[rows * i..rows * i + need];
+        if let Some(bad) = chans.iter().find(|&&c| c < 1 || c as usize > nch) {
+            skip(
+                i,
+                format!("its channels {chans:?} include {bad}, outside the {nch} analog channels"),
+            );
+            continue;
+        }
+        let chans: Vec<usize> = chans.iter().map(|&c| c as usize - 1).collect();
+        if corners.len() < 12 * (i + 1) {
+            skip(i, "FORCE_PLATFORM:CORNERS has no corners for it".into());
+            continue;
+        }
+        let cs: Vec<V3> = (0..4)
+            .map(|k| {
+                let o = 12 * i + 3 * k;
+                [corners[o] * length, corners[o + 1] * length, corners[o + 2] * length]
+            })
+            .collect();
+        let cs = [cs[0], cs[1], cs[2], cs[3]];
+        let origin = if origins.len() >= 3 * (i + 1) {
+            [
+                origins[3 * i] * length,
+                origins[3 * i + 1] * length,
+                origins[3 * i + 2] * length,
+            ]
+        } else {
+            skip(i, "FORCE_PLATFORM:ORIGIN has no value for it".into());
+            continue;
+        };
+        if cs.iter().flatten().chain(&origin).any(|x| !x.is_finite()) {
+            skip(i, "its corners or origin are not finite".into());
+            continue;
+        }
+        let centre = scale(add(add(cs[0], cs[1]), add(cs[2], cs[3])), 0.25);
+        let xdir = sub(add(cs[0], cs[3]), add(cs[1], cs[2]));
+        let ydir = sub(add(cs[0], cs[1]), add(cs[2], cs[3]));
+        let axes = match (unit(xdir), unit(ydir)) {
+            (Some(x), Some(y)) => match unit(cross(x, y)) {
+                Some(z) => [x, cross(z, x), z],
+                None => {
+                    skip(i, "its corners are collinear".into());
+                    continue;
+                }
+            },
+            _ => {
+                skip(i, "its corners are degenerate (coincident)".into());
+                continue;
+            }
+        };
+        let cal_matrix = if t == 4 {
+            let dims = cal.map(|p| p.dimensions.clone()).unwrap_or_default();
+            if dims.len() < 2 || dims[0] != 6 || dims[1] != 6 || cal_values.len() < 36 * (i + 1) {
+                skip(i, format!("type 4 needs FORCE_PLATFORM:CAL_MATRIX of 6 x 6 for it (dimensions {dims:?})"));
+                continue;
+            }
+            // Stored column-major (the first dimension fastest): element (r, c) at r + 6 c.
+            let mut m = [[0.0; 6]; 6];
+            for (r, row) in m.iter_mut().enumerate() {
+                for (c, x) in row.iter_mut().enumerate() {
+                    *x = cal_values[36 * i + r + 6 * c];
+                }
+            }
+            Some(m)
+        } else {
+            None
+        };
+
+        // Moment units: the channels' ANALOG:UNITS if they name a moment unit, else N × the
+        // point unit.
+        let moment_factor = |c: usize| {
+            c3d.analog_units
+                .get(c)
+                .and_then(|u| si_factor(PointKind::Moment, u))
+                .map_or(length, |(f, _)| f)
+        };
+
+        // Baseline.
+        let baseline: Vec<f64> = match zero_range {
+            Some([a, b]) => chans
+                .iter()
+                .map(|&c| {
+                    let (s, e) = ((a - 1) * spf, b * spf);
+                    let sum: f64 = (s..e).map(|j| c3d.analogs[j * nch + c]).sum();
+                    sum / (e - s).max(1) as f64
+                })
+                .collect(),
+            None => vec![0.0; need],
+        };
+        let mut plate = ForcePlate {
+            index: i,
+            plate_type: t as u8,
+            corners: cs,
+            origin,
+            centre,
+            axes,
+            channels: chans.clone(),
+            cal_matrix,
+            zero: zero_range,
+            contact_threshold: options.contact_threshold,
+            samples_per_frame: spf,
+            force: Vec::with_capacity(n_samples),
+            moment: Vec::with_capacity(n_samples),
+            cop: Vec::with_capacity(n_samples),
+            free_moment: Vec::with_capacity(n_samples),
+        };
+        let mfac: Vec<f64> = chans.iter().map(|&c| moment_factor(c)).collect();
+        let (a, b) = (origin[0], origin[1]);
+        // The surface centre from the measurement origin, plate frame.
+        let o = match t {
+            3 => [0.0, 0.0, origin[2]],
+            _ => origin,
+        };
+        let mut s = [0.0f64; 8];
+        for j in 0..n_samples {
+            let row = &c3d.analogs[j * nch..(j + 1) * nch];
+            for (k, &c) in chans.iter().enumerate() {
+                s[k] = row[c] - baseline[k];
+            }
+            let (f, mc) = match t {
+                1 => {
+                    let f = [s[0], s[1], s[2]];
+                    let r = [s[3] * length, s[4] * length, 0.0];
+                    (f, add(cross(r, f), [0.0, 0.0, s[5] * mfac[5]]))
+                }
+                2 => {
+                    let f = [s[0], s[1], s[2]];
+                    let m = [s[3] * mfac[3], s[4] * mfac[4], s[5] * mfac[5]];
+                    (f, sub(m, cross(o, f)))
+                }
+                3 => {
+                    let f = [s[0] + s[1], s[2] + s[3], s[4] + s[5] + s[6] + s[7]];
+                    let m = [
+                        b * (s[4] + s[5] - s[6] - s[7]),
+                        a * (-s[4] + s[5] + s[6] - s[7]),
+                        b * (s[1] - s[0]) + a * (s[2] - s[3]),
+                    ];
+                    (f, sub(m, cross(o, f)))
+                }
+                _ => {
+                    let cm = plate.cal_matrix.as_ref().expect("type 4 has a matrix");
+                    let mut v = [0.0; 6];
+                    for (r, out) in v.iter_mut().enumerate() {
+                        *out = (0..6).map(|c| cm[r][c] * s[c]).sum();
+                    }
+                    let f = [v[0], v[1], v[2]];
+                    let m = [v[3] * length, v[4] * length, v[5] * length];
+                    (f, sub(m, cross(o, f)))
+                }
+            };
+            let fl = plate.to_lab(f);
+            let ml = plate.to_lab(mc);
+            let (cop, fm) = plate.cop_of(fl, ml);
+            plate.force.push(fl);
+            plate.moment.push(ml);
+            plate.cop.push(cop);
+            plate.free_moment.push(fm);
+        }
+        plates.push(plate);
+    }
+    Ok(plates)
+}
