@@ -614,6 +614,30 @@ pub fn read_values(path: impl AsRef<Path>) -> Result<BTreeMap<String, MatValue>,
     Ok(out)
 }
 
+/// Decodes every variable of a MAT-file held in memory, by name (as [`read_values`];
+/// `name` stands for the file in error messages). The fuzz target of the MAT reader calls
+/// this.
+///
+/// # Errors
+/// [`MatError::NotMat`] (not a MAT 5 file, truncated, corrupt).
+pub fn read_values_from_bytes(
+    bytes: &[u8],
+    name: impl AsRef<Path>,
+) -> Result<BTreeMap<String, MatValue>, MatError> {
+    let path = name.as_ref();
+    let file = container::Container::parse(bytes).map_err(|reason| MatError::NotMat {
+        path: path.to_path_buf(),
+        reason,
+    })?;
+    let mut out = BTreeMap::new();
+    for e in &file.elements {
+        if !out.contains_key(&e.name) {
+            out.insert(e.name.clone(), decode(path, &file, e)?);
+        }
+    }
+    Ok(out)
+}
+
 /// Reads every real numeric variable of a MAT-file (as `f64`, whatever its numeric class;
 /// `logical` as 0 and 1), by name. Structs, cells, `char`, sparse, complex and object
 /// variables are skipped.

@@ -41,6 +41,7 @@ mod params_io;
 mod processor;
 mod read;
 mod summary;
+pub mod transcode;
 mod trial;
 mod units;
 mod warning;

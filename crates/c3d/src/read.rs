@@ -162,8 +162,9 @@ fn two_words(p: &crate::parameter::Parameter) -> Option<u64> {
 }
 
 fn frame_sources(h: &Header, params: &Parameters) -> FrameSources {
-    let header = (h.last_frame >= h.first_frame && h.first_frame > 0)
-        .then(|| u64::from(h.last_frame - h.first_frame) + 1);
+    // `last = first − 1` is an empty trial.
+    let (first, last) = (u64::from(h.first_frame), u64::from(h.last_frame));
+    let header = (last + 1 >= first && first > 0).then(|| last + 1 - first);
     let trial = match (
         params.get("TRIAL", "ACTUAL_START_FIELD").and_then(two_words),
         params.get("TRIAL", "ACTUAL_END_FIELD").and_then(two_words),

@@ -62,13 +62,16 @@ fn set_list(params: &mut Parameters, group: &str, name: &str, values: &[String])
 }
 
 fn set_list_if_changed(params: &mut Parameters, group: &str, name: &str, values: &[String]) {
-    let mut old = params.string_list(group, name);
+    let old = params.string_list(group, name);
     let absent = params.get(group, name).is_none();
-    old.truncate(values.len());
-    let same = !absent && old.len() == values.len() && old == values;
-    if !same && !(absent && values.iter().all(String::is_empty)) {
-        set_list(params, group, name, values);
+    // The reader pads short lists with empty strings and ignores extra entries: the list
+    // is unchanged when it agrees with the stored one on the stored entries.
+    let k = old.len().min(values.len());
+    let same = old[..k] == values[..k] && values[k..].iter().all(String::is_empty);
+    if absent && values.iter().all(String::is_empty) || !absent && same {
+        return;
     }
+    set_list(params, group, name, values);
 }
 
 fn set_if_different(params: &mut Parameters, group: &str, p: Parameter) {
@@ -357,7 +360,9 @@ pub fn to_bytes(c3d: &C3d) -> Result<Vec<u8>> {
         let row0 = i * spf * nch;
         for (j, v) in c3d.analogs[row0..row0 + spf * nch].iter().enumerate() {
             let c = j % nch;
-            let raw = v / c3d.analog_scales[c] + c3d.analog_offsets[c];
+            let off = c3d.analog_offsets[c];
+            // Adding a zero offset would turn −0 into +0.
+            let raw = if off == 0.0 { v / c3d.analog_scales[c] } else { v / c3d.analog_scales[c] + off };
             out.extend_from_slice(&(raw as f32).to_le_bytes());
         }
     }
