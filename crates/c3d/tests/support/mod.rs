@@ -53,7 +53,7 @@ pub fn marker(k: usize, i: usize) -> [f64; 3] {
     let t = i as f64;
     let q = |x: f64| (x * 1e4).round() / 1e4; // 0.1 mm
     [
-        q(0.1 * k as f64 + 0.001 * t),
+        q(0.1 * k as f64 + 0.001 * (t % 1000.0)),
         q(0.5 + 0.2 * (0.05 * t + k as f64).sin()),
         q(0.9 - 0.01 * k as f64),
     ]
