@@ -16,6 +16,11 @@
 //! For types 2–4 the moment about the centre of the working surface is
 //! `M_C = M_O − o × F`, where `o` (plate frame) locates the surface centre from the
 //! measurement origin: `ORIGIN` for types 2 and 4, `(0, 0, ORIGIN(3))` for type 3. The
+//! guide's `ORIGIN` has a negative z (the origin is below the surface and z points down);
+//! a positive z is the older AMTI convention (the vector from the surface centre to the
+//! origin, which Vicon writes too) and is reversed, with a
+//! [`WarningCode::PlateOrigin`](crate::WarningCode::PlateOrigin) warning, as ezc3d and
+//! BTK do. The
 //! plate frame's axes in the laboratory come from the corners (numbered in the quadrants
 //! `+x+y, −x+y, −x−y, +x−y` of the plate frame): `x ∥ c1 + c4 − c2 − c3`,
 //! `y ∥ c1 + c2 − c3 − c4`, `z = x × y`, made orthonormal. The surface centre `C` is the
@@ -175,6 +180,13 @@ impl ForcePlate {
     }
 }
 
+fn skip(warn: &mut Warnings, i: usize, why: String) {
+    warn.push(
+        WarningCode::ForcePlate,
+        format!("force platform {} (0-based {i}): {why}; it is left out", i + 1),
+    );
+}
+
 /// The plates of `FORCE_PLATFORM` that can be processed.
 pub(crate) fn force_plates(
     c3d: &C3d,
@@ -231,28 +243,23 @@ pub(crate) fn force_plates(
         None
     };
 
-    let mut skip = |i: usize, why: String| {
-        warn.push(
-            WarningCode::ForcePlate,
-            format!("force platform {} (0-based {i}): {why}; it is left out", i + 1),
-        );
-    };
     let mut plates = Vec::new();
     for i in 0..used {
         let Some(&t) = types.get(i) else {
-            skip(i, "FORCE_PLATFORM:TYPE has no value for it".into());
+            skip(warn, i, "FORCE_PLATFORM:TYPE has no value for it".into());
             continue;
         };
         let need = match t {
             1 | 2 | 4 => 6,
             3 => 8,
             _ => {
-                skip(i, format!("type {t} is not supported (types 1 to 4)"));
+                skip(warn, i, format!("type {t} is not supported (types 1 to 4)"));
                 continue;
             }
         };
         if rows < need || channels.len() < rows * (i + 1) {
             skip(
+                warn,
                 i,
                 format!("FORCE_PLATFORM:CHANNEL has {rows} rows and {} values; type {t} needs {need} channels", channels.len()),
             );
@@ -261,6 +268,7 @@ pub(crate) fn force_plates(
         let chans = &channels[rows * i..rows * i + need];
         if let Some(bad) = chans.iter().find(|&&c| c < 1 || c as usize > nch) {
             skip(
+                warn,
                 i,
                 format!("its channels {chans:?} include {bad}, outside the {nch} analog channels"),
             );
@@ -268,7 +276,7 @@ pub(crate) fn force_plates(
         }
         let chans: Vec<usize> = chans.iter().map(|&c| c as usize - 1).collect();
         if corners.len() < 12 * (i + 1) {
-            skip(i, "FORCE_PLATFORM:CORNERS has no corners for it".into());
+            skip(warn, i, "FORCE_PLATFORM:CORNERS has no corners for it".into());
             continue;
         }
         let cs: Vec<V3> = (0..4)
@@ -285,11 +293,11 @@ pub(crate) fn force_plates(
                 origins[3 * i + 2] * length,
             ]
         } else {
-            skip(i, "FORCE_PLATFORM:ORIGIN has no value for it".into());
+            skip(warn, i, "FORCE_PLATFORM:ORIGIN has no value for it".into());
             continue;
         };
         if cs.iter().flatten().chain(&origin).any(|x| !x.is_finite()) {
-            skip(i, "its corners or origin are not finite".into());
+            skip(warn, i, "its corners or origin are not finite".into());
             continue;
         }
         let centre = scale(add(add(cs[0], cs[1]), add(cs[2], cs[3])), 0.25);
@@ -299,19 +307,19 @@ pub(crate) fn force_plates(
             (Some(x), Some(y)) => match unit(cross(x, y)) {
                 Some(z) => [x, cross(z, x), z],
                 None => {
-                    skip(i, "its corners are collinear".into());
+                    skip(warn, i, "its corners are collinear".into());
                     continue;
                 }
             },
             _ => {
-                skip(i, "its corners are degenerate (coincident)".into());
+                skip(warn, i, "its corners are degenerate (coincident)".into());
                 continue;
             }
         };
         let cal_matrix = if t == 4 {
             let dims = cal.map(|p| p.dimensions.clone()).unwrap_or_default();
             if dims.len() < 2 || dims[0] != 6 || dims[1] != 6 || cal_values.len() < 36 * (i + 1) {
-                skip(i, format!("type 4 needs FORCE_PLATFORM:CAL_MATRIX of 6 x 6 for it (dimensions {dims:?})"));
+                skip(warn, i, format!("type 4 needs FORCE_PLATFORM:CAL_MATRIX of 6 x 6 for it (dimensions {dims:?})"));
                 continue;
             }
             // Stored column-major (the first dimension fastest): element (r, c) at r + 6 c.
@@ -366,10 +374,26 @@ pub(crate) fn force_plates(
         };
         let mfac: Vec<f64> = chans.iter().map(|&c| moment_factor(c)).collect();
         let (a, b) = (origin[0], origin[1]);
-        // The surface centre from the measurement origin, plate frame.
-        let o = match t {
-            3 => [0.0, 0.0, origin[2]],
-            _ => origin,
+        // The surface centre from the measurement origin, plate frame. The guide's ORIGIN
+        // points from the origin (below the surface, z down) up to the surface centre, so
+        // its z is negative; a positive z is the older AMTI (and Vicon) convention of the
+        // vector from the surface centre to the origin, read reversed.
+        let reversed = origin[2] > 0.0 && t != 1;
+        if reversed {
+            warn.push(
+                WarningCode::PlateOrigin,
+                format!(
+                    "force platform {} (0-based {i}): ORIGIN {:?} mm has a positive z; read as the vector from the surface centre to the origin (reversed)",
+                    i + 1,
+                    origin.map(|x| x / length)
+                ),
+            );
+        }
+        let o = match (t, reversed) {
+            (3, false) => [0.0, 0.0, origin[2]],
+            (3, true) => [0.0, 0.0, -origin[2]],
+            (_, false) => origin,
+            (_, true) => origin.map(|x| -x),
         };
         let mut s = [0.0f64; 8];
         for j in 0..n_samples {

@@ -40,6 +40,9 @@ pub enum WarningCode {
     /// A force platform cannot be processed (unknown type, channels out of range, missing
     /// parameters); it is left out of the force plates.
     ForcePlate,
+    /// A force platform's `ORIGIN` follows the older convention (positive z) and is read
+    /// reversed.
+    PlateOrigin,
     /// The force platforms' `ZERO` range is outside the trial; no baseline is removed.
     ZeroBaseline,
     /// Events are malformed (times, labels or contexts missing).
@@ -64,6 +67,7 @@ impl WarningCode {
             WarningCode::Analog => "analog",
             WarningCode::HeaderMismatch => "header_mismatch",
             WarningCode::ForcePlate => "force_plate",
+            WarningCode::PlateOrigin => "plate_origin",
             WarningCode::ZeroBaseline => "zero_baseline",
             WarningCode::Events => "events",
         }

@@ -288,3 +288,24 @@ fn s10_type_2_and_type_4_copies_give_the_same_load() {
     // The moments' 5 % over the vertical force: about 2 cm.
     assert!(dc < 0.03, "centres of pressure differ by {dc} m");
 }
+
+#[test]
+fn an_origin_with_a_positive_z_is_read_reversed_with_a_warning() {
+    for t in [2u8, 3, 4] {
+        let mut trial = plate_trial(t, 0.0);
+        let straight = read_back(&trial, &ReadOptions::default());
+        let g = trial.parameters.group_mut("FORCE_PLATFORM");
+        // Type 3: only z is a vector component (x and y are the sensor offsets a and b).
+        let reversed: Vec<f32> = if t == 3 {
+            vec![ORIGIN_MM[0] as f32, ORIGIN_MM[1] as f32, -ORIGIN_MM[2] as f32]
+        } else {
+            ORIGIN_MM.iter().map(|&x| -x as f32).collect()
+        };
+        g.set(Parameter::new("ORIGIN", vec![3, 1], ParameterData::Float(reversed)));
+        let c = read_back(&trial, &ReadOptions::default());
+        assert!(c.warnings.iter().any(|w| w.code == kid3d_c3d::WarningCode::PlateOrigin), "type {t}");
+        let (p, q) = (&c.force_plates[0], &straight.force_plates[0]);
+        assert!(support::max_diff(&p.moment, &q.moment) < 1e-9, "type {t}");
+        assert!(support::max_diff(&p.cop, &q.cop) < 1e-12, "type {t}");
+    }
+}
