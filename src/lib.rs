@@ -1,8 +1,10 @@
 //! kid3d — kinematics and inverse dynamics in 3D for human limbs.
 //!
-//! The facade: re-exports of the crates, MAT-file input/output of the toolbox's data
-//! format, and the `kid3d` command-line program.
+//! The facade: re-exports of the crates (C3D files in [`c3d`]), MAT-file input/output of the
+//! toolbox's data format, and the `kid3d` command-line program.
 
+/// C3D motion-capture files (the `kid3d-c3d` crate): reader, writer, force platforms.
+pub use kid3d_c3d as c3d;
 pub use kid3d_invdyn as invdyn;
 pub use kid3d_mbo as mbo;
 pub use kid3d_natcoord as natcoord;

@@ -162,6 +162,22 @@ enum Command {
         /// Folder holding Segment.mat and Joint.mat.
         dir: PathBuf,
     },
+    /// C3D motion-capture files.
+    C3d {
+        #[command(subcommand)]
+        action: C3dAction,
+    },
+}
+
+#[derive(Subcommand)]
+enum C3dAction {
+    /// What a C3D file holds: rates, frames, labels and units, analog channels, force
+    /// platforms (type, corners, channels), events, subject parameters, and the reader's
+    /// warnings.
+    Info {
+        /// The C3D file.
+        file: PathBuf,
+    },
 }
 
 fn main() -> ExitCode {
@@ -212,6 +228,14 @@ fn run(cli: Cli) -> Result<(), Box<dyn std::error::Error>> {
             Ok(cli::run::run(&request, &progress)?)
         }
         Command::Kinematics { dir } => kinematics(&dir),
+        Command::C3d {
+            action: C3dAction::Info { file },
+        } => {
+            let c3d = kid3d::c3d::read(&file)?;
+            println!("{}", file.display());
+            print!("{}", c3d.summary());
+            Ok(())
+        }
     }
 }
 

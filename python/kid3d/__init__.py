@@ -19,6 +19,8 @@ Conventions
 * :func:`from_matlab` / :func:`to_matlab` convert the toolbox's ``12x1xn``, ``3x1xn``,
   ``4x4xn``, ``3xmxn`` arrays to and from these layouts.
 * Errors derive from :class:`Kid3dError` (see :mod:`kid3d._errors`).
+* :func:`read_c3d` reads motion-capture files (points in metres, NaN where missing; analogs;
+  force plates in the laboratory frame; events; parameters); :func:`write_c3d` writes them.
 
 Example
 -------
@@ -33,6 +35,9 @@ from __future__ import annotations
 
 from . import _kid3d
 from ._errors import (
+    C3dError,
+    C3dFileNotFoundError,
+    C3dWarning,
     DegenerateGeometryError,
     DTypeError,
     InternalError,
@@ -44,6 +49,10 @@ from ._errors import (
     ShapeError,
 )
 from ._kid3d import (
+    C3d,
+    C3dEvent,
+    ForcePlate,
+    PlateSeries,
     InverseDynamics,
     JointKinematics,
     LandmarkKinematics,
@@ -61,11 +70,13 @@ from ._kid3d import (
     q2tuv,
     q2tuw,
     q2twu,
+    read_c3d,
     read_mat_arrays,
     sara,
     save_mat,
     score,
     segment_frames,
+    write_c3d,
     write_mat_arrays,
 )
 from ._matlab import from_matlab, to_matlab
@@ -83,6 +94,13 @@ __all__ = [
     "write_mat_arrays",
     "from_matlab",
     "to_matlab",
+    # C3D motion-capture files
+    "read_c3d",
+    "write_c3d",
+    "C3d",
+    "C3dEvent",
+    "ForcePlate",
+    "PlateSeries",
     # kinematics
     "q2tuv",
     "q2tuw",
@@ -112,5 +130,8 @@ __all__ = [
     "DTypeError",
     "MatFileError",
     "MatFileNotFoundError",
+    "C3dError",
+    "C3dFileNotFoundError",
+    "C3dWarning",
     "InternalError",
 ]

@@ -16,6 +16,11 @@ derive from the built-in class a caller would expect, so ``except ValueError`` k
 * :class:`MatFileError` (``OSError``): a MAT-file that cannot be read or written, or whose
   content is not the toolbox's format; :class:`MatFileNotFoundError` (also
   ``FileNotFoundError``) when the file does not exist.
+* :class:`C3dError` (``OSError``): a C3D file that cannot be read or written (the message
+  names the file and the offset or parameter); :class:`C3dFileNotFoundError` (also
+  ``FileNotFoundError``) when the file does not exist.
+* :class:`C3dWarning` (a ``UserWarning``, not an exception): what :func:`kid3d.read_c3d`
+  found questionable in a file it could read (issued with :func:`warnings.warn`).
 * :class:`InternalError`: a bug in kid3d (a Rust panic, caught); please report it.
 
 Messages name the argument, and where it applies the segment, joint and frame, with
@@ -33,6 +38,9 @@ __all__ = [
     "DTypeError",
     "MatFileError",
     "MatFileNotFoundError",
+    "C3dError",
+    "C3dFileNotFoundError",
+    "C3dWarning",
     "InternalError",
 ]
 
@@ -67,6 +75,19 @@ class MatFileError(Kid3dError, OSError):
 
 class MatFileNotFoundError(MatFileError, FileNotFoundError):
     """A MAT-file does not exist."""
+
+
+class C3dError(Kid3dError, OSError):
+    """A C3D file cannot be read or written (the message names the offset or parameter)."""
+
+
+class C3dFileNotFoundError(C3dError, FileNotFoundError):
+    """A C3D file does not exist."""
+
+
+class C3dWarning(UserWarning):
+    """Something questionable in a C3D file that was read anyway (missing units or rates,
+    frame counts that disagree, a damaged parameter section ...)."""
 
 
 class InternalError(Kid3dError):

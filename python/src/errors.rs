@@ -33,6 +33,12 @@ pub enum Kind {
     MatFile,
     /// `MatFileNotFoundError(MatFileError, FileNotFoundError)`.
     MatFileNotFound,
+    /// `C3dError(Kid3dError, OSError)`.
+    C3d,
+    /// `C3dFileNotFoundError(C3dError, FileNotFoundError)`.
+    C3dNotFound,
+    /// `C3dWarning(UserWarning)` (a warning category, not an exception).
+    C3dWarning,
     /// `InternalError(Kid3dError)`.
     Internal,
 }
@@ -48,6 +54,9 @@ impl Kind {
             Kind::DType => "DTypeError",
             Kind::MatFile => "MatFileError",
             Kind::MatFileNotFound => "MatFileNotFoundError",
+            Kind::C3d => "C3dError",
+            Kind::C3dNotFound => "C3dFileNotFoundError",
+            Kind::C3dWarning => "C3dWarning",
             Kind::Internal => "InternalError",
         }
     }
@@ -55,7 +64,8 @@ impl Kind {
 
 static ERRORS_MODULE: PyOnceLock<Py<PyModule>> = PyOnceLock::new();
 
-fn class<'py>(py: Python<'py>, kind: Kind) -> PyResult<Bound<'py, PyType>> {
+/// The Python class of `kind`.
+pub fn class<'py>(py: Python<'py>, kind: Kind) -> PyResult<Bound<'py, PyType>> {
     let module =
         ERRORS_MODULE.get_or_try_init(py, || py.import("kid3d._errors").map(Bound::unbind))?;
     Ok(module
@@ -72,6 +82,7 @@ pub fn err(kind: Kind, msg: impl Into<String>) -> PyErr {
         // `kid3d._errors` missing (the native module imported on its own): closest built-in.
         Err(_) => match kind {
             Kind::Internal | Kind::Base => PyRuntimeError::new_err(msg),
+            Kind::C3d | Kind::C3dNotFound => pyo3::exceptions::PyOSError::new_err(msg),
             _ => PyValueError::new_err(msg),
         },
     })

@@ -7,6 +7,7 @@
 //! C-contiguous out; Python indices are MATLAB's minus one.
 
 mod arrays;
+mod c3d;
 mod dynamics;
 mod errors;
 mod functional;
@@ -45,6 +46,12 @@ fn _kid3d(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_class::<landmarks::LandmarkKinematics>()?;
     m.add_class::<dynamics::PyInverseDynamics>()?;
     m.add_class::<mbo::PyReport>()?;
+    m.add_class::<c3d::PyC3d>()?;
+    m.add_class::<c3d::PyForcePlate>()?;
+    m.add_class::<c3d::PyPlateSeries>()?;
+    m.add_class::<c3d::PyEvent>()?;
+    m.add_function(wrap_pyfunction!(c3d::read_c3d, m)?)?;
+    m.add_function(wrap_pyfunction!(c3d::write_c3d, m)?)?;
     m.add_function(wrap_pyfunction!(trial::load_mat, m)?)?;
     m.add_function(wrap_pyfunction!(trial::save_mat, m)?)?;
     m.add_function(wrap_pyfunction!(trial::read_mat_arrays, m)?)?;

@@ -27,7 +27,13 @@ fn main() {
             Ok(c) if params => {
                 for g in &c.parameters.groups {
                     for p in &g.parameters {
-                        println!("{}:{} {:?} {:?} = {p}", g.name, p.name, p.data.type_name(), p.dimensions);
+                        println!(
+                            "{}:{} {:?} {:?} = {p}",
+                            g.name,
+                            p.name,
+                            p.data.type_name(),
+                            p.dimensions
+                        );
                     }
                 }
             }

@@ -29,24 +29,47 @@ fn main() {
                 let g = c.parameters.group_mut("FORCE_PLATFORM");
                 g.set(Parameter::ints("USED", &[1]));
                 g.set(Parameter::ints("TYPE", &[i16::from(t)]));
-                g.set(Parameter::new("ZERO", vec![2], ParameterData::Int16(vec![1, 2])));
-                let corners = [300.0, 200.0, 0.0, -300.0, 200.0, 0.0, -300.0, -200.0, 0.0, 300.0, -200.0, 0.0];
-                g.set(Parameter::new("CORNERS", vec![3, 4, 1], ParameterData::Float(corners.to_vec())));
-                g.set(Parameter::new("ORIGIN", vec![3, 1], ParameterData::Float(vec![1.0, 2.0, -40.0])));
+                g.set(Parameter::new(
+                    "ZERO",
+                    vec![2],
+                    ParameterData::Int16(vec![1, 2]),
+                ));
+                let corners = [
+                    300.0, 200.0, 0.0, -300.0, 200.0, 0.0, -300.0, -200.0, 0.0, 300.0, -200.0, 0.0,
+                ];
+                g.set(Parameter::new(
+                    "CORNERS",
+                    vec![3, 4, 1],
+                    ParameterData::Float(corners.to_vec()),
+                ));
+                g.set(Parameter::new(
+                    "ORIGIN",
+                    vec![3, 1],
+                    ParameterData::Float(vec![1.0, 2.0, -40.0]),
+                ));
                 let chans: Vec<i16> = (1..=rows as i16).collect();
-                g.set(Parameter::new("CHANNEL", vec![rows, 1], ParameterData::Int16(chans)));
+                g.set(Parameter::new(
+                    "CHANNEL",
+                    vec![rows, 1],
+                    ParameterData::Int16(chans),
+                ));
                 if t == 4 {
                     let mut cal = vec![0.0f32; 36];
                     for k in 0..6 {
                         cal[k * 7] = 2.0;
                     }
-                    g.set(Parameter::new("CAL_MATRIX", vec![6, 6, 1], ParameterData::Float(cal)));
+                    g.set(Parameter::new(
+                        "CAL_MATRIX",
+                        vec![6, 6, 1],
+                        ParameterData::Float(cal),
+                    ));
                 }
                 let bytes = to_bytes(&c).expect("write");
                 save(&format!("plate_type{t}"), &bytes);
             }
         }
-        c.parameters.set("SUBJECTS", Parameter::strings("NAMES", &["Subject"], 1));
+        c.parameters
+            .set("SUBJECTS", Parameter::strings("NAMES", &["Subject"], 1));
         let bytes = to_bytes(&c).expect("write");
         for p in [Processor::Intel, Processor::Dec, Processor::Mips] {
             for s in [Storage::Float, Storage::Int16] {

@@ -56,7 +56,9 @@ pub(crate) fn group_events(params: &Parameters, rate: f64, warn: &mut Warnings) 
             if u > pairs {
                 warn.push(
                     WarningCode::Events,
-                    format!("EVENT:USED is {u} but EVENT:TIMES holds {pairs} times; {pairs} are read"),
+                    format!(
+                        "EVENT:USED is {u} but EVENT:TIMES holds {pairs} times; {pairs} are read"
+                    ),
                 );
             }
             u.min(pairs)
@@ -107,7 +109,11 @@ pub(crate) fn set_group_events(params: &mut Parameters, events: &[Event]) {
     let n = events.len();
     let used = i16::try_from(n).unwrap_or(i16::MAX);
     let g = params.group_mut("EVENT");
-    g.set(Parameter::new("USED", vec![], ParameterData::Int16(vec![used])));
+    g.set(Parameter::new(
+        "USED",
+        vec![],
+        ParameterData::Int16(vec![used]),
+    ));
     let contexts: Vec<&str> = events.iter().map(|e| e.context.as_str()).collect();
     let labels: Vec<&str> = events.iter().map(|e| e.label.as_str()).collect();
     let descriptions: Vec<&str> = events.iter().map(|e| e.description.as_str()).collect();
@@ -118,7 +124,9 @@ pub(crate) fn set_group_events(params: &mut Parameters, events: &[Event]) {
     for e in events {
         let minutes = (e.time / 60.0).floor();
         // Whole minutes only when the seconds part stays exact in single precision.
-        let (m, s) = if minutes > 0.0 && f64::from((e.time - 60.0 * minutes) as f32) + 60.0 * minutes == e.time {
+        let (m, s) = if minutes > 0.0
+            && f64::from((e.time - 60.0 * minutes) as f32) + 60.0 * minutes == e.time
+        {
             (minutes, e.time - 60.0 * minutes)
         } else {
             (0.0, e.time)
@@ -126,5 +134,9 @@ pub(crate) fn set_group_events(params: &mut Parameters, events: &[Event]) {
         times.push(m as f32);
         times.push(s as f32);
     }
-    g.set(Parameter::new("TIMES", vec![2, n], ParameterData::Float(times)));
+    g.set(Parameter::new(
+        "TIMES",
+        vec![2, n],
+        ParameterData::Float(times),
+    ));
 }

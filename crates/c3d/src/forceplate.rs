@@ -130,7 +130,11 @@ impl ForcePlate {
 
     /// `Rᵀ v`: a laboratory vector in the plate frame.
     fn to_plate(&self, v: V3) -> V3 {
-        [dot(self.axes[0], v), dot(self.axes[1], v), dot(self.axes[2], v)]
+        [
+            dot(self.axes[0], v),
+            dot(self.axes[1], v),
+            dot(self.axes[2], v),
+        ]
     }
 
     /// Centre of pressure and free moment of the load `(force, moment about the centre)`
@@ -138,7 +142,8 @@ impl ForcePlate {
     pub fn cop_of(&self, force: V3, moment: V3) -> (V3, V3) {
         let f = self.to_plate(force);
         let m = self.to_plate(moment);
-        if !(f[2].abs() >= self.contact_threshold) {
+        // NaN forces count as no contact.
+        if f[2].abs().partial_cmp(&self.contact_threshold).is_none_or(|o| o.is_lt()) {
             return ([f64::NAN; 3], [f64::NAN; 3]);
         }
         let x = -m[1] / f[2];
@@ -183,7 +188,10 @@ impl ForcePlate {
 fn skip(warn: &mut Warnings, i: usize, why: String) {
     warn.push(
         WarningCode::ForcePlate,
-        format!("force platform {} (0-based {i}): {why}; it is left out", i + 1),
+        format!(
+            "force platform {} (0-based {i}): {why}; it is left out",
+            i + 1
+        ),
     );
 }
 
@@ -203,8 +211,14 @@ pub(crate) fn force_plates(
     }
     let used = used as usize;
     let types = g.get("TYPE").and_then(Parameter::i64s).unwrap_or_default();
-    let corners = g.get("CORNERS").and_then(Parameter::f64s).unwrap_or_default();
-    let origins = g.get("ORIGIN").and_then(Parameter::f64s).unwrap_or_default();
+    let corners = g
+        .get("CORNERS")
+        .and_then(Parameter::f64s)
+        .unwrap_or_default();
+    let origins = g
+        .get("ORIGIN")
+        .and_then(Parameter::f64s)
+        .unwrap_or_default();
     let channel_p = g.get("CHANNEL");
     let channels = channel_p.and_then(Parameter::i64s).unwrap_or_default();
     let rows = channel_p
@@ -261,7 +275,10 @@ pub(crate) fn force_plates(
             skip(
                 warn,
                 i,
-                format!("FORCE_PLATFORM:CHANNEL has {rows} rows and {} values; type {t} needs {need} channels", channels.len()),
+                format!(
+                    "FORCE_PLATFORM:CHANNEL has {rows} rows and {} values; type {t} needs {need} channels",
+                    channels.len()
+                ),
             );
             continue;
         }
@@ -276,13 +293,21 @@ pub(crate) fn force_plates(
         }
         let chans: Vec<usize> = chans.iter().map(|&c| c as usize - 1).collect();
         if corners.len() < 12 * (i + 1) {
-            skip(warn, i, "FORCE_PLATFORM:CORNERS has no corners for it".into());
+            skip(
+                warn,
+                i,
+                "FORCE_PLATFORM:CORNERS has no corners for it".into(),
+            );
             continue;
         }
         let cs: Vec<V3> = (0..4)
             .map(|k| {
                 let o = 12 * i + 3 * k;
-                [corners[o] * length, corners[o + 1] * length, corners[o + 2] * length]
+                [
+                    corners[o] * length,
+                    corners[o + 1] * length,
+                    corners[o + 2] * length,
+                ]
             })
             .collect();
         let cs = [cs[0], cs[1], cs[2], cs[3]];
@@ -319,7 +344,13 @@ pub(crate) fn force_plates(
         let cal_matrix = if t == 4 {
             let dims = cal.map(|p| p.dimensions.clone()).unwrap_or_default();
             if dims.len() < 2 || dims[0] != 6 || dims[1] != 6 || cal_values.len() < 36 * (i + 1) {
-                skip(warn, i, format!("type 4 needs FORCE_PLATFORM:CAL_MATRIX of 6 x 6 for it (dimensions {dims:?})"));
+                skip(
+                    warn,
+                    i,
+                    format!(
+                        "type 4 needs FORCE_PLATFORM:CAL_MATRIX of 6 x 6 for it (dimensions {dims:?})"
+                    ),
+                );
                 continue;
             }
             // Stored column-major (the first dimension fastest): element (r, c) at r + 6 c.

@@ -364,7 +364,10 @@ impl Parameters {
     pub fn number_list(&self, group: &str, name: &str) -> Option<Vec<f64>> {
         let mut out = self.get(group, name)?.f64s()?;
         for k in 2.. {
-            match self.get(group, &format!("{name}{k}")).and_then(Parameter::f64s) {
+            match self
+                .get(group, &format!("{name}{k}"))
+                .and_then(Parameter::f64s)
+            {
                 Some(v) => out.extend(v),
                 None => break,
             }

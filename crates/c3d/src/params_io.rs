@@ -155,7 +155,10 @@ fn description(body: &[u8], at: usize) -> (String, bool) {
         return (String::new(), false);
     };
     let end = (at + 1 + usize::from(n)).min(body.len());
-    (trim(&body[at + 1..end]), at + 1 + usize::from(n) <= body.len())
+    (
+        trim(&body[at + 1..end]),
+        at + 1 + usize::from(n) <= body.len(),
+    )
 }
 
 fn parameter(
@@ -204,11 +207,7 @@ fn parameter(
     let data = match code {
         -1 => ParameterData::Char(raw.to_vec()),
         1 => ParameterData::Byte(raw.to_vec()),
-        2 => ParameterData::Int16(
-            raw.chunks_exact(2)
-                .map(|c| p.i16([c[0], c[1]]))
-                .collect(),
-        ),
+        2 => ParameterData::Int16(raw.chunks_exact(2).map(|c| p.i16([c[0], c[1]])).collect()),
         _ => ParameterData::Float(
             raw.chunks_exact(4)
                 .map(|c| p.f32_single([c[0], c[1], c[2], c[3]]))

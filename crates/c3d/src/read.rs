@@ -82,7 +82,12 @@ pub fn from_bytes(b: &[u8], options: &ReadOptions) -> Result<C3d> {
     }
     let pstart = (pblock - 1) * BLOCK;
     if pstart + 4 > len {
-        return Err(truncated("the parameter section header", pstart, pstart + 4, len));
+        return Err(truncated(
+            "the parameter section header",
+            pstart,
+            pstart + 4,
+            len,
+        ));
     }
     let code = b[pstart + 3];
     let processor = Processor::from_code(code).ok_or(C3dError::UnknownProcessor {
@@ -166,7 +171,9 @@ fn frame_sources(h: &Header, params: &Parameters) -> FrameSources {
     let (first, last) = (u64::from(h.first_frame), u64::from(h.last_frame));
     let header = (last + 1 >= first && first > 0).then(|| last + 1 - first);
     let trial = match (
-        params.get("TRIAL", "ACTUAL_START_FIELD").and_then(two_words),
+        params
+            .get("TRIAL", "ACTUAL_START_FIELD")
+            .and_then(two_words),
         params.get("TRIAL", "ACTUAL_END_FIELD").and_then(two_words),
     ) {
         (Some(s), Some(e)) if e >= s && s > 0 => Some((s, e - s + 1)),
@@ -213,7 +220,10 @@ fn decode(
             if params.group("POINT").is_some() {
                 warn.push(
                     WarningCode::HeaderMismatch,
-                    format!("no POINT:USED; the header's {} points are used", header.n_points),
+                    format!(
+                        "no POINT:USED; the header's {} points are used",
+                        header.n_points
+                    ),
                 );
             }
             usize::from(header.n_points)
@@ -251,7 +261,10 @@ fn decode(
         return Err(invalid(
             "POINT",
             "RATE",
-            format!("the frame rate is {point_rate} Hz (the header's: {})", header.frame_rate),
+            format!(
+                "the frame rate is {point_rate} Hz (the header's: {})",
+                header.frame_rate
+            ),
         ));
     }
 
@@ -386,7 +399,11 @@ fn decode(
                 let need = declared.saturating_mul(fb);
                 need <= available && available - need < fb.max(BLOCK as u64) * 2
             };
-            let chosen = if fits(hscale) && !fits(ps) { hscale } else { ps };
+            let chosen = if fits(hscale) && !fits(ps) {
+                hscale
+            } else {
+                ps
+            };
             warn.push(
                 WarningCode::HeaderMismatch,
                 format!(
@@ -484,8 +501,7 @@ fn decode(
     let point_labels = labels(params, "POINT", n_points, "points", warn);
     let mut point_descriptions = params.string_list("POINT", "DESCRIPTIONS");
     point_descriptions.resize(n_points, String::new());
-    let (point_kinds, point_units, factors, length) =
-        point_units(params, &point_labels, warn);
+    let (point_kinds, point_units, factors, length) = point_units(params, &point_labels, warn);
 
     let analog_labels = labels(params, "ANALOG", n_channels, "analog channels", warn);
     let mut analog_descriptions = params.string_list("ANALOG", "DESCRIPTIONS");
@@ -511,20 +527,57 @@ fn decode(
     let res_scale = scale.abs() as f32;
     let mut out = Decoded::new(n_frames, &layout);
     match (processor, storage) {
-        (Processor::Intel, Storage::Float) => {
-            decode_float::<Intel>(data, &layout, &factors, length, res_scale, &analog_offsets, &analog_scales, &mut out)
-        }
-        (Processor::Mips, Storage::Float) => {
-            decode_float::<Mips>(data, &layout, &factors, length, res_scale, &analog_offsets, &analog_scales, &mut out)
-        }
-        (Processor::Dec, Storage::Float) => {
-            decode_float::<Dec>(data, &layout, &factors, length, res_scale, &analog_offsets, &analog_scales, &mut out)
-        }
+        (Processor::Intel, Storage::Float) => decode_float::<Intel>(
+            data,
+            &layout,
+            &factors,
+            length,
+            res_scale,
+            &analog_offsets,
+            &analog_scales,
+            &mut out,
+        ),
+        (Processor::Mips, Storage::Float) => decode_float::<Mips>(
+            data,
+            &layout,
+            &factors,
+            length,
+            res_scale,
+            &analog_offsets,
+            &analog_scales,
+            &mut out,
+        ),
+        (Processor::Dec, Storage::Float) => decode_float::<Dec>(
+            data,
+            &layout,
+            &factors,
+            length,
+            res_scale,
+            &analog_offsets,
+            &analog_scales,
+            &mut out,
+        ),
         (Processor::Mips, Storage::Int16) => decode_int::<Mips>(
-            data, &layout, &factors, length, scale as f32, analog_format, &analog_offsets, &analog_scales, &mut out,
+            data,
+            &layout,
+            &factors,
+            length,
+            scale as f32,
+            analog_format,
+            &analog_offsets,
+            &analog_scales,
+            &mut out,
         ),
         (_, Storage::Int16) => decode_int::<Intel>(
-            data, &layout, &factors, length, scale as f32, analog_format, &analog_offsets, &analog_scales, &mut out,
+            data,
+            &layout,
+            &factors,
+            length,
+            scale as f32,
+            analog_format,
+            &analog_offsets,
+            &analog_scales,
+            &mut out,
         ),
     }
 
@@ -607,7 +660,13 @@ fn data_start(h: &Header, params: &Parameters, len: usize, warn: &mut Warnings) 
 }
 
 /// `n` labels from `GROUP:LABELS`, `LABELS2` …; missing ones are empty strings.
-fn labels(params: &Parameters, group: &str, n: usize, what: &str, warn: &mut Warnings) -> Vec<String> {
+fn labels(
+    params: &Parameters,
+    group: &str,
+    n: usize,
+    what: &str,
+    warn: &mut Warnings,
+) -> Vec<String> {
     let mut l = params.string_list(group, "LABELS");
     if l.len() < n {
         warn.push(
@@ -631,9 +690,7 @@ fn labels(params: &Parameters, group: &str, n: usize, what: &str, warn: &mut War
     if !dups.is_empty() {
         warn.push(
             WarningCode::Labels,
-            format!(
-                "{group}:LABELS repeats {dups:?}; lookups by label find the first"
-            ),
+            format!("{group}:LABELS repeats {dups:?}; lookups by label find the first"),
         );
     }
     l
@@ -704,7 +761,10 @@ pub(crate) fn point_units(
             .iter()
             .find(|(_, list)| !l.is_empty() && list.iter().any(|x| x == l))
             .map_or(PointKind::Marker, |(k, _)| *k);
-        let (_, f, si) = table.iter().find(|(k, _, _)| *k == kind).expect("every kind");
+        let (_, f, si) = table
+            .iter()
+            .find(|(k, _, _)| *k == kind)
+            .expect("every kind");
         kinds.push(kind);
         units.push(si.clone());
         factors.push(*f);
@@ -726,7 +786,10 @@ pub(crate) fn analog_scaling(
     if n == 0 {
         return Ok((AnalogFormat::Signed, Vec::new(), Vec::new()));
     }
-    let format = match params.get("ANALOG", "FORMAT").and_then(|p| p.string_value()) {
+    let format = match params
+        .get("ANALOG", "FORMAT")
+        .and_then(|p| p.string_value())
+    {
         Some(f) if f.to_ascii_uppercase().starts_with("UNSIGNED") => AnalogFormat::Unsigned,
         Some(f) if f.is_empty() || f.to_ascii_uppercase().starts_with("SIGNED") => {
             AnalogFormat::Signed
@@ -748,12 +811,19 @@ pub(crate) fn analog_scaling(
         }
     };
     if !(gscale.is_finite() && gscale != 0.0) {
-        return Err(invalid("ANALOG", "GEN_SCALE", format!("{gscale} (it must be finite and non-zero)")));
+        return Err(invalid(
+            "ANALOG",
+            "GEN_SCALE",
+            format!("{gscale} (it must be finite and non-zero)"),
+        ));
     }
     let mut scales = match params.number_list("ANALOG", "SCALE") {
         Some(s) => s,
         None => {
-            warn.push(WarningCode::Analog, "no ANALOG:SCALE; 1 is assumed for every channel");
+            warn.push(
+                WarningCode::Analog,
+                "no ANALOG:SCALE; 1 is assumed for every channel",
+            );
             vec![1.0; n]
         }
     };
@@ -773,7 +843,10 @@ pub(crate) fn analog_scaling(
             return Err(invalid(
                 "ANALOG",
                 "SCALE",
-                format!("channel {} has scale {s} (it must be finite and non-zero)", c + 1),
+                format!(
+                    "channel {} has scale {s} (it must be finite and non-zero)",
+                    c + 1
+                ),
             ));
         }
         *s *= gscale;
@@ -786,7 +859,10 @@ pub(crate) fn analog_scaling(
     let mut offsets = match raw_offsets {
         Some(o) => o,
         None => {
-            warn.push(WarningCode::Analog, "no ANALOG:OFFSET; 0 is assumed for every channel");
+            warn.push(
+                WarningCode::Analog,
+                "no ANALOG:OFFSET; 0 is assumed for every channel",
+            );
             vec![0.0; n]
         }
     };
@@ -843,7 +919,7 @@ fn unsigned_offsets_for_unsigned_data(
             if offsets[c] < 0.0 {
                 let v = p.f32([w[0], w[1], w[2], w[3]]);
                 any[c] = true;
-                if !(v >= 0.0) {
+                if v.is_nan() || v < 0.0 {
                     all_nonneg[c] = false;
                 }
             }
@@ -935,7 +1011,7 @@ impl Words for Dec {
 /// when negative (missing).
 #[inline(always)]
 fn fourth(word: i32, res_scale: f32) -> Option<(f32, u8)> {
-    (word >= 0).then(|| ((word & 0xFF) as f32 * res_scale, ((word >> 8) & 0x7F) as u8))
+    (word >= 0).then_some(((word & 0xFF) as f32 * res_scale, ((word >> 8) & 0x7F) as u8))
 }
 
 #[allow(clippy::too_many_arguments)]
@@ -960,7 +1036,11 @@ fn decode_float<W: Words>(
     let n_frames = out.n_frames;
     for frame in frames.take(n_frames) {
         if np > 0 {
-            let (p, r, c) = (pts.next().unwrap_or_default(), res.next().unwrap_or_default(), cam.next().unwrap_or_default());
+            let (p, r, c) = (
+                pts.next().unwrap_or_default(),
+                res.next().unwrap_or_default(),
+                cam.next().unwrap_or_default(),
+            );
             for ((((w, p), r), c), &f) in frame[..pbytes]
                 .chunks_exact(16)
                 .zip(p.iter_mut())
@@ -1033,7 +1113,11 @@ fn decode_int<W: Words>(
     let n_frames = out.n_frames;
     for frame in frames.take(n_frames) {
         if np > 0 {
-            let (p, r, c) = (pts.next().unwrap_or_default(), res.next().unwrap_or_default(), cam.next().unwrap_or_default());
+            let (p, r, c) = (
+                pts.next().unwrap_or_default(),
+                res.next().unwrap_or_default(),
+                cam.next().unwrap_or_default(),
+            );
             for ((((w, p), r), c), &f) in frame[..pbytes]
                 .chunks_exact(8)
                 .zip(p.iter_mut())

@@ -42,7 +42,11 @@ impl fmt::Display for Summary<'_> {
             crate::Storage::Int16 => "int16",
             crate::Storage::Float => "float",
         };
-        writeln!(f, "format: {} processor, {storage} data", c.processor.name())?;
+        writeln!(
+            f,
+            "format: {} processor, {storage} data",
+            c.processor.name()
+        )?;
         let duration = c.n_frames as f64 / c.point_rate;
         writeln!(
             f,
@@ -91,13 +95,23 @@ impl fmt::Display for Summary<'_> {
                 .analog_labels
                 .iter()
                 .zip(&c.analog_units)
-                .map(|(l, u)| if u.is_empty() { l.clone() } else { format!("{l} [{u}]") })
+                .map(|(l, u)| {
+                    if u.is_empty() {
+                        l.clone()
+                    } else {
+                        format!("{l} [{u}]")
+                    }
+                })
                 .collect();
             list(f, &labelled)?;
         }
         writeln!(f, "force platforms: {}", c.force_plates.len())?;
         for p in &c.force_plates {
-            let ch: Vec<String> = p.channels.iter().map(|&k| c.analog_labels[k].clone()).collect();
+            let ch: Vec<String> = p
+                .channels
+                .iter()
+                .map(|&k| c.analog_labels[k].clone())
+                .collect();
             writeln!(
                 f,
                 "  plate {} type {}: centre [{:.4}, {:.4}, {:.4}] m, channels {:?} ({})",
@@ -132,7 +146,11 @@ impl fmt::Display for Summary<'_> {
                 "  {:>9.4} s  frame {:>6}  {} {}",
                 e.time,
                 e.frame,
-                if e.context.is_empty() { "-" } else { &e.context },
+                if e.context.is_empty() {
+                    "-"
+                } else {
+                    &e.context
+                },
                 e.label
             )?;
         }

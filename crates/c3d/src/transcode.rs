@@ -123,7 +123,10 @@ pub fn transcode(b: &[u8], processor: Processor, storage: Storage) -> Result<Vec
             let t = b[q] as i8;
             let nd = usize::from(b[q + 1]);
             out.extend_from_slice(&b[q..q + 2 + nd]);
-            let count: usize = b[q + 2..q + 2 + nd].iter().map(|&d| usize::from(d)).product();
+            let count: usize = b[q + 2..q + 2 + nd]
+                .iter()
+                .map(|&d| usize::from(d))
+                .product();
             q += 2 + nd;
             match t {
                 2 => {
@@ -155,7 +158,9 @@ pub fn transcode(b: &[u8], processor: Processor, storage: Storage) -> Result<Vec
         }
         pos = off_pos + offset as usize;
         if q != pos {
-            return Err(err(format!("item {name} at {off_pos} is not laid out as the writer does")));
+            return Err(err(format!(
+                "item {name} at {off_pos} is not laid out as the writer does"
+            )));
         }
     }
     out.extend_from_slice(&b[pos..data]);
@@ -178,7 +183,11 @@ pub fn transcode(b: &[u8], processor: Processor, storage: Storage) -> Result<Vec
             let x = if w < np4 && w % 4 != 3 {
                 // A coordinate: scaled; missing points (fourth word < 0) are written as 0.
                 let fourth = get32(b, data + 4 * (f * frame_words + w - w % 4 + 3));
-                if fourth < 0.0 { 0.0 } else { (v / res_scale).round() }
+                if fourth < 0.0 {
+                    0.0
+                } else {
+                    (v / res_scale).round()
+                }
             } else {
                 v
             };
@@ -187,7 +196,11 @@ pub fn transcode(b: &[u8], processor: Processor, storage: Storage) -> Result<Vec
                     "frame {f}, word {w}: {v} does not fit 16-bit storage"
                 )));
             }
-            let i = if x > 32_767.0 { (x as i32 - 65_536) as i16 } else { x as i16 };
+            let i = if x > 32_767.0 {
+                (x as i32 - 65_536) as i16
+            } else {
+                x as i16
+            };
             put16(&mut out, p, i);
         }
     }

@@ -174,7 +174,11 @@ impl C3d {
             return Some(i);
         }
         let bare = |s: &str| -> String {
-            s.rsplit(':').next().unwrap_or(s).trim().to_ascii_uppercase()
+            s.rsplit(':')
+                .next()
+                .unwrap_or(s)
+                .trim()
+                .to_ascii_uppercase()
         };
         let want = bare(label);
         let mut found = self

@@ -109,7 +109,10 @@ fn per_kg(unit: &str) -> (&str, bool) {
 /// not recognised.
 pub fn si_factor(kind: PointKind, unit: &str) -> Option<(f64, String)> {
     let (base, kg) = per_kg(unit);
-    let b = base.trim().to_ascii_lowercase().replace([' ', '.', '*', '·'], "");
+    let b = base
+        .trim()
+        .to_ascii_lowercase()
+        .replace([' ', '.', '*', '·'], "");
     let (f, si) = match kind {
         PointKind::Marker => (length_factor(&b)?, "m"),
         PointKind::Angle => match b.as_str() {
@@ -136,7 +139,14 @@ pub fn si_factor(kind: PointKind, unit: &str) -> Option<(f64, String)> {
             _ => return None,
         },
     };
-    Some((f, if kg { format!("{si}/kg") } else { si.to_string() }))
+    Some((
+        f,
+        if kg {
+            format!("{si}/kg")
+        } else {
+            si.to_string()
+        },
+    ))
 }
 
 #[cfg(test)]
@@ -146,12 +156,18 @@ mod tests {
     #[test]
     fn units_convert_to_si() {
         assert_eq!(si_factor(PointKind::Marker, "mm"), Some((1e-3, "m".into())));
-        assert_eq!(si_factor(PointKind::Marker, "mete"), Some((1.0, "m".into())));
+        assert_eq!(
+            si_factor(PointKind::Marker, "mete"),
+            Some((1.0, "m".into()))
+        );
         assert_eq!(
             si_factor(PointKind::Moment, "Nmm/kg"),
             Some((1e-3, "N m/kg".into()))
         );
-        assert_eq!(si_factor(PointKind::Moment, "N.m"), Some((1.0, "N m".into())));
+        assert_eq!(
+            si_factor(PointKind::Moment, "N.m"),
+            Some((1.0, "N m".into()))
+        );
         assert_eq!(si_factor(PointKind::Power, "W"), Some((1.0, "W".into())));
         assert_eq!(
             si_factor(PointKind::Angle, "deg"),

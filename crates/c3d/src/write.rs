@@ -75,7 +75,9 @@ fn set_list_if_changed(params: &mut Parameters, group: &str, name: &str, values:
 }
 
 fn set_if_different(params: &mut Parameters, group: &str, p: Parameter) {
-    if params.get(group, &p.name).map(|q| (&q.dimensions, &q.data)) != Some((&p.dimensions, &p.data)) {
+    if params.get(group, &p.name).map(|q| (&q.dimensions, &q.data))
+        != Some((&p.dimensions, &p.data))
+    {
         params.set(group, p);
     }
 }
@@ -88,7 +90,10 @@ fn two_words(name: &str, v: u64) -> Parameter {
     Parameter::new(
         name,
         vec![2],
-        ParameterData::Int16(vec![(v & 0xFFFF) as u16 as i16, ((v >> 16) & 0xFFFF) as u16 as i16]),
+        ParameterData::Int16(vec![
+            (v & 0xFFFF) as u16 as i16,
+            ((v >> 16) & 0xFFFF) as u16 as i16,
+        ]),
     )
 }
 
@@ -126,7 +131,10 @@ pub fn to_bytes(c3d: &C3d) -> Result<Vec<u8>> {
         return Err(bad("point_rate", format!("{} Hz", c3d.point_rate)));
     }
     if nch > 0 && spf == 0 {
-        return Err(bad("analog_samples_per_frame", "0 with analog channels".into()));
+        return Err(bad(
+            "analog_samples_per_frame",
+            "0 with analog channels".into(),
+        ));
     }
     if np > 65_535 || nch * spf > 65_535 || nch > 65_535 {
         return Err(bad(
@@ -134,8 +142,15 @@ pub fn to_bytes(c3d: &C3d) -> Result<Vec<u8>> {
             format!("{np} points, {nch} channels x {spf} samples: the header holds at most 65,535"),
         ));
     }
-    if let Some(c) = c3d.analog_scales.iter().position(|k| !(k.is_finite() && *k != 0.0)) {
-        return Err(bad("analog_scales", format!("channel {c}: {}", c3d.analog_scales[c])));
+    if let Some(c) = c3d
+        .analog_scales
+        .iter()
+        .position(|k| !(k.is_finite() && *k != 0.0))
+    {
+        return Err(bad(
+            "analog_scales",
+            format!("channel {c}: {}", c3d.analog_scales[c]),
+        ));
     }
 
     let mut params = c3d.parameters.clone();
@@ -146,7 +161,11 @@ pub fn to_bytes(c3d: &C3d) -> Result<Vec<u8>> {
         .filter(|s| s.is_finite() && *s > 0.0)
         .unwrap_or(0.1) as f32;
     set_if_different(&mut params, "POINT", u16_param("USED", np));
-    set_if_different(&mut params, "POINT", Parameter::floats("SCALE", &[-scale_mag]));
+    set_if_different(
+        &mut params,
+        "POINT",
+        Parameter::floats("SCALE", &[-scale_mag]),
+    );
     let rate32 = c3d.point_rate as f32;
     if params.get("POINT", "RATE").and_then(Parameter::f64) != Some(f64::from(rate32))
         || f64::from(rate32) != c3d.point_rate
@@ -190,8 +209,12 @@ pub fn to_bytes(c3d: &C3d) -> Result<Vec<u8>> {
         }
         if let Some(list) = kind.list_parameter() {
             let old = params.string_list("POINT", list);
-            let old_in_file: Vec<&String> = old.iter().filter(|l| c3d.point_labels.contains(l)).collect();
-            let same = old_in_file.len() == used.len() && old_in_file.iter().zip(&used).all(|(a, b)| *a == b);
+            let old_in_file: Vec<&String> = old
+                .iter()
+                .filter(|l| c3d.point_labels.contains(l))
+                .collect();
+            let same = old_in_file.len() == used.len()
+                && old_in_file.iter().zip(&used).all(|(a, b)| *a == b);
             if !same {
                 set_list(&mut params, "POINT", list, &used);
             }
@@ -226,7 +249,10 @@ pub fn to_bytes(c3d: &C3d) -> Result<Vec<u8>> {
             crate::read::analog_scaling(&params, nch, &mut w).unwrap_or_default();
         if scales != c3d.analog_scales {
             let s: Vec<f32> = c3d.analog_scales.iter().map(|&k| k as f32).collect();
-            if s.iter().zip(&c3d.analog_scales).any(|(a, b)| f64::from(*a) != *b) {
+            if s.iter()
+                .zip(&c3d.analog_scales)
+                .any(|(a, b)| f64::from(*a) != *b)
+            {
                 return Err(bad(
                     "analog_scales",
                     "scales must be single-precision floats".into(),
@@ -252,8 +278,13 @@ pub fn to_bytes(c3d: &C3d) -> Result<Vec<u8>> {
                 .analog_offsets
                 .iter()
                 .map(|&o| {
-                    (o.fract() == 0.0 && (-32_768.0..=65_535.0).contains(&o))
-                        .then(|| if o > 32_767.0 { (o as i64 - 65_536) as i16 } else { o as i16 })
+                    (o.fract() == 0.0 && (-32_768.0..=65_535.0).contains(&o)).then(|| {
+                        if o > 32_767.0 {
+                            (o as i64 - 65_536) as i16
+                        } else {
+                            o as i16
+                        }
+                    })
                 })
                 .collect();
             let g = params.group_mut("ANALOG");
@@ -295,7 +326,14 @@ pub fn to_bytes(c3d: &C3d) -> Result<Vec<u8>> {
     };
     let strip = |v: &[Event]| -> Vec<(String, String, String, f64)> {
         v.iter()
-            .map(|e| (e.context.clone(), e.label.clone(), e.description.clone(), e.time))
+            .map(|e| {
+                (
+                    e.context.clone(),
+                    e.label.clone(),
+                    e.description.clone(),
+                    e.time,
+                )
+            })
             .collect()
     };
     if strip(&implied) != strip(&c3d.events) {
@@ -307,7 +345,10 @@ pub fn to_bytes(c3d: &C3d) -> Result<Vec<u8>> {
     let section = params_io::encode(&params)?;
     let data_block = 2 + section.len() / BLOCK;
     if data_block > 65_535 {
-        return Err(bad("parameters", "too large for the header's data block".into()));
+        return Err(bad(
+            "parameters",
+            "too large for the header's data block".into(),
+        ));
     }
     params.set("POINT", u16_param("DATA_START", data_block));
     let section = params_io::encode(&params)?;
@@ -339,11 +380,10 @@ pub fn to_bytes(c3d: &C3d) -> Result<Vec<u8>> {
     debug_assert_eq!(out.len(), (data_block - 1) * BLOCK);
     let inv_res = 1.0 / (f64::from(scale_mag) * length);
     for i in 0..n {
-        for k in 0..np {
+        for (k, &f) in factors.iter().enumerate() {
             let j = i * np + k;
             let p = c3d.points[j];
             let r = c3d.residuals[j];
-            let f = factors[k];
             if r.is_nan() || p.iter().any(|x| x.is_nan()) {
                 for v in [0.0f32, 0.0, 0.0, -1.0] {
                     out.extend_from_slice(&v.to_le_bytes());
@@ -362,7 +402,11 @@ pub fn to_bytes(c3d: &C3d) -> Result<Vec<u8>> {
             let c = j % nch;
             let off = c3d.analog_offsets[c];
             // Adding a zero offset would turn −0 into +0.
-            let raw = if off == 0.0 { v / c3d.analog_scales[c] } else { v / c3d.analog_scales[c] + off };
+            let raw = if off == 0.0 {
+                v / c3d.analog_scales[c]
+            } else {
+                v / c3d.analog_scales[c] + off
+            };
             out.extend_from_slice(&(raw as f32).to_le_bytes());
         }
     }
@@ -445,7 +489,12 @@ impl C3d {
     /// # Errors
     /// [`C3dError::InvalidInput`] when `values` does not have `n_frames` entries, or the
     /// label is empty or already taken.
-    pub fn add_point(&mut self, label: &str, kind: PointKind, values: &[[f64; 3]]) -> Result<usize> {
+    pub fn add_point(
+        &mut self,
+        label: &str,
+        kind: PointKind,
+        values: &[[f64; 3]],
+    ) -> Result<usize> {
         if values.len() != self.n_frames {
             return Err(bad(
                 &format!("point {label}"),
@@ -532,8 +581,16 @@ impl C3d {
             g.remove(name);
         }
         g.set(Parameter::floats("GEN_SCALE", &[1.0]));
-        g.set(Parameter::new("SCALE", vec![nch], ParameterData::Float(vec![1.0; nch])));
-        g.set(Parameter::new("OFFSET", vec![nch], ParameterData::Int16(vec![0; nch])));
+        g.set(Parameter::new(
+            "SCALE",
+            vec![nch],
+            ParameterData::Float(vec![1.0; nch]),
+        ));
+        g.set(Parameter::new(
+            "OFFSET",
+            vec![nch],
+            ParameterData::Int16(vec![0; nch]),
+        ));
         Ok(())
     }
 }

@@ -8,7 +8,10 @@ mod support;
 
 use std::time::{Duration, Instant};
 
-use kid3d_c3d::{C3dError, Processor, ReadOptions, Storage, WarningCode, from_bytes, to_bytes, transcode::transcode};
+use kid3d_c3d::{
+    C3dError, Processor, ReadOptions, Storage, WarningCode, from_bytes, to_bytes,
+    transcode::transcode,
+};
 use proptest::prelude::*;
 
 fn opts() -> ReadOptions {
@@ -21,13 +24,19 @@ fn read_bounded(bytes: &[u8]) -> Result<kid3d_c3d::C3d, C3dError> {
     let t = Instant::now();
     let r = std::panic::catch_unwind(|| from_bytes(bytes, &opts()))
         .unwrap_or_else(|_| panic!("panic on {} bytes", bytes.len()));
-    assert!(t.elapsed() < Duration::from_secs(2), "took {:?}", t.elapsed());
+    assert!(
+        t.elapsed() < Duration::from_secs(2),
+        "took {:?}",
+        t.elapsed()
+    );
     if let Ok(c) = &r {
-        let out = c.points.len() * 24 + c.residuals.len() * 8 + c.cameras.len() + c.analogs.len() * 8;
+        let out =
+            c.points.len() * 24 + c.residuals.len() * 8 + c.cameras.len() + c.analogs.len() * 8;
         let plates: usize = c.force_plates.iter().map(|p| p.force.len() * 96).sum();
         let per_plate = c.force_plates.len().max(1);
         assert!(
-            out <= 5 * bytes.len() + 4096 && plates <= per_plate * (c.analogs.len() / c.n_channels().max(1)) * 96,
+            out <= 5 * bytes.len() + 4096
+                && plates <= per_plate * (c.analogs.len() / c.n_channels().max(1)) * 96,
             "{out} output bytes from {} input bytes",
             bytes.len()
         );
@@ -57,7 +66,18 @@ fn empty_and_non_c3d_inputs_are_named() {
         Err(C3dError::NotC3d { found: b'I' })
     ));
     let e = from_bytes(&[2, 0x50, 0, 0], &opts()).unwrap_err();
-    assert!(matches!(e, C3dError::Truncated { offset: 0, end: 512, len: 4, .. }), "{e}");
+    assert!(
+        matches!(
+            e,
+            C3dError::Truncated {
+                offset: 0,
+                end: 512,
+                len: 4,
+                ..
+            }
+        ),
+        "{e}"
+    );
     assert!(e.to_string().contains("header"), "{e}");
 }
 
@@ -73,7 +93,11 @@ fn truncation_anywhere_is_an_error_or_the_complete_frames() {
     for b in base_files() {
         let data_start = (usize::from(b[16]) | usize::from(b[17]) << 8).max(1);
         // MIPS stores word 9 big-endian.
-        let data_start = if b[512 + 3] == 86 { usize::from(b[16]) << 8 | usize::from(b[17]) } else { data_start };
+        let data_start = if b[512 + 3] == 86 {
+            usize::from(b[16]) << 8 | usize::from(b[17])
+        } else {
+            data_start
+        };
         let data_at = (data_start - 1) * 512;
         for cut in 0..b.len() {
             match read_bounded(&b[..cut]) {
@@ -81,13 +105,20 @@ fn truncation_anywhere_is_an_error_or_the_complete_frames() {
                     assert!(cut > data_at, "cut at {cut} (data at {data_at}) read as Ok");
                     assert!(c.n_frames >= 1 && c.n_frames < 9 || cut >= b.len() - 511);
                     if c.n_frames < 9 {
-                        assert!(c.warnings.iter().any(|w| w.code == WarningCode::TruncatedData));
+                        assert!(
+                            c.warnings
+                                .iter()
+                                .any(|w| w.code == WarningCode::TruncatedData)
+                        );
                     }
                 }
                 Err(e) => {
                     let msg = e.to_string();
                     assert!(
-                        msg.contains("offset") || msg.contains("bytes") || msg.contains(':') || msg.contains("empty"),
+                        msg.contains("offset")
+                            || msg.contains("bytes")
+                            || msg.contains(':')
+                            || msg.contains("empty"),
                         "cut at {cut}: {msg}"
                     );
                 }
@@ -124,12 +155,19 @@ fn pointers_past_the_end_and_bad_blocks_are_errors() {
     assert!(matches!(e, C3dError::Truncated { .. }), "{e}");
     let mut b = intel();
     b[0] = 0;
-    assert!(matches!(from_bytes(&b, &opts()), Err(C3dError::Header { offset: 0, .. })));
+    assert!(matches!(
+        from_bytes(&b, &opts()),
+        Err(C3dError::Header { offset: 0, .. })
+    ));
     let mut b = intel();
     set_word(&mut b, 9, 60_000); // data start far past the end
     // POINT:DATA_START still names the right block: read with a warning.
     let c = from_bytes(&b, &opts()).unwrap();
-    assert!(c.warnings.iter().any(|w| w.code == WarningCode::HeaderMismatch));
+    assert!(
+        c.warnings
+            .iter()
+            .any(|w| w.code == WarningCode::HeaderMismatch)
+    );
     let at = param_data(&b, "DATA_START");
     b[at..at + 2].copy_from_slice(&60_000u16.to_le_bytes());
     let e = from_bytes(&b, &opts()).unwrap_err();
@@ -138,7 +176,10 @@ fn pointers_past_the_end_and_bad_blocks_are_errors() {
     b[512 + 3] = 99;
     assert!(matches!(
         from_bytes(&b, &opts()),
-        Err(C3dError::UnknownProcessor { code: 99, offset: 515 })
+        Err(C3dError::UnknownProcessor {
+            code: 99,
+            offset: 515
+        })
     ));
 }
 
@@ -154,7 +195,11 @@ fn counts_claiming_more_than_the_file_holds_read_what_it_holds_or_fail() {
     let data = (usize::from(b[16]) - 1) * 512;
     let frame = (4 * 3 + 3 * 2) * 4;
     assert_eq!(c.n_frames, (b.len() - data) / frame);
-    assert!(c.warnings.iter().any(|w| w.code == WarningCode::TruncatedData));
+    assert!(
+        c.warnings
+            .iter()
+            .any(|w| w.code == WarningCode::TruncatedData)
+    );
     // 30,000 points a frame: not even one frame is held.
     let mut b = intel();
     let at = param_data(&b, "USED");
@@ -166,8 +211,15 @@ fn counts_claiming_more_than_the_file_holds_read_what_it_holds_or_fail() {
     let at = param_data(&b, "LABELS");
     b[at - 3] = 255; // dimensions [255, 3]
     let c = read_bounded(&b).unwrap();
-    let w = c.warnings.iter().find(|w| w.code == WarningCode::MalformedParameter).unwrap();
-    assert!(w.message.contains("LABELS") && w.message.contains("offset"), "{w}");
+    let w = c
+        .warnings
+        .iter()
+        .find(|w| w.code == WarningCode::MalformedParameter)
+        .unwrap();
+    assert!(
+        w.message.contains("LABELS") && w.message.contains("offset"),
+        "{w}"
+    );
 }
 
 #[test]
@@ -177,7 +229,10 @@ fn a_backward_parameter_chain_is_a_named_error() {
     assert_eq!(&b[518..523], b"POINT");
     b[523..525].copy_from_slice(&(-12i16).to_le_bytes());
     let e = from_bytes(&b, &opts()).unwrap_err();
-    assert!(matches!(e, C3dError::ParameterChain { offset: 516, .. }), "{e}");
+    assert!(
+        matches!(e, C3dError::ParameterChain { offset: 516, .. }),
+        "{e}"
+    );
     assert!(e.to_string().contains("cyclic"), "{e}");
 }
 
@@ -205,19 +260,34 @@ fn an_unterminated_chain_ends_at_the_data_with_a_warning() {
     let to_data = (data - off_at + 100) as i16;
     b[off_at..off_at + 2].copy_from_slice(&to_data.to_le_bytes());
     let c = read_bounded(&b).unwrap();
-    assert!(c.warnings.iter().any(|w| w.code == WarningCode::ParameterChain), "{:?}", c.warnings);
+    assert!(
+        c.warnings
+            .iter()
+            .any(|w| w.code == WarningCode::ParameterChain),
+        "{:?}",
+        c.warnings
+    );
     assert_eq!(c.n_frames, 9);
 }
 
 #[test]
 fn nan_and_zero_scales_and_rates_are_named_errors() {
-    for (name, bad) in [("SCALE", f32::NAN), ("SCALE", 0.0), ("RATE", 0.0), ("RATE", f32::NAN), ("RATE", -5.0)] {
+    for (name, bad) in [
+        ("SCALE", f32::NAN),
+        ("SCALE", 0.0),
+        ("RATE", 0.0),
+        ("RATE", f32::NAN),
+        ("RATE", -5.0),
+    ] {
         let mut b = intel();
         let at = param_data(&b, name); // the first is POINT's
         b[at..at + 4].copy_from_slice(&bad.to_le_bytes());
         let e = read_bounded(&b).unwrap_err();
         let msg = e.to_string();
-        assert!(matches!(e, C3dError::InvalidParameter { .. }), "{name} {bad}: {msg}");
+        assert!(
+            matches!(e, C3dError::InvalidParameter { .. }),
+            "{name} {bad}: {msg}"
+        );
         assert!(msg.contains(&format!("POINT:{name}")), "{msg}");
     }
     // An analog scale of NaN.

@@ -4,7 +4,9 @@
 
 mod support;
 
-use kid3d_c3d::{C3d, Processor, ReadOptions, Storage, from_bytes, read, to_bytes, transcode::transcode};
+use kid3d_c3d::{
+    C3d, Processor, ReadOptions, Storage, from_bytes, read, to_bytes, transcode::transcode,
+};
 use support::{flat, same_bits};
 
 fn opts() -> ReadOptions {
@@ -37,15 +39,25 @@ fn every_encoding_of_a_built_trial_reads_the_same() {
         // Floats: the same bits. 16-bit storage: the same values within half a count of
         // 0.1 mm (the markers are multiples of 0.1 mm, so in fact within rounding).
         match s {
-            Storage::Float => assert!(same_bits(&flat(&c.points), &flat(&reference.points)), "{p:?}"),
+            Storage::Float => assert!(
+                same_bits(&flat(&c.points), &flat(&reference.points)),
+                "{p:?}"
+            ),
             Storage::Int16 => {
                 let d = support::max_diff(&c.points, &reference.points);
                 assert!(d < 1e-6, "{p:?} int16: points differ by {d} m");
             }
         }
         let missing = |c: &C3d| c.residuals.iter().map(|r| r.is_nan()).collect::<Vec<_>>();
-        assert_eq!(missing(&c), missing(&reference), "{p:?} {s:?}: missing flags");
-        assert!(same_bits(&c.analogs, &reference.analogs), "{p:?} {s:?}: analogs");
+        assert_eq!(
+            missing(&c),
+            missing(&reference),
+            "{p:?} {s:?}: missing flags"
+        );
+        assert!(
+            same_bits(&c.analogs, &reference.analogs),
+            "{p:?} {s:?}: analogs"
+        );
     }
 }
 
@@ -98,7 +110,10 @@ fn compare(a_name: &str, b_name: &str, agree: Agree) -> f64 {
             "{name}: points differ by {worst} m ({differ} coordinates)"
         ),
         Agree::WithinOneCount { max_share } => {
-            assert!(worst <= count * 1.000_001, "{name}: {worst} m > one count {count} m");
+            assert!(
+                worst <= count * 1.000_001,
+                "{name}: {worst} m > one count {count} m"
+            );
             assert!(
                 share <= max_share,
                 "{name}: {differ} of {finite} coordinates ({:.2} %) differ",
@@ -120,16 +135,26 @@ fn compare(a_name: &str, b_name: &str, agree: Agree) -> f64 {
     }
     for e in &c.events {
         assert!(
-            base.events.iter().any(|f| f.label == e.label && (e.time - f.time).abs() < 1e-6),
+            base.events
+                .iter()
+                .any(|f| f.label == e.label && (e.time - f.time).abs() < 1e-6),
             "{name}: event {} at {} s not in {a_name}",
             e.label,
             e.time
         );
     }
-    assert_eq!(c.force_plates.len(), base.force_plates.len(), "{name}: plates");
+    assert_eq!(
+        c.force_plates.len(),
+        base.force_plates.len(),
+        "{name}: plates"
+    );
     for (p, q) in c.force_plates.iter().zip(&base.force_plates) {
         let fd = support::max_diff(&p.force, &q.force);
-        assert!(fd < 1e-3, "{name}: plate {} force differs by {fd} N", p.index);
+        assert!(
+            fd < 1e-3,
+            "{name}: plate {} force differs by {fd} N",
+            p.index
+        );
     }
     share
 }
@@ -137,19 +162,39 @@ fn compare(a_name: &str, b_name: &str, agree: Agree) -> f64 {
 #[test]
 fn intel_dec_and_mips_copies_of_s01_agree() {
     for other in ["vi", "si"] {
-        compare("c3dorg_s01_Eb015pi.c3d", &format!("c3dorg_s01_Eb015{other}.c3d"), Agree::Exactly);
+        compare(
+            "c3dorg_s01_Eb015pi.c3d",
+            &format!("c3dorg_s01_Eb015{other}.c3d"),
+            Agree::Exactly,
+        );
     }
     for other in ["pr", "vr", "sr"] {
-        compare("c3dorg_s01_Eb015pi.c3d", &format!("c3dorg_s01_Eb015{other}.c3d"), Agree::Exactly);
+        compare(
+            "c3dorg_s01_Eb015pi.c3d",
+            &format!("c3dorg_s01_Eb015{other}.c3d"),
+            Agree::Exactly,
+        );
     }
 }
 
 #[test]
 fn intel_dec_and_mips_copies_of_s02_agree_and_dec_int_is_within_one_count() {
     // Same storage, other processor: the same numbers.
-    compare("c3dorg_s02_pc_int.c3d", "c3dorg_s02_sgi_int.c3d", Agree::Exactly);
-    compare("c3dorg_s02_pc_real.c3d", "c3dorg_s02_Dec_real.c3d", Agree::Exactly);
-    compare("c3dorg_s02_pc_real.c3d", "c3dorg_s02_sgi_real.c3d", Agree::Exactly);
+    compare(
+        "c3dorg_s02_pc_int.c3d",
+        "c3dorg_s02_sgi_int.c3d",
+        Agree::Exactly,
+    );
+    compare(
+        "c3dorg_s02_pc_real.c3d",
+        "c3dorg_s02_Dec_real.c3d",
+        Agree::Exactly,
+    );
+    compare(
+        "c3dorg_s02_pc_real.c3d",
+        "c3dorg_s02_sgi_real.c3d",
+        Agree::Exactly,
+    );
     // The float copies were rounded differently from the int16 ones: one count at most.
     compare(
         "c3dorg_s02_pc_int.c3d",
@@ -165,7 +210,10 @@ fn intel_dec_and_mips_copies_of_s02_agree_and_dec_int_is_within_one_count() {
     );
     if support::shared_c3d().is_some() {
         assert!(share > 0.0, "DEC_INT is said to differ in some coordinates");
-        eprintln!("DEC_INT differs from pc_int in {:.2} % of the coordinates", 100.0 * share);
+        eprintln!(
+            "DEC_INT differs from pc_int in {:.2} % of the coordinates",
+            100.0 * share
+        );
     }
 }
 
@@ -197,9 +245,24 @@ fn long_trials_are_counted_from_each_parameter_in_each_encoding() {
     // as a float.
     let variants: [(&str, &[(&str, &str)]); 4] = [
         ("all", &[]),
-        ("trial fields", &[("LONG_FRAMES", "XONG_FRAMES"), ("FRAMES", "XRAMES")]),
-        ("LONG_FRAMES", &[("ACTUAL_END_FIELD", "XCTUAL_END_FIELD"), ("FRAMES", "XRAMES")]),
-        ("POINT:FRAMES float", &[("ACTUAL_END_FIELD", "XCTUAL_END_FIELD"), ("LONG_FRAMES", "XONG_FRAMES")]),
+        (
+            "trial fields",
+            &[("LONG_FRAMES", "XONG_FRAMES"), ("FRAMES", "XRAMES")],
+        ),
+        (
+            "LONG_FRAMES",
+            &[
+                ("ACTUAL_END_FIELD", "XCTUAL_END_FIELD"),
+                ("FRAMES", "XRAMES"),
+            ],
+        ),
+        (
+            "POINT:FRAMES float",
+            &[
+                ("ACTUAL_END_FIELD", "XCTUAL_END_FIELD"),
+                ("LONG_FRAMES", "XONG_FRAMES"),
+            ],
+        ),
     ];
     for (what, renames) in variants {
         let mut b = intel.clone();
@@ -208,7 +271,8 @@ fn long_trials_are_counted_from_each_parameter_in_each_encoding() {
         }
         for (p, s) in all_encodings() {
             let bytes = transcode(&b, p, s).unwrap();
-            let c = from_bytes(&bytes, &opts()).unwrap_or_else(|e| panic!("{what} {p:?} {s:?}: {e}"));
+            let c =
+                from_bytes(&bytes, &opts()).unwrap_or_else(|e| panic!("{what} {p:?} {s:?}: {e}"));
             assert_eq!(c.n_frames, N, "{what}, {p:?} {s:?}");
             assert_eq!(c.first_frame, 1, "{what}, {p:?} {s:?}");
             // The last frame's data is the last frame written (no frame lost or shifted).
@@ -232,14 +296,21 @@ fn point_frames_above_32767_are_read_unsigned() {
     let intel = to_bytes(&c).unwrap();
     let frames = from_bytes(&intel, &opts()).unwrap();
     let p = frames.parameter("POINT", "FRAMES").unwrap();
-    assert_eq!(p.data, kid3d_c3d::ParameterData::Int16(vec![N as u16 as i16]));
+    assert_eq!(
+        p.data,
+        kid3d_c3d::ParameterData::Int16(vec![N as u16 as i16])
+    );
     for (pr, s) in all_encodings() {
         let mut bytes = transcode(&intel, pr, s).unwrap();
         // Header words 4-5 (first, last frame) to 0: not a range.
         bytes[6..10].fill(0);
         let c = from_bytes(&bytes, &opts()).unwrap_or_else(|e| panic!("{pr:?} {s:?}: {e}"));
         assert_eq!(c.n_frames, N, "{pr:?} {s:?}");
-        assert!(c.warnings.iter().any(|w| w.code == kid3d_c3d::WarningCode::FrameCount));
+        assert!(
+            c.warnings
+                .iter()
+                .any(|w| w.code == kid3d_c3d::WarningCode::FrameCount)
+        );
     }
 }
 

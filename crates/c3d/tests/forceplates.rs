@@ -7,12 +7,18 @@
 
 mod support;
 
-use kid3d_c3d::{C3d, Parameter, ParameterData, PlateSeries, ReadOptions, from_bytes, read_with, to_bytes};
+use kid3d_c3d::{
+    C3d, Parameter, ParameterData, PlateSeries, ReadOptions, from_bytes, read_with, to_bytes,
+};
 
 type V3 = [f64; 3];
 
 fn cross(a: V3, b: V3) -> V3 {
-    [a[1] * b[2] - a[2] * b[1], a[2] * b[0] - a[0] * b[2], a[0] * b[1] - a[1] * b[0]]
+    [
+        a[1] * b[2] - a[2] * b[1],
+        a[2] * b[0] - a[0] * b[2],
+        a[0] * b[1] - a[1] * b[0],
+    ]
 }
 fn add(a: V3, b: V3) -> V3 {
     [a[0] + b[0], a[1] + b[1], a[2] + b[2]]
@@ -33,9 +39,6 @@ const SPF: usize = 4;
 fn to_plate(v: V3) -> V3 {
     [dot(AXES[0], v), dot(AXES[1], v), dot(AXES[2], v)]
 }
-fn to_lab(v: V3) -> V3 {
-    add(add(AXES[0].map(|x| x * v[0]), AXES[1].map(|x| x * v[1])), AXES[2].map(|x| x * v[2]))
-}
 
 /// The load of sample `j` (lab frame): no load in the first frames (the baseline), then
 /// a stance: force (N), centre of pressure (m, on the surface), free moment about the
@@ -55,7 +58,11 @@ fn load(j: usize) -> (V3, V3, f64) {
 fn channels(t: u8, j: usize, cal_inv: &[[f64; 6]; 6]) -> Vec<f64> {
     let (f_lab, cop, tz) = load(j);
     let f = to_plate(f_lab);
-    let r = if cop[0].is_nan() { [0.0; 3] } else { to_plate([cop[0] - C[0], cop[1] - C[1], cop[2] - C[2]]) };
+    let r = if cop[0].is_nan() {
+        [0.0; 3]
+    } else {
+        to_plate([cop[0] - C[0], cop[1] - C[1], cop[2] - C[2]])
+    };
     // Moment about the surface centre, plate frame (the free moment is about the plate's
     // z, which is lab −Z: −tz).
     let mc = add(cross(r, f), [0.0, 0.0, -tz]);
@@ -69,7 +76,9 @@ fn channels(t: u8, j: usize, cal_inv: &[[f64; 6]; 6]) -> Vec<f64> {
             if t == 2 {
                 s.to_vec()
             } else {
-                (0..6).map(|r| (0..6).map(|c| cal_inv[r][c] * s[c]).sum()).collect()
+                (0..6)
+                    .map(|r| (0..6).map(|c| cal_inv[r][c] * s[c]).sum())
+                    .collect()
             }
         }
         _ => {
@@ -84,12 +93,22 @@ fn channels(t: u8, j: usize, cal_inv: &[[f64; 6]; 6]) -> Vec<f64> {
             let fz4 = (f[2] - p - q) / 4.0;
             // fx12 + fx34 = Fx, fy14 = fy23 = Fy / 2, b (fx34 − fx12) = Mz.
             let d = mo[2] / b;
-            vec![(f[0] - d) / 2.0, (f[0] + d) / 2.0, f[1] / 2.0, f[1] / 2.0, fz1, fz2, fz3, fz4]
+            vec![
+                (f[0] - d) / 2.0,
+                (f[0] + d) / 2.0,
+                f[1] / 2.0,
+                f[1] / 2.0,
+                fz1,
+                fz2,
+                fz3,
+                fz4,
+            ]
         }
     }
 }
 
 /// A 6 × 6 calibration matrix and its inverse (a unit upper triangle scaled per row).
+#[allow(clippy::needless_range_loop)] // matrix indices read as the formulas do
 fn cal() -> ([[f64; 6]; 6], [[f64; 6]; 6]) {
     let mut m = [[0.0; 6]; 6];
     for r in 0..6 {
@@ -137,18 +156,38 @@ fn plate_trial(t: u8, offset: f64) -> C3d {
     c.set_analogs(SPF, &labels, &units, values).unwrap();
     // Corners in mm, in the plate's quadrant order.
     let corner = |sx: f64, sy: f64| {
-        add(C, add(AXES[0].map(|v| v * sx * HALF.0), AXES[1].map(|v| v * sy * HALF.1))).map(|x| (x * 1e3) as f32)
+        add(
+            C,
+            add(
+                AXES[0].map(|v| v * sx * HALF.0),
+                AXES[1].map(|v| v * sy * HALF.1),
+            ),
+        )
+        .map(|x| (x * 1e3) as f32)
     };
-    let corners: Vec<f32> = [corner(1.0, 1.0), corner(-1.0, 1.0), corner(-1.0, -1.0), corner(1.0, -1.0)]
-        .iter()
-        .flatten()
-        .copied()
-        .collect();
+    let corners: Vec<f32> = [
+        corner(1.0, 1.0),
+        corner(-1.0, 1.0),
+        corner(-1.0, -1.0),
+        corner(1.0, -1.0),
+    ]
+    .iter()
+    .flatten()
+    .copied()
+    .collect();
     let g = c.parameters.group_mut("FORCE_PLATFORM");
     g.set(Parameter::ints("USED", &[1]));
     g.set(Parameter::ints("TYPE", &[i16::from(t)]));
-    g.set(Parameter::new("ZERO", vec![2], ParameterData::Int16(vec![1, 3])));
-    g.set(Parameter::new("CORNERS", vec![3, 4, 1], ParameterData::Float(corners)));
+    g.set(Parameter::new(
+        "ZERO",
+        vec![2],
+        ParameterData::Int16(vec![1, 3]),
+    ));
+    g.set(Parameter::new(
+        "CORNERS",
+        vec![3, 4, 1],
+        ParameterData::Float(corners),
+    ));
     g.set(Parameter::new(
         "ORIGIN",
         vec![3, 1],
@@ -166,7 +205,11 @@ fn plate_trial(t: u8, offset: f64) -> C3d {
                 v[r + 6 * col] = m[r][col] as f32;
             }
         }
-        g.set(Parameter::new("CAL_MATRIX", vec![6, 6, 1], ParameterData::Float(v)));
+        g.set(Parameter::new(
+            "CAL_MATRIX",
+            vec![6, 6, 1],
+            ParameterData::Float(v),
+        ));
     }
     c
 }
@@ -189,7 +232,11 @@ fn each_type_gives_back_the_load_it_was_built_from() {
         assert_eq!(p.plate_type, t);
         assert!((p.centre[0] - C[0]).abs() < 1e-6 && (p.centre[1] - C[1]).abs() < 1e-6);
         for (a, b) in p.axes.iter().zip(AXES) {
-            assert!(a.iter().zip(b).all(|(x, y)| (x - y).abs() < 1e-6), "type {t}: axes {:?}", p.axes);
+            assert!(
+                a.iter().zip(b).all(|(x, y)| (x - y).abs() < 1e-6),
+                "type {t}: axes {:?}",
+                p.axes
+            );
         }
         let n = N_FRAMES * SPF;
         let mut force = Vec::new();
@@ -199,23 +246,48 @@ fn each_type_gives_back_the_load_it_was_built_from() {
         for j in 0..n {
             let (f, q, tz) = load(j);
             force.push(f);
-            let r = if q[0].is_nan() { [0.0; 3] } else { [q[0] - C[0], q[1] - C[1], 0.0] };
+            let r = if q[0].is_nan() {
+                [0.0; 3]
+            } else {
+                [q[0] - C[0], q[1] - C[1], 0.0]
+            };
             moment.push(add(cross(r, f), [0.0, 0.0, tz]));
             let loaded = f[2].abs() >= 10.0;
             cop.push(if loaded { q } else { [f64::NAN; 3] });
-            free.push(if loaded { [0.0, 0.0, tz] } else { [f64::NAN; 3] });
+            free.push(if loaded {
+                [0.0, 0.0, tz]
+            } else {
+                [f64::NAN; 3]
+            });
         }
         // Channels are stored as single floats: 1e-6 of the largest value.
         assert!(rel(&p.force, &force, 800.0) < 1e-6, "type {t}: force");
-        assert!(rel(&p.moment, &moment, 400.0) < 1e-6, "type {t}: moment {}", rel(&p.moment, &moment, 400.0));
-        assert!(rel(&p.cop, &cop, 1.0) < 1e-6, "type {t}: cop {}", rel(&p.cop, &cop, 1.0));
-        assert!(rel(&p.free_moment, &free, 1.0) < 1e-5, "type {t}: free moment {}", rel(&p.free_moment, &free, 1.0));
+        assert!(
+            rel(&p.moment, &moment, 400.0) < 1e-6,
+            "type {t}: moment {}",
+            rel(&p.moment, &moment, 400.0)
+        );
+        assert!(
+            rel(&p.cop, &cop, 1.0) < 1e-6,
+            "type {t}: cop {}",
+            rel(&p.cop, &cop, 1.0)
+        );
+        assert!(
+            rel(&p.free_moment, &free, 1.0) < 1e-5,
+            "type {t}: free moment {}",
+            rel(&p.free_moment, &free, 1.0)
+        );
         // At the point rate: means of each frame's samples.
         let pr: PlateSeries = p.at_point_rate();
         assert_eq!(pr.force.len(), N_FRAMES);
         for i in 0..N_FRAMES {
-            let m = (0..SPF).fold([0.0; 3], |a, k| add(a, force[i * SPF + k])).map(|x| x / SPF as f64);
-            assert!(support::max_diff(&[pr.force[i]], &[m]) < 1e-3, "type {t}: frame {i}");
+            let m = (0..SPF)
+                .fold([0.0; 3], |a, k| add(a, force[i * SPF + k]))
+                .map(|x| x / SPF as f64);
+            assert!(
+                support::max_diff(&[pr.force[i]], &[m]) < 1e-3,
+                "type {t}: frame {i}"
+            );
         }
     }
 }
@@ -225,24 +297,42 @@ fn the_zero_baseline_is_removed_unless_turned_off() {
     for t in [2u8, 3] {
         let trial = plate_trial(t, 7.0);
         let on = read_back(&trial, &ReadOptions::default());
-        let off = read_back(&trial, &ReadOptions { zero_baseline: false, ..ReadOptions::default() });
+        let off = read_back(
+            &trial,
+            &ReadOptions {
+                zero_baseline: false,
+                ..ReadOptions::default()
+            },
+        );
         let clean = read_back(&plate_trial(t, 0.0), &ReadOptions::default());
         let p = &on.force_plates[0];
         assert_eq!(p.zero, Some([1, 3]));
-        assert!(support::max_diff(&p.force, &clean.force_plates[0].force) < 1e-3, "type {t}");
+        assert!(
+            support::max_diff(&p.force, &clean.force_plates[0].force) < 1e-3,
+            "type {t}"
+        );
         let q = &off.force_plates[0];
         assert_eq!(q.zero, None);
         // Without the baseline each force channel keeps its 7 N: Fz is off by 7 (type 2)
         // or 28 (type 3's four sensors).
         let dz = (q.force[40][2] - p.force[40][2]).abs();
-        assert!((dz - if t == 2 { 7.0 } else { 28.0 }).abs() < 1e-3, "type {t}: {dz}");
+        assert!(
+            (dz - if t == 2 { 7.0 } else { 28.0 }).abs() < 1e-3,
+            "type {t}: {dz}"
+        );
     }
 }
 
 #[test]
 fn the_centre_of_pressure_is_nan_below_the_contact_threshold() {
     let trial = plate_trial(2, 0.0);
-    let c = read_back(&trial, &ReadOptions { contact_threshold: 500.0, ..ReadOptions::default() });
+    let c = read_back(
+        &trial,
+        &ReadOptions {
+            contact_threshold: 500.0,
+            ..ReadOptions::default()
+        },
+    );
     let p = &c.force_plates[0];
     for (j, (f, q)) in p.force.iter().zip(&p.cop).enumerate() {
         assert_eq!(q[0].is_nan(), f[2].abs() < 500.0, "sample {j}: Fz {}", f[2]);
@@ -283,7 +373,10 @@ fn s10_type_2_and_type_4_copies_give_the_same_load() {
         .map(|((x, y), _)| (*x, *y))
         .collect();
     assert!(!both.is_empty());
-    let dc = both.iter().map(|(x, y)| ((x[0] - y[0]).powi(2) + (x[1] - y[1]).powi(2)).sqrt()).fold(0.0, f64::max);
+    let dc = both
+        .iter()
+        .map(|(x, y)| ((x[0] - y[0]).powi(2) + (x[1] - y[1]).powi(2)).sqrt())
+        .fold(0.0, f64::max);
     eprintln!("centres of pressure within {dc:.4} m");
     // The moments' 5 % over the vertical force: about 2 cm.
     assert!(dc < 0.03, "centres of pressure differ by {dc} m");
@@ -297,13 +390,26 @@ fn an_origin_with_a_positive_z_is_read_reversed_with_a_warning() {
         let g = trial.parameters.group_mut("FORCE_PLATFORM");
         // Type 3: only z is a vector component (x and y are the sensor offsets a and b).
         let reversed: Vec<f32> = if t == 3 {
-            vec![ORIGIN_MM[0] as f32, ORIGIN_MM[1] as f32, -ORIGIN_MM[2] as f32]
+            vec![
+                ORIGIN_MM[0] as f32,
+                ORIGIN_MM[1] as f32,
+                -ORIGIN_MM[2] as f32,
+            ]
         } else {
             ORIGIN_MM.iter().map(|&x| -x as f32).collect()
         };
-        g.set(Parameter::new("ORIGIN", vec![3, 1], ParameterData::Float(reversed)));
+        g.set(Parameter::new(
+            "ORIGIN",
+            vec![3, 1],
+            ParameterData::Float(reversed),
+        ));
         let c = read_back(&trial, &ReadOptions::default());
-        assert!(c.warnings.iter().any(|w| w.code == kid3d_c3d::WarningCode::PlateOrigin), "type {t}");
+        assert!(
+            c.warnings
+                .iter()
+                .any(|w| w.code == kid3d_c3d::WarningCode::PlateOrigin),
+            "type {t}"
+        );
         let (p, q) = (&c.force_plates[0], &straight.force_plates[0]);
         assert!(support::max_diff(&p.moment, &q.moment) < 1e-9, "type {t}");
         assert!(support::max_diff(&p.cop, &q.cop) < 1e-12, "type {t}");

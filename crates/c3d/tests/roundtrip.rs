@@ -18,7 +18,10 @@ fn same_content(a: &C3d, b: &C3d) -> Result<(), String> {
     check(a.first_frame == b.first_frame, "first_frame")?;
     check(a.point_rate == b.point_rate, "point_rate")?;
     check(a.point_labels == b.point_labels, "point_labels")?;
-    check(a.point_descriptions == b.point_descriptions, "point_descriptions")?;
+    check(
+        a.point_descriptions == b.point_descriptions,
+        "point_descriptions",
+    )?;
     check(a.point_kinds == b.point_kinds, "point_kinds")?;
     check(a.point_units == b.point_units, "point_units")?;
     check(same_bits(&flat(&a.points), &flat(&b.points)), "points")?;
@@ -40,7 +43,10 @@ fn same_content(a: &C3d, b: &C3d) -> Result<(), String> {
         ));
     }
     check(a.events == b.events, "events")?;
-    check(a.force_plates.len() == b.force_plates.len(), "force plate count")?;
+    check(
+        a.force_plates.len() == b.force_plates.len(),
+        "force plate count",
+    )?;
     for (p, q) in a.force_plates.iter().zip(&b.force_plates) {
         check(same_bits(&flat(&p.force), &flat(&q.force)), "plate force")?;
         check(same_bits(&flat(&p.cop), &flat(&q.cop)), "plate cop")?;
@@ -75,7 +81,9 @@ fn same_parameters(a: &C3d, b: &C3d) -> Result<(), String> {
             let eq = match (&p.data, &q.data) {
                 (ParameterData::Float(x), ParameterData::Float(y)) => {
                     x.len() == y.len()
-                        && x.iter().zip(y).all(|(u, v)| u.to_bits() == v.to_bits() || u.is_nan() && v.is_nan())
+                        && x.iter()
+                            .zip(y)
+                            .all(|(u, v)| u.to_bits() == v.to_bits() || u.is_nan() && v.is_nan())
                 }
                 (x, y) => x == y,
             };
@@ -107,7 +115,11 @@ fn a_built_trial_round_trips_bit_for_bit() {
 fn model_outputs_are_points_in_their_groups_and_units() {
     let c = support::trial(10, 1, true, 0, 0);
     let a = reread(&c);
-    let strings = |name: &str| a.parameter("POINT", name).and_then(|p| p.strings_value()).unwrap();
+    let strings = |name: &str| {
+        a.parameter("POINT", name)
+            .and_then(|p| p.strings_value())
+            .unwrap()
+    };
     assert_eq!(strings("ANGLES"), ["LKneeAngles"]);
     assert_eq!(strings("MOMENTS"), ["LKneeMoment"]);
     assert_eq!(strings("FORCES"), ["LKneeForce"]);
@@ -116,13 +128,22 @@ fn model_outputs_are_points_in_their_groups_and_units() {
     assert_eq!(strings("MOMENT_UNITS"), ["Nmm"]);
     assert_eq!(
         a.point_kinds,
-        [PointKind::Marker, PointKind::Angle, PointKind::Moment, PointKind::Force, PointKind::Power]
+        [
+            PointKind::Marker,
+            PointKind::Angle,
+            PointKind::Moment,
+            PointKind::Force,
+            PointKind::Power
+        ]
     );
     assert_eq!(a.point_units, ["m", "rad", "N m", "N", "W"]);
     // Stored in the file's units: 40 N m is 40,000 N mm, 10° is 10.
     let bytes = to_bytes(&c).unwrap();
     let raw = |needle: f32| bytes.windows(4).any(|w| w == needle.to_le_bytes());
-    assert!(raw(40_000.0) && raw(10.0), "moments in N mm and angles in degrees in the file");
+    assert!(
+        raw(40_000.0) && raw(10.0),
+        "moments in N mm and angles in degrees in the file"
+    );
     let moment = a.point("LKneeMoment").unwrap();
     assert!((moment[3][2] - 40.0).abs() < 1e-9 && (moment[4][0] - 2.0).abs() < 1e-9);
     let angle = a.point("LKneeAngles").unwrap();
@@ -142,8 +163,14 @@ fn points_can_be_added_to_a_file_that_was_read() {
     for i in 0..12 {
         for k in 0..3 {
             assert_eq!(
-                flat(&[c.points[i * 4 + k]]).iter().map(|x| x.to_bits()).collect::<Vec<_>>(),
-                flat(&[a.points[i * 3 + k]]).iter().map(|x| x.to_bits()).collect::<Vec<_>>()
+                flat(&[c.points[i * 4 + k]])
+                    .iter()
+                    .map(|x| x.to_bits())
+                    .collect::<Vec<_>>(),
+                flat(&[a.points[i * 3 + k]])
+                    .iter()
+                    .map(|x| x.to_bits())
+                    .collect::<Vec<_>>()
             );
         }
     }
@@ -175,5 +202,10 @@ fn every_shared_file_round_trips() {
             failures.push(format!("{name}: {e}"));
         }
     }
-    assert!(failures.is_empty(), "{} files:\n{}", failures.len(), failures.join("\n"));
+    assert!(
+        failures.is_empty(),
+        "{} files:\n{}",
+        failures.len(),
+        failures.join("\n")
+    );
 }

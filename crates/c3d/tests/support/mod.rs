@@ -67,20 +67,25 @@ pub fn trial(n: usize, markers: usize, model: bool, channels: usize, spf: usize)
     let mut c = C3d::new(100.0, n).expect("trial");
     for k in 0..markers {
         let v: Vec<[f64; 3]> = (0..n).map(|i| marker(k, i)).collect();
-        c.add_point(&format!("M{k:02}"), PointKind::Marker, &v).expect("marker");
+        c.add_point(&format!("M{k:02}"), PointKind::Marker, &v)
+            .expect("marker");
     }
     if model {
         let deg = std::f64::consts::PI / 180.0;
         let angle: Vec<[f64; 3]> = (0..n)
             .map(|i| [10.0 * deg, -5.0 * deg, (i % 90) as f64 * deg])
             .collect();
-        c.add_point("LKneeAngles", PointKind::Angle, &angle).expect("angle");
+        c.add_point("LKneeAngles", PointKind::Angle, &angle)
+            .expect("angle");
         let moment: Vec<[f64; 3]> = (0..n).map(|i| [0.5 * i as f64, -2.0, 40.0]).collect();
-        c.add_point("LKneeMoment", PointKind::Moment, &moment).expect("moment");
+        c.add_point("LKneeMoment", PointKind::Moment, &moment)
+            .expect("moment");
         let force: Vec<[f64; 3]> = (0..n).map(|i| [1.0, 2.0, 700.0 + i as f64]).collect();
-        c.add_point("LKneeForce", PointKind::Force, &force).expect("force");
+        c.add_point("LKneeForce", PointKind::Force, &force)
+            .expect("force");
         let power: Vec<[f64; 3]> = (0..n).map(|i| [0.0, 0.0, 0.25 * i as f64]).collect();
-        c.add_point("LKneePower", PointKind::Power, &power).expect("power");
+        c.add_point("LKneePower", PointKind::Power, &power)
+            .expect("power");
     }
     if channels > 0 {
         let labels: Vec<String> = (0..channels).map(|c| format!("A{c}")).collect();
@@ -89,13 +94,22 @@ pub fn trial(n: usize, markers: usize, model: bool, channels: usize, spf: usize)
         let values: Vec<f64> = (0..n * spf * channels)
             .map(|x| raw(x / channels, x % channels))
             .collect();
-        c.set_analogs(spf, &labels, &units, values).expect("analogs");
+        c.set_analogs(spf, &labels, &units, values)
+            .expect("analogs");
         // Offsets and scales: value = (raw - offset) * scale.
         let scales: Vec<f32> = (0..channels).map(|c| 0.5 + 0.25 * c as f32).collect();
         let offsets: Vec<i16> = (0..channels).map(|c| (c as i16) * 3 - 2).collect();
         let g = c.parameters.group_mut("ANALOG");
-        g.set(Parameter::new("SCALE", vec![channels], ParameterData::Float(scales.clone())));
-        g.set(Parameter::new("OFFSET", vec![channels], ParameterData::Int16(offsets.clone())));
+        g.set(Parameter::new(
+            "SCALE",
+            vec![channels],
+            ParameterData::Float(scales.clone()),
+        ));
+        g.set(Parameter::new(
+            "OFFSET",
+            vec![channels],
+            ParameterData::Int16(offsets.clone()),
+        ));
         c.analog_scales = scales.iter().map(|&s| f64::from(s)).collect();
         c.analog_offsets = offsets.iter().map(|&o| f64::from(o)).collect();
         // The raw counts stay whole numbers: raw = value / scale + offset.
@@ -148,8 +162,7 @@ pub fn max_diff(a: &[[f64; 3]], b: &[[f64; 3]]) -> f64 {
 /// Bit-for-bit equality of two float slices (NaN payloads aside: NaN equals NaN).
 pub fn same_bits(a: &[f64], b: &[f64]) -> bool {
     a.len() == b.len()
-        && a
-            .iter()
+        && a.iter()
             .zip(b)
             .all(|(x, y)| x.to_bits() == y.to_bits() || x.is_nan() && y.is_nan())
 }
