@@ -143,7 +143,11 @@ impl ForcePlate {
         let f = self.to_plate(force);
         let m = self.to_plate(moment);
         // NaN forces count as no contact.
-        if f[2].abs().partial_cmp(&self.contact_threshold).is_none_or(|o| o.is_lt()) {
+        if f[2]
+            .abs()
+            .partial_cmp(&self.contact_threshold)
+            .is_none_or(|o| o.is_lt())
+        {
             return ([f64::NAN; 3], [f64::NAN; 3]);
         }
         let x = -m[1] / f[2];
@@ -199,6 +203,7 @@ fn skip(warn: &mut Warnings, i: usize, why: String) {
 pub(crate) fn force_plates(
     c3d: &C3d,
     options: &ReadOptions,
+    file_len: usize,
     warn: &mut Warnings,
 ) -> Result<Vec<ForcePlate>> {
     let params = &c3d.parameters;
@@ -257,8 +262,23 @@ pub(crate) fn force_plates(
         None
     };
 
+    // Each plate's series take 96 bytes a sample; a damaged USED, CHANNEL and CORNERS could
+    // make thousands of plates out of the same few channels. The plates processed are
+    // bounded so that their series stay within 32 times the file's size (real files hold
+    // a handful of plates whose series are about the size of the file).
+    let per_plate = (n_samples * 96).max(1);
+    let max_plates = (32 * file_len / per_plate).max(1);
     let mut plates = Vec::new();
     for i in 0..used {
+        if plates.len() == max_plates {
+            warn.push(
+                WarningCode::ForcePlate,
+                format!(
+                    "FORCE_PLATFORM:USED is {used}; only the first {max_plates} plates processed fit 32 times the file's size; the others are left out"
+                ),
+            );
+            break;
+        }
         let Some(&t) = types.get(i) else {
             skip(warn, i, "FORCE_PLATFORM:TYPE has no value for it".into());
             continue;

@@ -111,7 +111,7 @@ pub fn from_bytes(b: &[u8], options: &ReadOptions) -> Result<C3d> {
     let parameters = params_io::parse(b, pstart + 4, limit, declared_end, processor, &mut warn)?;
     let mut c3d = decode(b, processor, header, parameters, &mut warn)?;
     c3d.events = read_events(&c3d, &mut warn);
-    c3d.force_plates = force_plates(&c3d, options, &mut warn)?;
+    c3d.force_plates = force_plates(&c3d, options, b.len(), &mut warn)?;
     c3d.warnings = warn.0;
     Ok(c3d)
 }
@@ -744,6 +744,9 @@ pub(crate) fn point_units(
         table.push(entry);
     }
     let length = table[0].1;
+    // Label → kind, from the lists (the first list naming a label wins): one pass over
+    // each list, so that long label lists cost linear time.
+    let mut kind_of: std::collections::HashMap<&str, PointKind> = std::collections::HashMap::new();
     let lists: Vec<(PointKind, Vec<String>)> = PointKind::ALL[1..]
         .iter()
         .map(|&k| {
@@ -753,14 +756,21 @@ pub(crate) fn point_units(
             )
         })
         .collect();
+    for (k, list) in &lists {
+        for l in list {
+            if !l.is_empty() {
+                kind_of.entry(l.as_str()).or_insert(*k);
+            }
+        }
+    }
     let mut kinds = Vec::with_capacity(labels.len());
     let mut units = Vec::with_capacity(labels.len());
     let mut factors = Vec::with_capacity(labels.len());
     for l in labels {
-        let kind = lists
-            .iter()
-            .find(|(_, list)| !l.is_empty() && list.iter().any(|x| x == l))
-            .map_or(PointKind::Marker, |(k, _)| *k);
+        let kind = kind_of
+            .get(l.as_str())
+            .copied()
+            .unwrap_or(PointKind::Marker);
         let (_, f, si) = table
             .iter()
             .find(|(k, _, _)| *k == kind)
@@ -773,8 +783,12 @@ pub(crate) fn point_units(
 }
 
 fn point_kind_used(params: &Parameters, kind: PointKind, labels: &[String]) -> bool {
-    let list = params.string_list("POINT", kind.list_parameter().unwrap_or("LABELS"));
-    labels.iter().any(|l| !l.is_empty() && list.contains(l))
+    let list: std::collections::HashSet<String> = params
+        .string_list("POINT", kind.list_parameter().unwrap_or("LABELS"))
+        .into_iter()
+        .filter(|l| !l.is_empty())
+        .collect();
+    labels.iter().any(|l| list.contains(l))
 }
 
 /// `ANALOG:FORMAT`, the offsets read as it says and the scales `SCALE × GEN_SCALE`.

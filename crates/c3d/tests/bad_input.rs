@@ -33,11 +33,15 @@ fn read_bounded(bytes: &[u8]) -> Result<kid3d_c3d::C3d, C3dError> {
         let out =
             c.points.len() * 24 + c.residuals.len() * 8 + c.cameras.len() + c.analogs.len() * 8;
         let plates: usize = c.force_plates.iter().map(|p| p.force.len() * 96).sum();
-        let per_plate = c.force_plates.len().max(1);
+        let samples = c.analogs.len() / c.n_channels().max(1);
         assert!(
-            out <= 5 * bytes.len() + 4096
-                && plates <= per_plate * (c.analogs.len() / c.n_channels().max(1)) * 96,
+            out <= 5 * bytes.len() + 4096,
             "{out} output bytes from {} input bytes",
+            bytes.len()
+        );
+        assert!(
+            plates <= 32 * bytes.len() + samples * 96,
+            "{plates} bytes of plate series from {} input bytes",
             bytes.len()
         );
     }
@@ -339,4 +343,47 @@ fn fuzz_regressions_give_ok_or_error_within_the_time_limit() {
         n += 1;
     }
     assert!(n > 0, "no regression file in {}", dir.display());
+}
+
+#[test]
+fn thousands_of_plates_on_the_same_channels_are_bounded() {
+    use kid3d_c3d::{Parameter, ParameterData};
+    let mut c = support::trial(200, 1, false, 6, 10);
+    let n = 600usize;
+    let g = c.parameters.group_mut("FORCE_PLATFORM");
+    g.set(Parameter::ints("USED", &[n as i16]));
+    g.set(Parameter::new(
+        "TYPE",
+        vec![3, 200],
+        ParameterData::Int16(vec![2; n]),
+    ));
+    let one = [
+        300.0f32, 200.0, 0.0, -300.0, 200.0, 0.0, -300.0, -200.0, 0.0, 300.0, -200.0, 0.0,
+    ];
+    let corners: Vec<f32> = (0..n).flat_map(|_| one).collect();
+    // CORNERS is (3, 4, n): at most 255 a dimension, so n = 3 x 200.
+    g.set(Parameter::new(
+        "CORNERS",
+        vec![3, 4, 3, 200],
+        ParameterData::Float(corners),
+    ));
+    g.set(Parameter::new(
+        "ORIGIN",
+        vec![3, 3, 200],
+        ParameterData::Float(vec![0.0; 3 * n]),
+    ));
+    let chans: Vec<i16> = (0..n).flat_map(|_| 1..=6).collect();
+    g.set(Parameter::new(
+        "CHANNEL",
+        vec![6, 3, 200],
+        ParameterData::Int16(chans),
+    ));
+    let b = to_bytes(&c).unwrap();
+    let r = read_bounded(&b).unwrap();
+    assert!(r.force_plates.len() < n, "{} plates", r.force_plates.len());
+    assert!(
+        r.warnings
+            .iter()
+            .any(|w| w.code == WarningCode::ForcePlate && w.message.contains("32 times"))
+    );
 }
