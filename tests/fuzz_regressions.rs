@@ -16,7 +16,12 @@ fn mat_fuzz_regressions_give_ok_or_an_error_within_the_time_limit() {
         let t = Instant::now();
         let r = std::panic::catch_unwind(|| kid3d::mat::read_values_from_bytes(&bytes, &path));
         assert!(r.is_ok(), "{}: panic", path.display());
-        assert!(t.elapsed() < Duration::from_secs(2), "{}: {:?}", path.display(), t.elapsed());
+        assert!(
+            t.elapsed() < Duration::from_secs(2),
+            "{}: {:?}",
+            path.display(),
+            t.elapsed()
+        );
         n += 1;
     }
     assert!(n > 0, "no regression file in {}", dir.display());

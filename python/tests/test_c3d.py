@@ -28,7 +28,7 @@ import pytest
 
 import kid3d
 
-from .conftest import shared_dir
+from conftest import shared_dir
 
 ezc3d = pytest.importorskip("ezc3d")
 
@@ -76,6 +76,34 @@ def units_factor(c: kid3d.C3d) -> float:
     return table.get(str(u).strip().lower(), 1e-3) if u is not None else 1e-3
 
 
+def point_factors(c: kid3d.C3d) -> np.ndarray:
+    """Each point's factor from file units to SI, from the kind kid3d found and the unit
+    parameters as stored (an independent table: deg, N mm, N, W and the length units)."""
+    table = {
+        "deg": math.pi / 180.0,
+        "rad": 1.0,
+        "nmm": 1e-3,
+        "nm": 1.0,
+        "n": 1.0,
+        "w": 1.0,
+        "mm": 1e-3,
+        "m": 1.0,
+    }
+    unit_param = {"marker": "UNITS", "angle": "ANGLE_UNITS", "force": "FORCE_UNITS",
+                  "moment": "MOMENT_UNITS", "power": "POWER_UNITS"}
+    default = {"marker": "mm", "angle": "deg", "force": "N", "moment": "Nmm", "power": "W"}
+    out = []
+    for kind in c.point_kinds:
+        if kind == "marker":
+            out.append(units_factor(c))
+            continue
+        u = c.parameter("POINT", unit_param[kind])
+        u = str(u if u is not None else default[kind]).strip().lower().replace(".", "")
+        u = u.removesuffix("/kg").strip()
+        out.append(table[u])
+    return np.asarray(out)
+
+
 @pytest.mark.parametrize("name", files())
 def test_every_file_reads_and_its_warnings_are_c3d_warnings(name: str) -> None:
     path = c3d_dir() / name
@@ -103,21 +131,37 @@ def test_points_missing_and_analogs_agree_with_ezc3d(name: str) -> None:
     e = ezc3d.c3d(str(path))
     ep = e["data"]["points"]  # (4, n_points, n_frames), file units, NaN where missing
     assert ep.shape[1:] == (c.n_points, c.n_frames)
-    f = units_factor(c)
+    f = point_factors(c)
     got = np.transpose(c.points, (2, 1, 0))  # (3, n_points, n_frames)
-    want = ep[:3] * f
-    assert np.array_equal(np.isnan(got), np.isnan(want)), "missing flags"
-    # Both read single floats (or counts times the scale in single precision): 1e-6 m.
-    np.testing.assert_allclose(got, want, rtol=0, atol=1e-6, equal_nan=True)
+    want = ep[:3] * f[None, :, None]
+    ours_missing = np.isnan(got)
+    theirs_missing = np.isnan(want)
+    # Missing flags: ezc3d's, except where the fourth word is 32768..65535 as a float (the
+    # unsigned form of -1, which Vicon Workstation writes with zero coordinates): missing
+    # by the specification (kid3d), valid points at the origin for ezc3d.
+    assert not (theirs_missing & ~ours_missing).any(), "ezc3d missing where kid3d is not"
+    extra = ours_missing & ~theirs_missing
+    assert np.all(ep[:3][extra] == 0.0), "points kid3d calls missing that ezc3d has off the origin"
+    if name not in ("btk_FunctionalLHip.c3d", "btk_FunctionalStatic.c3d"):
+        assert not extra.any(), "missing flags"
+    want = np.where(extra, np.nan, want)
+    # Both read single floats (or counts times the scale in single precision): a
+    # millionth of the value, and 1e-6 m (or rad, N, N m, W) near zero.
+    np.testing.assert_allclose(got, want, rtol=1e-6, atol=1e-6, equal_nan=True)
     ea = e["data"]["analogs"][0]  # (n_channels, n_samples)
-    if name == "btk_Analysis.c3d":
-        # SIGNED format with negative offsets on unsigned samples: ezc3d subtracts -32768
-        # (doubling the counts); kid3d reads the offsets unsigned (our analysis, with a
-        # warning): the two differ by exactly 65536 counts times the scale.
+    if name == "btk_shd01.c3d":
+        # UNSIGNED format with offsets stored in int16 as negative numbers: the bits of an
+        # unsigned offset (-32752 is 0x8010, i.e. 32784), as kid3d reads them (the
+        # reference: the C3D user guide, an unsigned format reads its offsets unsigned).
+        # ezc3d takes their magnitude (32752): on those channels the two differ by
+        # exactly (65536 - 2 |offset|) counts times the scale.
+        off = np.asarray(c.parameter("ANALOG", "OFFSET"), dtype=float)
         scale = np.asarray(c.parameter("ANALOG", "SCALE"), dtype=float) * float(
             c.parameter("ANALOG", "GEN_SCALE")
         )
-        np.testing.assert_allclose(ea.T - c.analogs, 65536.0 * scale, rtol=1e-6)
+        shift = np.where(off < 0, (65536.0 + 2.0 * off) * scale, 0.0)
+        assert (shift != 0).any()
+        np.testing.assert_allclose(ea.T - c.analogs, np.broadcast_to(shift, c.analogs.shape), rtol=1e-6, atol=1e-6)
         return
     assert ea.shape == (c.n_channels, c.analogs.shape[0])
     np.testing.assert_allclose(c.analogs, ea.T, rtol=1e-6, atol=1e-9)

@@ -1063,8 +1063,15 @@ fn decode_float<W: Words>(
                 .zip(factors)
             {
                 let fw = W::f32(&w[12..16]);
-                // NaN and negative fourth words are missing points.
-                let word = if fw >= 0.0 { fw as i32 } else { -1 };
+                // The fourth word is a 16-bit word stored as a float: negative as a 16-bit
+                // integer is missing, so are 32,768 to 65,535 (what writers store for -1
+                // as unsigned: Vicon Workstation writes 65535 with zero coordinates), NaN and
+                // anything outside the 16 bits.
+                let word = if (0.0..32_768.0).contains(&fw) {
+                    fw as i32
+                } else {
+                    -1
+                };
                 match fourth(word, res_scale) {
                     Some((res, cams)) => {
                         *p = [

@@ -108,7 +108,9 @@ pub struct C3d {
     /// The SI unit of each point's values (`"m"`, `"rad"`, `"N m/kg"` …).
     pub point_units: Vec<String>,
     /// Points, frame-major (`n_frames × n_points`), in SI units (metres for markers); NaN
-    /// where the point is missing (negative fourth word).
+    /// where the point is missing: its fourth word is negative as a 16-bit integer (for
+    /// float storage: the float is not in `0 ≤ w < 32768`, which makes 65535, the unsigned
+    /// form of −1 some writers store, missing too).
     pub points: Vec<[f64; 3]>,
     /// Residuals (`n_frames × n_points`) in metres: the fourth word's low byte times
     /// `|POINT:SCALE|`; NaN where missing.

@@ -323,3 +323,25 @@ fn a_long_trial_round_trips() {
     assert!(same_bits(&flat(&a.points), &flat(&again.points)));
     assert_eq!(a.header.last_frame, 65_535, "the header saturates");
 }
+
+#[test]
+fn a_float_fourth_word_of_65535_is_missing_and_32767_is_valid() {
+    // The fourth word of a float file is a 16-bit word held as a float: 65535.0 is −1
+    // (missing), 32767.0 is camera mask 0x7F and residual byte 255.
+    let c = support::trial(2, 2, false, 0, 0);
+    let mut b = to_bytes(&c).unwrap();
+    let data = (usize::from(b[16]) | usize::from(b[17]) << 8) - 1;
+    let at = data * 512;
+    b[at + 12..at + 16].copy_from_slice(&65535.0f32.to_le_bytes()); // frame 0, point 0
+    b[at + 28..at + 32].copy_from_slice(&32767.0f32.to_le_bytes()); // frame 0, point 1
+    let r = from_bytes(&b, &opts()).unwrap();
+    assert!(r.points[0][0].is_nan() && r.residuals[0].is_nan() && r.cameras[0] == 0);
+    assert!(!r.points[1][0].is_nan());
+    assert_eq!(r.cameras[1], 0x7F);
+    let scale = 0.1e-3f64; // POINT:SCALE -0.1, millimetres
+    assert!(
+        (r.residuals[1] - 255.0 * scale).abs() < 1e-9,
+        "{}",
+        r.residuals[1]
+    );
+}

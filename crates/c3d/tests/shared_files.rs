@@ -161,21 +161,31 @@ fn file(name: &str) -> Option<C3d> {
 }
 
 #[test]
-fn the_residual_byte_is_unsigned() {
-    // c3dio reads it signed, flagging 116,662 of FunctionalLHip's 116,698 samples missing.
-    // Residual bytes of 128 and more are valid points.
+fn the_residual_byte_is_unsigned_and_65535_is_missing() {
+    // c3dio reads the residual byte signed, flagging 116,662 of FunctionalLHip's 116,698
+    // samples missing: residual bytes of 128 and more are valid points. Vicon Workstation
+    // stores its missing points as a fourth word of 65535.0 (−1 as unsigned 16 bits) with
+    // zero coordinates: missing (ezc3d and c3dio take them for valid points at the origin).
     let Some(c) = file("btk_FunctionalLHip.c3d") else {
         return;
     };
     let scale = c.parameter("POINT", "SCALE").unwrap().f64().unwrap().abs() * 1e-3;
-    let valid = c.residuals.iter().filter(|r| !r.is_nan()).count();
-    let high = c.residuals.iter().filter(|r| **r >= 128.0 * scale).count();
-    assert!(high > 0, "no residual byte of 128 or more");
+    let valid: Vec<usize> = (0..c.residuals.len())
+        .filter(|&i| !c.residuals[i].is_nan())
+        .collect();
+    let high = valid
+        .iter()
+        .filter(|&&i| c.residuals[i] >= 128.0 * scale)
+        .count();
     assert!(
-        valid > c.residuals.len() / 2,
-        "{valid} of {} valid",
-        c.residuals.len()
+        high > valid.len() / 2,
+        "{high} of {} valid samples have a residual byte >= 128",
+        valid.len()
     );
+    let at_origin = valid.iter().filter(|&&i| c.points[i] == [0.0; 3]).count();
+    assert_eq!(at_origin, 0, "valid points exactly at the origin");
+    let missing = c.residuals.len() - valid.len();
+    assert!(missing > 50_000, "{missing} missing samples");
 }
 
 #[test]
