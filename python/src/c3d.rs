@@ -137,11 +137,13 @@ pub struct PyForcePlate {
 }
 
 impl PyForcePlate {
-    fn new(py: Python<'_>, p: ForcePlate) -> PyResult<PyForcePlate> {
+    /// Moves the plate's series into NumPy (no copy); the rest stays for `at_point_rate`.
+    fn new(py: Python<'_>, mut p: ForcePlate) -> PyResult<PyForcePlate> {
         let cal = match &p.cal_matrix {
             Some(m) => Some(arr(py, &[6, 6], m.iter().flatten().copied().collect())?),
             None => None,
         };
+        let n = p.force.len();
         Ok(PyForcePlate {
             plate_type: p.plate_type,
             index: p.index,
@@ -152,13 +154,21 @@ impl PyForcePlate {
             channels: p.channels.clone(),
             cal_matrix: cal,
             zero: p.zero.map(|z| (z[0], z[1])),
-            force: arr3(py, &p.force)?,
-            moment: arr3(py, &p.moment)?,
-            cop: arr3(py, &p.cop)?,
-            free_moment: arr3(py, &p.free_moment)?,
+            force: arr(py, &[n, 3], flat3(std::mem::take(&mut p.force)))?,
+            moment: arr(py, &[n, 3], flat3(std::mem::take(&mut p.moment)))?,
+            cop: arr(py, &[n, 3], flat3(std::mem::take(&mut p.cop)))?,
+            free_moment: arr(py, &[n, 3], flat3(std::mem::take(&mut p.free_moment)))?,
             inner: p,
         })
     }
+}
+
+fn series3(a: &Bound<'_, PyArrayDyn<f64>>) -> PyResult<Vec<[f64; 3]>> {
+    Ok(a.readonly()
+        .as_slice()?
+        .chunks_exact(3)
+        .map(|x| [x[0], x[1], x[2]])
+        .collect())
 }
 
 #[pymethods]
@@ -169,7 +179,10 @@ impl PyForcePlate {
     /// analog samples; the centre of pressure and free moment are those of the mean load.
     fn at_point_rate(&self, py: Python<'_>) -> PyResult<PyPlateSeries> {
         guard("ForcePlate.at_point_rate", || {
-            let s = self.inner.at_point_rate();
+            let mut p = self.inner.clone();
+            p.force = series3(self.force.bind(py))?;
+            p.moment = series3(self.moment.bind(py))?;
+            let s = p.at_point_rate();
             Ok(PyPlateSeries {
                 force: arr3(py, &s.force)?,
                 moment: arr3(py, &s.moment)?,
@@ -184,7 +197,7 @@ impl PyForcePlate {
             "ForcePlate(index={}, type={}, n_samples={})",
             self.index,
             self.plate_type,
-            self.inner.force.len()
+            Python::attach(|py| self.force.bind(py).len().unwrap_or(0))
         )
     }
 }
@@ -371,6 +384,21 @@ impl PyC3d {
                     time: e.time,
                     frame: e.frame,
                 })
+            })
+            .collect::<PyResult<_>>()?;
+        c.force_plates = self
+            .force_plates
+            .bind(py)
+            .iter()
+            .map(|p| {
+                let p = p.cast_into::<PyForcePlate>()?;
+                let p = p.get();
+                let mut q = p.inner.clone();
+                q.force = series3(p.force.bind(py))?;
+                q.moment = series3(p.moment.bind(py))?;
+                q.cop = series3(p.cop.bind(py))?;
+                q.free_moment = series3(p.free_moment.bind(py))?;
+                Ok(q)
             })
             .collect::<PyResult<_>>()?;
         Ok(c)

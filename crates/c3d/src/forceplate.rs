@@ -446,12 +446,14 @@ pub(crate) fn force_plates(
             (_, false) => origin,
             (_, true) => origin.map(|x| -x),
         };
+        let thr = options.contact_threshold;
+        let cm = plate.cal_matrix;
         let mut s = [0.0f64; 8];
-        for j in 0..n_samples {
-            let row = &c3d.analogs[j * nch..(j + 1) * nch];
+        for row in c3d.analogs.chunks_exact(nch.max(1)).take(n_samples) {
             for (k, &c) in chans.iter().enumerate() {
                 s[k] = row[c] - baseline[k];
             }
+            // Force and moment about the surface centre, plate frame.
             let (f, mc) = match t {
                 1 => {
                     let f = [s[0], s[1], s[2]];
@@ -473,23 +475,30 @@ pub(crate) fn force_plates(
                     (f, sub(m, cross(o, f)))
                 }
                 _ => {
-                    let cm = plate.cal_matrix.as_ref().expect("type 4 has a matrix");
+                    let cm = cm.as_ref().expect("type 4 has a matrix");
                     let mut v = [0.0; 6];
-                    for (r, out) in v.iter_mut().enumerate() {
-                        *out = (0..6).map(|c| cm[r][c] * s[c]).sum();
+                    for (out, row) in v.iter_mut().zip(cm) {
+                        *out = row.iter().zip(&s[..6]).map(|(x, y)| x * y).sum();
                     }
                     let f = [v[0], v[1], v[2]];
                     let m = [v[3] * length, v[4] * length, v[5] * length];
                     (f, sub(m, cross(o, f)))
                 }
             };
-            let fl = plate.to_lab(f);
-            let ml = plate.to_lab(mc);
-            let (cop, fm) = plate.cop_of(fl, ml);
-            plate.force.push(fl);
-            plate.moment.push(ml);
-            plate.cop.push(cop);
-            plate.free_moment.push(fm);
+            plate.force.push(plate.to_lab(f));
+            plate.moment.push(plate.to_lab(mc));
+            // The centre of pressure from the plate-frame load directly (as `cop_of` does
+            // from the laboratory one).
+            if f[2].abs() >= thr {
+                let x = -mc[1] / f[2];
+                let y = mc[0] / f[2];
+                let tz = mc[2] - (x * f[1] - y * f[0]);
+                plate.cop.push(add(plate.centre, plate.to_lab([x, y, 0.0])));
+                plate.free_moment.push(plate.to_lab([0.0, 0.0, tz]));
+            } else {
+                plate.cop.push([f64::NAN; 3]);
+                plate.free_moment.push([f64::NAN; 3]);
+            }
         }
         plates.push(plate);
     }

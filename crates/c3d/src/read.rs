@@ -968,12 +968,13 @@ struct Decoded {
 impl Decoded {
     fn new(n_frames: usize, l: &Layout) -> Decoded {
         let np = n_frames * l.n_points;
+        // Filled by `extend` in one pass (each value written once, no zeroing first).
         Decoded {
             n_frames,
-            points: vec![[0.0; 3]; np],
-            residuals: vec![0.0; np],
-            cameras: vec![0; np],
-            analogs: vec![0.0; n_frames * l.spf * l.n_channels],
+            points: Vec::with_capacity(np),
+            residuals: Vec::with_capacity(np),
+            cameras: Vec::with_capacity(np),
+            analogs: Vec::with_capacity(n_frames * l.spf * l.n_channels),
         }
     }
 }
@@ -1028,6 +1029,13 @@ fn fourth(word: i32, res_scale: f32) -> Option<(f32, u8)> {
     (word >= 0).then_some(((word & 0xFF) as f32 * res_scale, ((word >> 8) & 0x7F) as u8))
 }
 
+/// Whether a float fourth word is a valid 16-bit word: `0 ≤ w < 32768` (see
+/// [`C3d::points`]); NaN is not.
+#[inline(always)]
+fn valid_float_word(fw: f32) -> bool {
+    (0.0..32_768.0).contains(&fw)
+}
+
 #[allow(clippy::too_many_arguments)]
 fn decode_float<W: Words>(
     data: &[u8],
@@ -1040,71 +1048,46 @@ fn decode_float<W: Words>(
     out: &mut Decoded,
 ) {
     let np = l.n_points;
-    let na = l.spf * l.n_channels;
+    let nch = l.n_channels;
     let pbytes = np * 16;
-    let frames = data.chunks_exact(l.frame_bytes.max(1));
-    let mut pts = out.points.chunks_exact_mut(np.max(1));
-    let mut res = out.residuals.chunks_exact_mut(np.max(1));
-    let mut cam = out.cameras.chunks_exact_mut(np.max(1));
-    let mut ana = out.analogs.chunks_exact_mut(na.max(1));
-    let n_frames = out.n_frames;
-    for frame in frames.take(n_frames) {
-        if np > 0 {
-            let (p, r, c) = (
-                pts.next().unwrap_or_default(),
-                res.next().unwrap_or_default(),
-                cam.next().unwrap_or_default(),
-            );
-            for ((((w, p), r), c), &f) in frame[..pbytes]
-                .chunks_exact(16)
-                .zip(p.iter_mut())
-                .zip(r.iter_mut())
-                .zip(c.iter_mut())
-                .zip(factors)
-            {
-                let fw = W::f32(&w[12..16]);
-                // The fourth word is a 16-bit word stored as a float: negative as a 16-bit
-                // integer is missing, so are 32,768 to 65,535 (what writers store for -1
-                // as unsigned: Vicon Workstation writes 65535 with zero coordinates), NaN and
-                // anything outside the 16 bits.
-                let word = if (0.0..32_768.0).contains(&fw) {
-                    fw as i32
-                } else {
-                    -1
-                };
-                match fourth(word, res_scale) {
-                    Some((res, cams)) => {
-                        *p = [
-                            f64::from(W::f32(&w[0..4])) * f,
-                            f64::from(W::f32(&w[4..8])) * f,
-                            f64::from(W::f32(&w[8..12])) * f,
-                        ];
-                        *r = f64::from(res) * length;
-                        *c = cams;
-                    }
-                    None => {
-                        *p = [f64::NAN; 3];
-                        *r = f64::NAN;
-                        *c = 0;
-                    }
-                }
+    let abytes = l.spf * nch * 4;
+    if l.frame_bytes == 0 {
+        return;
+    }
+    for frame in data.chunks_exact(l.frame_bytes).take(out.n_frames) {
+        let pts = &frame[..pbytes];
+        // Three passes over the frame's points (in the cache): each output written once.
+        out.points.extend(pts.chunks_exact(16).zip(factors).map(|(w, &f)| {
+            if valid_float_word(W::f32(&w[12..16])) {
+                [
+                    f64::from(W::f32(&w[0..4])) * f,
+                    f64::from(W::f32(&w[4..8])) * f,
+                    f64::from(W::f32(&w[8..12])) * f,
+                ]
+            } else {
+                [f64::NAN; 3]
             }
-        }
-        if na > 0 {
-            let a = ana.next().unwrap_or_default();
-            let nch = l.n_channels;
-            for (row, out_row) in frame[pbytes..pbytes + na * 4]
-                .chunks_exact(nch * 4)
-                .zip(a.chunks_exact_mut(nch))
-            {
-                for (((w, o), off), k) in row
-                    .chunks_exact(4)
-                    .zip(out_row.iter_mut())
-                    .zip(offsets)
-                    .zip(scales)
-                {
-                    *o = (f64::from(W::f32(w)) - off) * k;
-                }
+        }));
+        out.residuals.extend(pts.chunks_exact(16).map(|w| {
+            let fw = W::f32(&w[12..16]);
+            if valid_float_word(fw) {
+                f64::from((fw as i32 & 0xFF) as f32 * res_scale) * length
+            } else {
+                f64::NAN
+            }
+        }));
+        out.cameras.extend(pts.chunks_exact(16).map(|w| {
+            let fw = W::f32(&w[12..16]);
+            if valid_float_word(fw) { ((fw as i32 >> 8) & 0x7F) as u8 } else { 0 }
+        }));
+        if nch > 0 {
+            for row in frame[pbytes..pbytes + abytes].chunks_exact(nch * 4) {
+                out.analogs.extend(
+                    row.chunks_exact(4)
+                        .zip(offsets)
+                        .zip(scales)
+                        .map(|((w, off), k)| (f64::from(W::f32(w)) - off) * k),
+                );
             }
         }
     }
@@ -1123,69 +1106,48 @@ fn decode_int<W: Words>(
     out: &mut Decoded,
 ) {
     let np = l.n_points;
-    let na = l.spf * l.n_channels;
+    let nch = l.n_channels;
     let pbytes = np * 8;
+    let abytes = l.spf * nch * 2;
     let res_scale = scale.abs();
-    let frames = data.chunks_exact(l.frame_bytes.max(1));
-    let mut pts = out.points.chunks_exact_mut(np.max(1));
-    let mut res = out.residuals.chunks_exact_mut(np.max(1));
-    let mut cam = out.cameras.chunks_exact_mut(np.max(1));
-    let mut ana = out.analogs.chunks_exact_mut(na.max(1));
-    let n_frames = out.n_frames;
-    for frame in frames.take(n_frames) {
-        if np > 0 {
-            let (p, r, c) = (
-                pts.next().unwrap_or_default(),
-                res.next().unwrap_or_default(),
-                cam.next().unwrap_or_default(),
-            );
-            for ((((w, p), r), c), &f) in frame[..pbytes]
-                .chunks_exact(8)
-                .zip(p.iter_mut())
-                .zip(r.iter_mut())
-                .zip(c.iter_mut())
-                .zip(factors)
-            {
-                match fourth(i32::from(W::i16(&w[6..8])), res_scale) {
-                    Some((res, cams)) => {
-                        // Scaled in single precision: the value in file units is a float,
-                        // as a float file would store it.
-                        *p = [
-                            f64::from(f32::from(W::i16(&w[0..2])) * scale) * f,
-                            f64::from(f32::from(W::i16(&w[2..4])) * scale) * f,
-                            f64::from(f32::from(W::i16(&w[4..6])) * scale) * f,
-                        ];
-                        *r = f64::from(res) * length;
-                        *c = cams;
-                    }
-                    None => {
-                        *p = [f64::NAN; 3];
-                        *r = f64::NAN;
-                        *c = 0;
-                    }
-                }
+    if l.frame_bytes == 0 {
+        return;
+    }
+    for frame in data.chunks_exact(l.frame_bytes).take(out.n_frames) {
+        let pts = &frame[..pbytes];
+        // Scaled in single precision: the value in file units is a float, as a float file
+        // would store it (so that the writer's float copy reads back bit for bit).
+        out.points.extend(pts.chunks_exact(8).zip(factors).map(|(w, &f)| {
+            if W::i16(&w[6..8]) >= 0 {
+                [
+                    f64::from(f32::from(W::i16(&w[0..2])) * scale) * f,
+                    f64::from(f32::from(W::i16(&w[2..4])) * scale) * f,
+                    f64::from(f32::from(W::i16(&w[4..6])) * scale) * f,
+                ]
+            } else {
+                [f64::NAN; 3]
             }
-        }
-        if na > 0 {
-            let a = ana.next().unwrap_or_default();
-            let nch = l.n_channels;
-            for (row, out_row) in frame[pbytes..pbytes + na * 2]
-                .chunks_exact(nch * 2)
-                .zip(a.chunks_exact_mut(nch))
-            {
-                for (((w, o), off), k) in row
-                    .chunks_exact(2)
-                    .zip(out_row.iter_mut())
-                    .zip(offsets)
-                    .zip(scales)
-                {
-                    let raw = W::i16(w);
-                    let raw = match format {
-                        AnalogFormat::Signed => f64::from(raw),
-                        AnalogFormat::Unsigned => f64::from(raw as u16),
-                    };
-                    *o = (raw - off) * k;
-                }
+        }));
+        out.residuals.extend(pts.chunks_exact(8).map(|w| {
+            match fourth(i32::from(W::i16(&w[6..8])), res_scale) {
+                Some((res, _)) => f64::from(res) * length,
+                None => f64::NAN,
+            }
+        }));
+        out.cameras.extend(pts.chunks_exact(8).map(|w| {
+            fourth(i32::from(W::i16(&w[6..8])), res_scale).map_or(0, |(_, c)| c)
+        }));
+        if nch > 0 {
+            for row in frame[pbytes..pbytes + abytes].chunks_exact(nch * 2) {
+                let raw = row.chunks_exact(2).map(|w| match format {
+                    AnalogFormat::Signed => f64::from(W::i16(w)),
+                    AnalogFormat::Unsigned => f64::from(W::i16(w) as u16),
+                });
+                out.analogs.extend(
+                    raw.zip(offsets)
+                        .zip(scales)
+                        .map(|((r, off), k)| (r - off) * k),
+                );
             }
         }
     }
