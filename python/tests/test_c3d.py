@@ -302,6 +302,8 @@ def test_parameters_are_typed_values_by_group_and_name() -> None:
     assert "POINT" in params and params["POINT"]["UNITS"] == "mm"
     mass = c.parameter("PROCESSING", "Bodymass")
     assert mass is not None and 20.0 < float(np.ravel(mass)[0]) < 200.0
+    summary = c.summary()
+    assert "force platforms: 2" in summary and "events: 43" in summary
 
 
 def test_errors_are_c3d_errors_and_os_errors(tmp_path: pathlib.Path) -> None:

@@ -197,13 +197,13 @@ impl Parameter {
         }
         let len = self.dimensions[0];
         if len == 0 {
-            // No characters: as many empty strings as the other dimensions say (bounded,
-            // since they cost no bytes in the file).
+            // No characters: as many empty strings as the other dimensions say, at most
+            // 255 (one list's worth: they cost no bytes in the file).
             let n = self.dimensions[1..]
                 .iter()
                 .try_fold(1usize, |a, &d| a.checked_mul(d))
                 .unwrap_or(usize::MAX)
-                .min(65_535);
+                .min(255);
             return Some(vec![String::new(); n]);
         }
         Some(bytes.chunks(len).map(trim).collect())

@@ -497,6 +497,34 @@ fn decode(
     })?;
     let first_frame = u32::try_from(first_frame).unwrap_or(u32::MAX);
 
+    // --- with no frame the data cannot confirm the counts: points and channels without a
+    // label would cost memory the file does not justify, so they are left out.
+    let (n_points, n_channels) = if n_frames == 0 {
+        let cap = |n: usize, group: &str, what: &str, warn: &mut Warnings| {
+            let l = params.string_list(group, "LABELS").len();
+            if n > l {
+                warn.push(
+                    WarningCode::Labels,
+                    format!("{n} {what} declared, no frame and {l} labels: {l} are kept"),
+                );
+                l
+            } else {
+                n
+            }
+        };
+        (
+            cap(n_points, "POINT", "points", warn),
+            cap(n_channels, "ANALOG", "analog channels", warn),
+        )
+    } else {
+        (n_points, n_channels)
+    };
+    let layout = Layout {
+        n_points,
+        n_channels,
+        ..layout
+    };
+
     // --- labels, kinds, units
     let point_labels = labels(params, "POINT", n_points, "points", warn);
     let mut point_descriptions = params.string_list("POINT", "DESCRIPTIONS");
