@@ -332,8 +332,12 @@ def test_errors_are_c3d_errors_and_os_errors(tmp_path: pathlib.Path) -> None:
 
 
 def test_missing_units_warn_as_c3d_warnings() -> None:
-    with pytest.warns(kid3d.C3dWarning, match="POINT:UNITS"):
+    with warnings.catch_warnings(record=True) as caught:
+        warnings.simplefilter("always")
         kid3d.read_c3d(c3d_dir() / "btk_561xxa01_anonym.c3d")
+    messages = [str(w.message) for w in caught if issubclass(w.category, kid3d.C3dWarning)]
+    assert any("no POINT:UNITS; millimetres are assumed" in m for m in messages), messages
+    assert any("no ANALOG:RATE" in m for m in messages), messages
 
 
 def test_write_then_read_gives_the_same_values(tmp_path: pathlib.Path) -> None:
