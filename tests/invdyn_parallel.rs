@@ -4,11 +4,13 @@
 //! must be the one a sequential run reports.
 
 use kid3d::invdyn::kinematics::PARALLEL_MIN_FRAMES;
-use kid3d::invdyn::synthetic::{ChainSpec, SyntheticTrial};
 use kid3d::invdyn::{InvDynError, Method, Options, dynamics, inverse_dynamics, segment_kinematics};
+use kid3d::natcoord::NatCoordError;
+use kid3d::synth::SyntheticTrial;
+use kid3d::synth::chain::{ChainSpec, chain_trial};
 
 fn long_trial() -> SyntheticTrial {
-    SyntheticTrial::new(&ChainSpec::default(), PARALLEL_MIN_FRAMES + 1500, 1000.0)
+    chain_trial(&ChainSpec::default(), PARALLEL_MIN_FRAMES + 1500, 1000.0)
 }
 
 fn one_thread<R: Send>(f: impl FnOnce() -> R + Send) -> R {
@@ -110,10 +112,12 @@ fn the_first_error_in_segment_order_is_reported() {
         let e = inverse_dynamics(&trial, method, &Options::default().with_f(1000.0)).unwrap_err();
         assert_eq!(
             e,
-            InvDynError::NonFinite {
-                segment: 1,
-                frame: 3100,
-                field: "rD"
+            InvDynError::Coordinates {
+                source: NatCoordError::NonFinite {
+                    segment: 1,
+                    frame: 3100,
+                    field: "rD"
+                }
             },
             "{}",
             method.name()

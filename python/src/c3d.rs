@@ -321,7 +321,14 @@ impl PyC3d {
                 index: usize::try_from(e.frame - first).ok().filter(|&i| i < n),
             })
             .collect();
-        let events = PyList::new(py, events.into_iter().map(|e| Py::new(py, e)).collect::<PyResult<Vec<_>>>()?)?.unbind();
+        let events = PyList::new(
+            py,
+            events
+                .into_iter()
+                .map(|e| Py::new(py, e))
+                .collect::<PyResult<Vec<_>>>()?,
+        )?
+        .unbind();
         let plates: Vec<ForcePlate> = std::mem::take(&mut c.force_plates);
         let plates = plates
             .into_iter()
@@ -412,32 +419,46 @@ fn value<'py>(py: Python<'py>, p: &c3d::Parameter) -> PyResult<Bound<'py, PyAny>
     if let ParameterData::Char(_) = p.data {
         let v = p.strings_value().unwrap_or_default();
         return Ok(if p.dimensions.len() <= 1 {
-            v.into_iter().next().unwrap_or_default().into_pyobject(py)?.into_any()
+            v.into_iter()
+                .next()
+                .unwrap_or_default()
+                .into_pyobject(py)?
+                .into_any()
         } else {
             PyList::new(py, v)?.into_any()
         });
     }
     let scalar = p.dimensions.is_empty();
-    let shape: Vec<usize> = if scalar { vec![1] } else { p.dimensions.clone() };
+    let shape: Vec<usize> = if scalar {
+        vec![1]
+    } else {
+        p.dimensions.clone()
+    };
     let np = arrays::numpy(py)?;
     let kw = PyDict::new(py);
     kw.set_item("order", "F")?;
     let arr = match &p.data {
         ParameterData::Float(v) => {
             if scalar {
-                return Ok(f64::from(v.first().copied().unwrap_or(f32::NAN)).into_pyobject(py)?.into_any());
+                return Ok(f64::from(v.first().copied().unwrap_or(f32::NAN))
+                    .into_pyobject(py)?
+                    .into_any());
             }
             PyArray1::from_vec(py, v.iter().map(|&x| f64::from(x)).collect::<Vec<f64>>()).into_any()
         }
         ParameterData::Int16(v) => {
             if scalar {
-                return Ok(i64::from(v.first().copied().unwrap_or(0)).into_pyobject(py)?.into_any());
+                return Ok(i64::from(v.first().copied().unwrap_or(0))
+                    .into_pyobject(py)?
+                    .into_any());
             }
             PyArray1::from_vec(py, v.iter().map(|&x| i64::from(x)).collect::<Vec<i64>>()).into_any()
         }
         ParameterData::Byte(v) => {
             if scalar {
-                return Ok(i64::from(v.first().copied().unwrap_or(0)).into_pyobject(py)?.into_any());
+                return Ok(i64::from(v.first().copied().unwrap_or(0))
+                    .into_pyobject(py)?
+                    .into_any());
             }
             PyArray1::from_vec(py, v.iter().map(|&x| i64::from(x)).collect::<Vec<i64>>()).into_any()
         }
@@ -454,7 +475,8 @@ impl PyC3d {
     #[new]
     fn py_new(py: Python<'_>, point_rate: f64, n_frames: usize) -> PyResult<PyC3d> {
         guard("C3d", || {
-            let c = C3d::new(point_rate, n_frames).map_err(|e| errors::value(format!("C3d: {e}")))?;
+            let c =
+                C3d::new(point_rate, n_frames).map_err(|e| errors::value(format!("C3d: {e}")))?;
             PyC3d::wrap(py, c)
         })
     }
@@ -463,10 +485,17 @@ impl PyC3d {
     ///
     /// The parameter group:name (case-insensitive), e.g. parameter("PROCESSING",
     /// "Bodymass"); None when absent.
-    fn parameter<'py>(&self, py: Python<'py>, group: &str, name: &str) -> PyResult<Bound<'py, PyAny>> {
-        guard("C3d.parameter", || match self.inner.parameter(group, name) {
-            Some(p) => value(py, p),
-            None => Ok(py.None().into_bound(py)),
+    fn parameter<'py>(
+        &self,
+        py: Python<'py>,
+        group: &str,
+        name: &str,
+    ) -> PyResult<Bound<'py, PyAny>> {
+        guard("C3d.parameter", || {
+            match self.inner.parameter(group, name) {
+                Some(p) => value(py, p),
+                None => Ok(py.None().into_bound(py)),
+            }
         })
     }
 
@@ -496,7 +525,10 @@ impl PyC3d {
                 return Ok(None);
             };
             let pts = self.points.bind(py);
-            Ok(Some(pts.get_item((pyo3::types::PySlice::full(py), k))?.call_method0("copy")?))
+            Ok(Some(
+                pts.get_item((pyo3::types::PySlice::full(py), k))?
+                    .call_method0("copy")?,
+            ))
         })
     }
 
@@ -521,7 +553,9 @@ impl PyC3d {
 
     /// The printable summary (rates, frames, labels, plates, events, warnings).
     fn summary(&self, py: Python<'_>) -> PyResult<String> {
-        guard("C3d.summary", || Ok(self.to_rust(py)?.summary().to_string()))
+        guard("C3d.summary", || {
+            Ok(self.to_rust(py)?.summary().to_string())
+        })
     }
 
     /// with_points(labels, values, kind="marker") -> C3d
@@ -541,7 +575,11 @@ impl PyC3d {
         guard("C3d.with_points", || {
             let kind = kind_of(kind)?;
             let v = arrays::input(values, "with_points: values")?;
-            let shape = v.expect(&[(Some(self.n_frames), "n_frames"), (Some(labels.len()), "len(labels)"), (Some(3), "3")])?;
+            let shape = v.expect(&[
+                (Some(self.n_frames), "n_frames"),
+                (Some(labels.len()), "len(labels)"),
+                (Some(3), "3"),
+            ])?;
             let k = shape[1];
             let data = v.data();
             let mut c = self.to_rust(py)?;
@@ -552,7 +590,8 @@ impl PyC3d {
                         [data[o], data[o + 1], data[o + 2]]
                     })
                     .collect();
-                c.add_point(l, kind, &traj).map_err(|e| errors::value(format!("with_points: {e}")))?;
+                c.add_point(l, kind, &traj)
+                    .map_err(|e| errors::value(format!("with_points: {e}")))?;
             }
             PyC3d::wrap(py, c)
         })
@@ -565,7 +604,11 @@ impl PyC3d {
             self.point_rate,
             self.point_labels.len(),
             self.analog_labels.len(),
-            self.inner.parameters.get("FORCE_PLATFORM", "USED").and_then(|p| p.i64()).unwrap_or(0),
+            self.inner
+                .parameters
+                .get("FORCE_PLATFORM", "USED")
+                .and_then(|p| p.i64())
+                .unwrap_or(0),
             Python::attach(|py| self.events.bind(py).len())
         )
     }
@@ -575,9 +618,19 @@ fn point_index(labels: &[String], label: &str) -> Option<usize> {
     if let Some(i) = labels.iter().position(|l| l == label) {
         return Some(i);
     }
-    let bare = |s: &str| s.rsplit(':').next().unwrap_or(s).trim().to_ascii_uppercase();
+    let bare = |s: &str| {
+        s.rsplit(':')
+            .next()
+            .unwrap_or(s)
+            .trim()
+            .to_ascii_uppercase()
+    };
     let want = bare(label);
-    let mut it = labels.iter().enumerate().filter(|(_, l)| bare(l) == want).map(|(i, _)| i);
+    let mut it = labels
+        .iter()
+        .enumerate()
+        .filter(|(_, l)| bare(l) == want)
+        .map(|(i, _)| i);
     let first = it.next()?;
     it.next().is_none().then_some(first)
 }
@@ -633,7 +686,10 @@ pub fn write_c3d(py: Python<'_>, path: &Bound<'_, PyAny>, c3d: &Bound<'_, PyAny>
         let c = c3d.cast::<PyC3d>().map_err(|_| {
             errors::dtype(format!(
                 "write_c3d: c3d: expected a kid3d.C3d, got {}",
-                c3d.get_type().name().map(|n| n.to_string()).unwrap_or_default()
+                c3d.get_type()
+                    .name()
+                    .map(|n| n.to_string())
+                    .unwrap_or_default()
             ))
         })?;
         let c = c.get().to_rust(py)?;
@@ -647,7 +703,10 @@ mod tests {
 
     #[test]
     fn point_index_is_exact_then_prefix_tolerant() {
-        let l: Vec<String> = ["Sub:LASI", "RASI", "LASI2"].iter().map(|s| s.to_string()).collect();
+        let l: Vec<String> = ["Sub:LASI", "RASI", "LASI2"]
+            .iter()
+            .map(|s| s.to_string())
+            .collect();
         assert_eq!(point_index(&l, "RASI"), Some(1));
         assert_eq!(point_index(&l, "lasi"), Some(0));
         assert_eq!(point_index(&l, "X:RASI"), Some(1));

@@ -145,17 +145,21 @@ where
     }
 }
 
-/// A `NatCoordError` with the context `ctx` (the function, or the argument).
-pub fn natcoord(ctx: &str, e: &NatCoordError) -> PyErr {
-    let kind = match e {
+/// The Python class of a `NatCoordError`.
+pub fn natcoord_kind(e: &NatCoordError) -> Kind {
+    match e {
         NatCoordError::NonFinite { .. } => Kind::NonFinite,
         NatCoordError::DegenerateBasis { .. } | NatCoordError::GimbalLock { .. } => {
             Kind::Degenerate
         }
         NatCoordError::FrameCount { .. } | NatCoordError::SegmentCount { .. } => Kind::Shape,
         _ => Kind::Base,
-    };
-    err(kind, format!("{ctx}: {e}"))
+    }
+}
+
+/// A `NatCoordError` with the context `ctx` (the function, or the argument).
+pub fn natcoord(ctx: &str, e: &NatCoordError) -> PyErr {
+    err(natcoord_kind(e), format!("{ctx}: {e}"))
 }
 
 /// A `RigidError` about the argument `arg`.
@@ -199,7 +203,7 @@ pub fn landmark(ctx: &str, instant: Option<usize>, e: &LandmarkError) -> PyErr {
     let kind = match e {
         LandmarkError::ShapeMismatch { .. } => Kind::Shape,
         LandmarkError::InvalidWeight { .. } => Kind::Value,
-        LandmarkError::NonFinite { .. } => Kind::NonFinite,
+        LandmarkError::NonFinite { .. } | LandmarkError::Overflow { .. } => Kind::NonFinite,
         LandmarkError::TooFewLandmarks { .. } | LandmarkError::Collinear { .. } => Kind::Degenerate,
         _ => Kind::Base,
     };

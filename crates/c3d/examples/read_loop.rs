@@ -8,7 +8,9 @@ fn main() {
     let options = kid3d_c3d::ReadOptions::default();
     let mut frames = 0;
     for _ in 0..n {
-        frames += kid3d_c3d::from_bytes(&bytes, &options).expect("C3D").n_frames;
+        frames += kid3d_c3d::from_bytes(&bytes, &options)
+            .expect("C3D")
+            .n_frames;
     }
     println!("{frames}");
 }

@@ -1085,17 +1085,18 @@ fn decode_float<W: Words>(
     for frame in data.chunks_exact(l.frame_bytes).take(out.n_frames) {
         let pts = &frame[..pbytes];
         // Three passes over the frame's points (in the cache): each output written once.
-        out.points.extend(pts.chunks_exact(16).zip(factors).map(|(w, &f)| {
-            if valid_float_word(W::f32(&w[12..16])) {
-                [
-                    f64::from(W::f32(&w[0..4])) * f,
-                    f64::from(W::f32(&w[4..8])) * f,
-                    f64::from(W::f32(&w[8..12])) * f,
-                ]
-            } else {
-                [f64::NAN; 3]
-            }
-        }));
+        out.points
+            .extend(pts.chunks_exact(16).zip(factors).map(|(w, &f)| {
+                if valid_float_word(W::f32(&w[12..16])) {
+                    [
+                        f64::from(W::f32(&w[0..4])) * f,
+                        f64::from(W::f32(&w[4..8])) * f,
+                        f64::from(W::f32(&w[8..12])) * f,
+                    ]
+                } else {
+                    [f64::NAN; 3]
+                }
+            }));
         out.residuals.extend(pts.chunks_exact(16).map(|w| {
             let fw = W::f32(&w[12..16]);
             if valid_float_word(fw) {
@@ -1106,7 +1107,11 @@ fn decode_float<W: Words>(
         }));
         out.cameras.extend(pts.chunks_exact(16).map(|w| {
             let fw = W::f32(&w[12..16]);
-            if valid_float_word(fw) { ((fw as i32 >> 8) & 0x7F) as u8 } else { 0 }
+            if valid_float_word(fw) {
+                ((fw as i32 >> 8) & 0x7F) as u8
+            } else {
+                0
+            }
         }));
         if nch > 0 {
             for row in frame[pbytes..pbytes + abytes].chunks_exact(nch * 4) {
@@ -1145,26 +1150,28 @@ fn decode_int<W: Words>(
         let pts = &frame[..pbytes];
         // Scaled in single precision: the value in file units is a float, as a float file
         // would store it (so that the writer's float copy reads back bit for bit).
-        out.points.extend(pts.chunks_exact(8).zip(factors).map(|(w, &f)| {
-            if W::i16(&w[6..8]) >= 0 {
-                [
-                    f64::from(f32::from(W::i16(&w[0..2])) * scale) * f,
-                    f64::from(f32::from(W::i16(&w[2..4])) * scale) * f,
-                    f64::from(f32::from(W::i16(&w[4..6])) * scale) * f,
-                ]
-            } else {
-                [f64::NAN; 3]
-            }
-        }));
+        out.points
+            .extend(pts.chunks_exact(8).zip(factors).map(|(w, &f)| {
+                if W::i16(&w[6..8]) >= 0 {
+                    [
+                        f64::from(f32::from(W::i16(&w[0..2])) * scale) * f,
+                        f64::from(f32::from(W::i16(&w[2..4])) * scale) * f,
+                        f64::from(f32::from(W::i16(&w[4..6])) * scale) * f,
+                    ]
+                } else {
+                    [f64::NAN; 3]
+                }
+            }));
         out.residuals.extend(pts.chunks_exact(8).map(|w| {
             match fourth(i32::from(W::i16(&w[6..8])), res_scale) {
                 Some((res, _)) => f64::from(res) * length,
                 None => f64::NAN,
             }
         }));
-        out.cameras.extend(pts.chunks_exact(8).map(|w| {
-            fourth(i32::from(W::i16(&w[6..8])), res_scale).map_or(0, |(_, c)| c)
-        }));
+        out.cameras.extend(
+            pts.chunks_exact(8)
+                .map(|w| fourth(i32::from(W::i16(&w[6..8])), res_scale).map_or(0, |(_, c)| c)),
+        );
         if nch > 0 {
             for row in frame[pbytes..pbytes + abytes].chunks_exact(nch * 2) {
                 let raw = row.chunks_exact(2).map(|w| match format {
