@@ -3,7 +3,9 @@
 
     python python/benchmarks/read_c3d.py [FILE] [--repeat N]
 
-Prints the median and best times in ms and the throughput in MB/s.
+Prints the median and best times in ms, the throughput in MB/s, and the calling thread's CPU
+time (the read runs on it, GIL released): on a machine shared with other work the wall time
+grows, the CPU time hardly.
 """
 
 from __future__ import annotations
@@ -19,13 +21,16 @@ import kid3d
 DEFAULT = pathlib.Path(__file__).resolve().parents[2].parent / "shared" / "c3d" / "gaitalytics_treadmill_events.c3d"
 
 
-def timed(fn, repeat: int) -> list[float]:
+def timed(fn, repeat: int, clock=time.perf_counter) -> list[float]:
+    """Times of `fn()`; the result is kept alive until the clock has stopped (freeing it is
+    not part of reading)."""
     fn()  # warm the file cache and the import
     out = []
     for _ in range(repeat):
-        t0 = time.perf_counter()
-        fn()
-        out.append(time.perf_counter() - t0)
+        t0 = clock()
+        r = fn()
+        out.append(clock() - t0)
+        del r
     return out
 
 
@@ -38,9 +43,11 @@ def main() -> None:
     size = path.stat().st_size / 1e6
     warnings.simplefilter("ignore", kid3d.C3dWarning)
     t = timed(lambda: kid3d.read_c3d(path), args.repeat)
+    cpu = timed(lambda: kid3d.read_c3d(path), args.repeat, time.thread_time)
     print(
         f"kid3d.read_c3d {path.name}: median {statistics.median(t) * 1e3:.2f} ms, best {min(t) * 1e3:.2f} ms "
-        f"({size / statistics.median(t):.0f} MB/s)"
+        f"({size / statistics.median(t):.0f} MB/s); this thread's CPU time median "
+        f"{statistics.median(cpu) * 1e3:.2f} ms (the same on a loaded machine)"
     )
     try:
         import ezc3d
