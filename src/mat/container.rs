@@ -178,12 +178,14 @@ impl Container {
         buf.extend_from_slice(b"IM");
         buf.extend_from_slice(&element.bytes);
         buf.resize(buf.len().next_multiple_of(8), 0);
-        let result = catch_unwind(AssertUnwindSafe(|| matrw::load_matfile_from_u8(&buf)));
         let name = &element.name;
+        // Taking the variable out runs matrw's code too (its `name()` panics on a matrix it
+        // could only parse as "empty", found by the MAT fuzz target): inside the guard.
+        let result = catch_unwind(AssertUnwindSafe(|| {
+            matrw::load_matfile_from_u8(&buf).map(|mut file| file.take(name))
+        }));
         match result {
-            Ok(Ok(mut file)) => file
-                .take(name)
-                .ok_or_else(|| format!("variable `{name}` could not be decoded")),
+            Ok(Ok(v)) => v.ok_or_else(|| format!("variable `{name}` could not be decoded")),
             Ok(Err(e)) => Err(format!("variable `{name}` could not be decoded: {e}")),
             Err(panic) => {
                 let msg = panic

@@ -159,9 +159,10 @@ impl fmt::Display for Summary<'_> {
                 writeln!(f, "{group}:")?;
                 for p in &g.parameters {
                     let mut v = p.to_string();
-                    if v.len() > 80 {
-                        v.truncate(77);
-                        v.push_str("...");
+                    if v.chars().count() > 80 {
+                        // By characters: Latin-1 text is several bytes a character in UTF-8
+                        // (a byte offset could split one, found by the fuzz target).
+                        v = v.chars().take(77).collect::<String>() + "...";
                     }
                     writeln!(f, "  {} = {v}", p.name)?;
                 }

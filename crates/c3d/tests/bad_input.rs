@@ -335,6 +335,10 @@ fn fuzz_regressions_give_ok_or_error_within_the_time_limit() {
         let path = e.unwrap().path();
         let bytes = std::fs::read(&path).unwrap();
         if let Ok(c) = read_bounded(&bytes) {
+            let _ = c.summary().to_string();
+            for p in &c.force_plates {
+                let _ = p.at_point_rate();
+            }
             // What reads must write and read back.
             if let Ok(w) = to_bytes(&c) {
                 from_bytes(&w, &opts()).unwrap_or_else(|e| panic!("{}: {e}", path.display()));
