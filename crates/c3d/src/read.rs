@@ -280,7 +280,8 @@ fn decode(
         && n_channels > 0
     {
         let ratio = ar / point_rate;
-        if ratio.is_finite() && ratio >= 0.5 {
+        // At most 65,535 samples a frame (the header's word); a larger ratio is no layout.
+        if ratio.is_finite() && (0.5..65_535.5).contains(&ratio) {
             let r = ratio.round() as usize;
             if spf == 0 {
                 spf = r;

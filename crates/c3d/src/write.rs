@@ -136,7 +136,7 @@ pub fn to_bytes(c3d: &C3d) -> Result<Vec<u8>> {
             "0 with analog channels".into(),
         ));
     }
-    if np > 65_535 || nch * spf > 65_535 || nch > 65_535 {
+    if np > 65_535 || nch > 65_535 || nch.checked_mul(spf).is_none_or(|w| w > 65_535) {
         return Err(bad(
             "counts",
             format!("{np} points, {nch} channels x {spf} samples: the header holds at most 65,535"),
