@@ -1,0 +1,23 @@
+//! From a C3D trial to joint moments per gait cycle.
+//!
+//! * [`plate`]: a force plate's geometry and load at the point rate;
+//! * [`contact`]: contact on a plate, with hysteresis;
+//! * [`assign`]: plates assigned to feet, each foot's summed wrench, ambiguous frames;
+//! * [`wrench`]: a foot's wrench as the toolbox's segment 0 and `Joint(1)` in a side's
+//!   model frame;
+//! * [`events`]: foot strikes and foot offs from the file, the plates or the markers;
+//! * [`cycles`]: gait cycles and what was left out;
+//! * [`normalise`]: time normalisation to 101 points, mean ± SD;
+//! * [`power`]: joint power.
+
+pub mod assign;
+pub mod contact;
+pub mod cycles;
+pub mod error;
+pub mod events;
+pub mod normalise;
+pub mod plate;
+pub mod power;
+pub mod wrench;
+
+pub use error::{GaitError, Result};
