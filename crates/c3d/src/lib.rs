@@ -38,6 +38,7 @@ mod forceplate;
 mod header;
 mod parameter;
 mod params_io;
+mod plates;
 mod processor;
 mod read;
 mod summary;

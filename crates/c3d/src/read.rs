@@ -4,10 +4,10 @@ use std::path::Path;
 
 use crate::error::{C3dError, Result};
 use crate::events::read_events;
-use crate::forceplate::force_plates;
 use crate::header::Header;
 use crate::parameter::Parameters;
 use crate::params_io;
+use crate::plates::force_plates;
 use crate::processor::{Processor, vax_f};
 use crate::trial::{AnalogFormat, C3d, ReadOptions, Storage};
 use crate::units::{PointKind, si_factor};
