@@ -39,7 +39,7 @@
 #[derive(Clone, Debug, PartialEq)]
 pub struct ForcePlate {
     /// The plate's 0-based number in `FORCE_PLATFORM` (plates that cannot be processed
-    /// are left out, so this may differ from the position in [`C3d::force_plates`]).
+    /// are left out, so this may differ from the position in [`C3d::force_plates`](crate::C3d::force_plates)).
     pub index: usize,
     /// `FORCE_PLATFORM:TYPE` (1 to 4).
     pub plate_type: u8,
