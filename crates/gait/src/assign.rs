@@ -79,6 +79,9 @@ pub struct AssignOptions {
     /// The height (m) of a foot's lowest point above the surface beyond which it is not on
     /// the plate (default 0.25 m).
     pub max_height: f64,
+    /// How much nearer (m) the centre of pressure must be to one candidate's footprint than
+    /// to the other's for the nearer to take the load (default 0.05 m).
+    pub separation: f64,
 }
 
 impl Default for AssignOptions {
@@ -88,6 +91,7 @@ impl Default for AssignOptions {
             over_margin: 0.03,
             cop_margin: 0.08,
             max_height: 0.25,
+            separation: 0.05,
         }
     }
 }
@@ -104,6 +108,7 @@ impl AssignOptions {
             ("over margin", self.over_margin),
             ("centre-of-pressure margin", self.cop_margin),
             ("maximum foot height", self.max_height),
+            ("separation", self.separation),
         ] {
             if !(v.is_finite() && v >= 0.0) {
                 return Err(GaitError::InvalidOption {
@@ -158,7 +163,7 @@ impl PlateAssignment {
 pub struct FootWrench {
     /// The side.
     pub side: Side,
-    /// Force of the foot on the plates (N): the sum over the plates it stands on; zero
+    /// Ground reaction force on the foot (N): the sum over the plates it stands on; zero
     /// where it stands on none or the frame is flagged.
     pub force: Vec<V>,
     /// Centre of pressure (m) of that force on the surface; NaN where there is none.
@@ -273,6 +278,7 @@ fn polygon_distance(h: &[[f64; 2]], q: [f64; 2]) -> f64 {
 /// How a foot stands relative to a plate in one frame.
 struct Relation {
     over: bool,
+    stands: bool,
     low: bool,
     cop_distance: f64,
 }
@@ -285,10 +291,9 @@ fn relation(plate: &PlateLoad, pts: &[V], cop: Option<&V>, o: &AssignOptions) ->
     if pts.is_empty() {
         return None;
     }
-    let outside = pts
-        .iter()
-        .map(|p| plate.outside_distance(p))
-        .fold(f64::INFINITY, f64::min);
+    let dist: Vec<f64> = pts.iter().map(|p| plate.outside_distance(p)).collect();
+    let outside = dist.iter().copied().fold(f64::INFINITY, f64::min);
+    let inside = dist.iter().filter(|&&d| d < 0.0).count();
     let height = pts
         .iter()
         .map(|p| plate.height(p))
@@ -302,6 +307,7 @@ fn relation(plate: &PlateLoad, pts: &[V], cop: Option<&V>, o: &AssignOptions) ->
     };
     Some(Relation {
         over: outside <= o.over_margin,
+        stands: 2 * inside > dist.len(),
         low: height <= o.max_height,
         cop_distance,
     })
@@ -325,7 +331,7 @@ fn relation(plate: &PlateLoad, pts: &[V], cop: Option<&V>, o: &AssignOptions) ->
 /// // one 0.5 m square plate at the origin, loaded by 700 N at (0.05, 0.1) over 20 frames
 /// let c = |x: f64, y: f64| Vector3::new(x, y, 0.0);
 /// let n = 20;
-/// let f = Vector3::new(0.0, 0.0, -700.0);
+/// let f = Vector3::new(0.0, 0.0, 700.0); // the ground reaction, up
 /// let m = Vector3::new(0.05, 0.1, 0.0).cross(&f);
 /// let plate = PlateLoad::new(0, [c(0.25, 0.25), c(-0.25, 0.25), c(-0.25, -0.25), c(0.25, -0.25)],
 ///     vec![f; n], vec![m; n])?;
@@ -415,10 +421,24 @@ pub fn assign(
                         Owner::Foot(feet[*k].side)
                     }
                     many => {
-                        for &k in many {
-                            ambiguous_feet[i] |= 1 << k;
+                        let stands = |k: usize| rel[k].as_ref().is_some_and(|r| r.stands);
+                        let d =
+                            |k: usize| rel[k].as_ref().map_or(f64::INFINITY, |r| r.cop_distance);
+                        let mut by_distance = many.to_vec();
+                        by_distance.sort_by(|&a, &b| d(a).total_cmp(&d(b)));
+                        let (a, rest) = (by_distance[0], &by_distance[1..]);
+                        let clear = d(a) <= options.cop_margin
+                            && rest
+                                .iter()
+                                .all(|&b| !stands(b) && d(b) - d(a) >= options.separation);
+                        if clear {
+                            Owner::Foot(feet[a].side)
+                        } else {
+                            for &k in many {
+                                ambiguous_feet[i] |= 1 << k;
+                            }
+                            Owner::Ambiguous
                         }
-                        Owner::Ambiguous
                     }
                 };
             }

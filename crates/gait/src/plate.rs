@@ -1,10 +1,14 @@
 //! A force plate's geometry and load at the point rate, in the laboratory frame: what the
 //! assignment to feet works on.
 //!
-//! The load is the action of what stands on the plate *on the plate* (what the plate
-//! measures, the C3D convention): its force `F` and its moment `M_C` about the centre `C` of
-//! the working surface. For a wrench about another point `O`,
-//! `M_O = M_C + (C − O) × F`.
+//! The load is the **ground reaction**, the action of the plate on what stands on it: its
+//! force `F` (upward in stance) and its moment `M_C` about the centre `C` of the working
+//! surface; for another point `O`, `M_O = M_C + (C − O) × F`. The C3D reader gives each
+//! plate's load as its channels and corners define it, which in every file of `../shared`
+//! is this reaction; since a foot can only push down on a plate, the sign is checked
+//! against the laboratory's vertical ([`PlateLoad::from_plate`]) rather than assumed. The
+//! toolbox's `Joint(1)`, the action of the foot on the plate, is its opposite
+//! ([`crate::wrench`]).
 
 use nalgebra::Vector3;
 
@@ -26,26 +30,43 @@ pub struct PlateLoad {
     /// The plate's axes in the laboratory (unit vectors `x`, `y`, `z`; `z` is the surface's
     /// normal, usually pointing down into the plate).
     pub axes: [V; 3],
-    /// Force on the plate (N), one a point frame.
+    /// Ground reaction force (N), one a point frame.
     pub force: Vec<V>,
-    /// Moment on the plate about [`PlateLoad::centre`] (N m), one a point frame.
+    /// Ground reaction moment about [`PlateLoad::centre`] (N m), one a point frame.
     pub moment: Vec<V>,
 }
 
 impl PlateLoad {
     /// The plate of a C3D file at the point rate: force and moment are the means of each
-    /// frame's analog samples ([`ForcePlate::at_point_rate`]).
-    pub fn from_plate(plate: &ForcePlate) -> Self {
+    /// frame's analog samples ([`ForcePlate::at_point_rate`]), as the ground reaction. `up`
+    /// is the laboratory's upward vertical: when the plate's normal force points down over
+    /// the frames where it is loaded (above 20 N), the file's channels give the action on
+    /// the plate and the load is negated; the second value says so.
+    pub fn from_plate(plate: &ForcePlate, up: &V) -> (Self, bool) {
         let series = plate.at_point_rate();
         let v = |a: &[f64; 3]| V::from(*a);
-        PlateLoad {
+        let mut p = PlateLoad {
             index: plate.index,
             corners: plate.corners.map(|c| v(&c)),
             centre: v(&plate.centre),
             axes: plate.axes.map(|a| v(&a)),
             force: series.force.iter().map(v).collect(),
             moment: series.moment.iter().map(v).collect(),
+        };
+        let n = p.normal();
+        let upward: f64 = p
+            .force
+            .iter()
+            .filter(|f| f.dot(&n).abs() > 20.0)
+            .map(|f| f.dot(up))
+            .filter(|x| x.is_finite())
+            .sum();
+        let flip = upward < 0.0;
+        if flip {
+            p.force.iter_mut().for_each(|f| *f = -*f);
+            p.moment.iter_mut().for_each(|m| *m = -*m);
         }
+        (p, flip)
     }
 
     /// A plate from its corners (the quadrant order of the C3D guide) and its load, its axes
@@ -160,8 +181,8 @@ impl PlateLoad {
 /// ```
 /// use nalgebra::Vector3;
 /// use kid3d_gait::plate::centre_of_pressure;
-/// // 700 N straight down at (0.1, 0.2, 0) with a free moment of 2 N m, seen from the origin
-/// let (f, r, t) = (Vector3::new(0.0, 0.0, -700.0), Vector3::new(0.1, 0.2, 0.0), Vector3::new(0.0, 0.0, 2.0));
+/// // 700 N straight up at (0.1, 0.2, 0) with a free moment of 2 N m, seen from the origin
+/// let (f, r, t) = (Vector3::new(0.0, 0.0, 700.0), Vector3::new(0.1, 0.2, 0.0), Vector3::new(0.0, 0.0, 2.0));
 /// let m_o = r.cross(&f) + t;
 /// let (cop, free) = centre_of_pressure(&f, &m_o, &Vector3::zeros(), &Vector3::z()).unwrap();
 /// approx::assert_relative_eq!(cop, r, epsilon = 1e-12);

@@ -4,9 +4,10 @@
 //! The user guide's construction table ("Example of construction of segment parameters Q")
 //! makes segment 0 of a lower limb from the force plate: `rP` the centre of pressure, `rD`
 //! the centre of the plate, `u` the plate's X axis (the direction of progression) and `w`
-//! its Z axis. `Joint(1)` is the action of the foot on the plate at the centre of pressure
-//! (what the plate measures): the force `F` and the moment `M = T n`, the free moment about
-//! the normal (the moment about the centre of pressure has no other component).
+//! its Z axis. `Joint(1)` is the action of the foot on the plate at the centre of pressure:
+//! the opposite of the ground reaction ([`crate::plate`]), the force `−F` and the moment
+//! `−T n`, the free moment about the normal (the moment about the centre of pressure has no
+//! other component).
 //!
 //! The model builds a side in the ICS (`X` forward, `Y` up, `Z` right) through
 //! `T = M R` ([`kid3d_model::SideTrial::to_model`]: `R` lab → ICS, `M = diag(1, 1, −1)` for
@@ -54,8 +55,9 @@ fn nearest_axis(t: &Matrix3<f64>, plate: &PlateLoad, target: &V) -> V {
     if best.dot(target) < 0.0 { -best } else { best }
 }
 
-/// Segment 0 and `Joint(1)` of `foot` (laboratory frame, from [`crate::assign::assign`],
-/// whose `plates` it refers to) in the model frame of `to_model` (`T = M R`).
+/// Segment 0 and `Joint(1)` (`−T F`, `−det(T) T T_free`) of `foot` (its ground reaction in
+/// the laboratory frame, from [`crate::assign::assign`], whose `plates` it refers to) in
+/// the model frame of `to_model` (`T = M R`).
 ///
 /// ```
 /// use nalgebra::{Matrix3, Vector3};
@@ -66,16 +68,16 @@ fn nearest_axis(t: &Matrix3<f64>, plate: &PlateLoad, target: &V) -> V {
 /// // a plate in a Z-up laboratory; the ICS is X forward = lab Y, Y up = lab Z, Z = lab X
 /// let r = Matrix3::new(0.0, 1.0, 0.0, 0.0, 0.0, 1.0, 1.0, 0.0, 0.0);
 /// let c = |x: f64, y: f64| Vector3::new(x, y, 0.0);
-/// let f = Vector3::new(10.0, 50.0, -600.0); // on the plate: down, forward, right
+/// let f = Vector3::new(10.0, 50.0, 600.0); // the ground reaction: up, forward, right
 /// let cop = Vector3::new(0.1, 0.2, 0.0);
 /// let m = cop.cross(&f) + Vector3::new(0.0, 0.0, 1.5);
 /// let plate = PlateLoad::new(0, [c(0.3, 0.3), c(-0.3, 0.3), c(-0.3, -0.3), c(0.3, -0.3)], vec![f; 5], vec![m; 5])?;
 /// let foot = Foot { side: Side::Right, n_points: 1, stance: None, points: vec![Vector3::new(0.1, 0.2, 0.04); 5] };
 /// let a = assign(&[plate.clone()], &[foot], 100.0, &AssignOptions::default())?;
 /// let g = ground_wrench(&a.feet[0], &[plate], &r);
-/// approx::assert_relative_eq!(g.force[2], r * f, epsilon = 1e-12);
+/// approx::assert_relative_eq!(g.force[2], -(r * f), epsilon = 1e-12); // the foot on the plate
 /// approx::assert_relative_eq!(g.q[2].rp, r * cop, epsilon = 1e-12);
-/// approx::assert_relative_eq!(g.moment[2], Vector3::new(0.0, 1.5, 0.0), epsilon = 1e-12); // about the vertical
+/// approx::assert_relative_eq!(g.moment[2], Vector3::new(0.0, -1.5, 0.0), epsilon = 1e-12); // about the vertical
 /// # Ok::<(), kid3d_gait::GaitError>(())
 /// ```
 pub fn ground_wrench(
@@ -105,8 +107,8 @@ pub fn ground_wrench(
             to_model * plate.centre,
             nearest_axis(to_model, plate, &V::z()),
         );
-        out.force[i] = to_model * foot.force[i];
-        out.moment[i] = to_model * foot.free_moment[i] * det;
+        out.force[i] = -(to_model * foot.force[i]);
+        out.moment[i] = -(to_model * foot.free_moment[i] * det);
         out.contact[i] = true;
     }
     out

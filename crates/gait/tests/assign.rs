@@ -12,7 +12,7 @@ use kid3d_model::Side;
 
 type V = Vector3<f64>;
 
-/// A load applied on the floor: force `f` (on the plate) at `at` (z = 0), free moment `t`
+/// A ground reaction (the floor's force `f` on the foot) at `at` (z = 0), free moment `t`
 /// about the vertical.
 #[derive(Clone, Copy)]
 struct Part {
@@ -109,9 +109,10 @@ fn scene(n: usize, plan: impl Fn(usize) -> [(V, f64, Vec<Part>); 2], stance: boo
     }
 }
 
+/// A ground reaction of `w` N up with a shear, at `at`.
 fn load(w: f64, shear: f64, at: V) -> Part {
     Part {
-        f: V::new(0.1 * shear, shear, -w),
+        f: V::new(0.1 * shear, shear, w),
         at,
         t: 0.8,
     }
@@ -162,12 +163,12 @@ fn a_foot_across_both_belts_gets_the_sum_of_both_plates_about_one_point() {
         |_| {
             let parts = vec![
                 Part {
-                    f: V::new(0.0, 0.0, -300.0),
+                    f: V::new(0.0, 0.0, 300.0),
                     at: V::new(0.05, 0.1, 0.0),
                     t: 0.0,
                 },
                 Part {
-                    f: V::new(0.0, 0.0, -100.0),
+                    f: V::new(0.0, 0.0, 100.0),
                     at: V::new(-0.03, 0.2, 0.0),
                     t: 0.0,
                 },
@@ -260,16 +261,38 @@ fn feet_on_neighbouring_belts_in_double_support_each_get_their_own_plate() {
             assert_relative_eq!(f.force[i], s.truth[k][i].0, epsilon = 1e-9);
         }
     }
-    // the right foot 1.5 cm from the boundary may touch the left belt (its sole reaches
-    // beyond its markers): the left belt is ambiguous, not given whole to the left foot
+    // the right foot's edge reaches over the left belt (two of its four points inside) and
+    // puts a little load on it: the left foot near the belt's centre of pressure takes
+    // the belt's load, as the centre of pressure says (the right foot's part is lost to it:
+    // what no rule can see)
     let s = scene(
         n,
         |_| {
             let r = load(350.0, 50.0, V::new(0.03, 0.35, 0.0));
-            let r_medial = load(40.0, 0.0, V::new(-0.02, 0.33, 0.0));
             let l = load(330.0, -40.0, V::new(-0.12, -0.2, 0.0));
             [
-                (V::new(0.015, 0.25, 0.0), 0.0, vec![r, r_medial]),
+                (V::new(0.0, 0.25, 0.0), 0.0, vec![r]),
+                (V::new(-0.12, -0.3, 0.0), 0.0, vec![l]),
+            ]
+        },
+        true,
+    );
+    let a = assign(&s.plates, &s.feet, 100.0, &AssignOptions::default()).unwrap();
+    assert!(
+        a.plates[1]
+            .owner
+            .iter()
+            .all(|o| *o == Owner::Foot(Side::Left))
+    );
+    // when the centre of pressure lies between the feet, it is ambiguous
+    let s = scene(
+        n,
+        |_| {
+            let r = load(350.0, 50.0, V::new(0.03, 0.35, 0.0));
+            let r_medial = load(250.0, 0.0, V::new(-0.03, 0.33, 0.0));
+            let l = load(250.0, -40.0, V::new(-0.12, -0.2, 0.0));
+            [
+                (V::new(0.0, 0.25, 0.0), 0.0, vec![r, r_medial]),
                 (V::new(-0.12, -0.3, 0.0), 0.0, vec![l]),
             ]
         },
@@ -344,9 +367,14 @@ fn no_load_is_lost_and_load_without_a_foot_is_reported() {
     );
     let a = assign(&s.plates, &s.feet, 100.0, &AssignOptions::default()).unwrap();
     assert_eq!(a.lost_frames(), vec![], "no load may be lost");
+    // a straddle in double support puts part of the right foot's load on the left foot's
+    // belt: where the belt's centre of pressure stays clearly under the left foot that part
+    // goes with it (no rule can see it), where it does not the frame is flagged
+    let shared = |i: usize| (i / 100) % 2 == 1 && i % 100 < 60 && (i + 50) % 100 < 60;
     let mut flagged = 0;
     for i in 0..n {
         if a.feet.iter().any(|f| f.flagged[i]) {
+            assert!(shared(i), "frame {i} flagged");
             flagged += 1;
             continue;
         }
@@ -366,17 +394,12 @@ fn no_load_is_lost_and_load_without_a_foot_is_reported() {
             .zip(&s.plates)
             .all(|(p, pl)| p.owner[i] != Owner::NoContact || pl.force[i].z == 0.0);
         for (k, f) in a.feet.iter().enumerate() {
-            if f.loaded(i) && all_in_contact {
+            if f.loaded(i) && all_in_contact && !shared(i) {
                 assert_relative_eq!(f.force[i], s.truth[k][i].0, epsilon = 1e-9);
             }
         }
     }
-    // flagged: exactly the double supports in which the right foot straddles
-    let expected = (0..n)
-        .filter(|&i| (i / 100) % 2 == 1 && i % 100 < 60 && (i + 50) % 100 < 60)
-        .count();
-    assert_eq!(flagged, expected);
-    assert!(expected > 0);
+    assert!(flagged > 0);
 
     // the same loads with the left foot's markers missing: its belt's load is lost
     let mut s2 = s;
@@ -398,7 +421,7 @@ fn a_mirrored_left_foot_has_the_right_foots_wrench_in_its_model_frame() {
                 let y = 0.1 - 0.01 * i as f64;
                 let at = V::new(mirror * 0.12, y + 0.06, 0.0);
                 let p = Part {
-                    f: V::new(mirror * 25.0, 60.0, -500.0),
+                    f: V::new(mirror * 25.0, 60.0, 500.0),
                     at,
                     t: mirror * 1.2,
                 };
@@ -428,6 +451,8 @@ fn a_mirrored_left_foot_has_the_right_foots_wrench_in_its_model_frame() {
         assert_relative_eq!(gr.q[i].u, V::x(), epsilon = 1e-12);
         assert_relative_eq!(gl.q[i].w, V::z(), epsilon = 1e-12);
     }
-    // the free moment is about the vertical (ICS Y) and the right one is +1.2 N m
-    assert_relative_eq!(gr.moment[3], V::new(0.0, 1.2, 0.0), epsilon = 1e-9);
+    // Joint(1): the foot on the plate, the opposite of the reaction; its free moment is
+    // about the vertical (ICS Y): −1.2 N m for the right foot
+    assert_relative_eq!(gr.moment[3], V::new(0.0, -1.2, 0.0), epsilon = 1e-9);
+    assert!(gr.force[3].y < 0.0);
 }
