@@ -8,7 +8,8 @@
 //! * [`events`]: foot strikes and foot offs from the file, the plates or the markers;
 //! * [`cycles`]: gait cycles and what was left out;
 //! * [`normalise`]: time normalisation to 101 points, mean ± SD;
-//! * [`power`]: joint power.
+//! * [`power`]: joint power;
+//! * [`pipeline`]: the whole job on a trial whose sides the marker model has built.
 
 pub mod assign;
 pub mod contact;
@@ -16,6 +17,7 @@ pub mod cycles;
 pub mod error;
 pub mod events;
 pub mod normalise;
+pub mod pipeline;
 pub mod plate;
 pub mod power;
 pub mod wrench;

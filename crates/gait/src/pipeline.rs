@@ -1,0 +1,1183 @@
+//! The whole job on one trial, after the marker model has built its sides: forces to feet,
+//! events and cycles, optimisation, joint kinematics, inverse dynamics and joint power, per
+//! cycle normalised, with a summary of what was found and what was left out, and why.
+//!
+//! [`analyse`] is a function from a trial (plus options) to a typed [`GaitResult`]; it
+//! keeps no state and prints nothing (stage times are in the result, and an optional
+//! [`Observer`] hears of each stage as it ends). What concerns part of a trial (a plate, an
+//! event, a cycle, frames) is reported in the result and the rest goes on.
+//!
+//! # Steps
+//! 1. **Plates** at the point rate ([`PlateLoad::from_plate`]), their sign checked against
+//!    the laboratory's vertical (the ICS `Y` axis of the sides' rotation).
+//! 2. **Events**: the file's foot strikes and foot offs; for a side without any, the
+//!    markers' (Zeni et al. 2008) first, to know its stance phases, then the plates' where a
+//!    foot's load starts or ends cleanly, completed by the markers'.
+//! 3. **Assignment** of the plates to the feet (the foot markers of both sides, whichever
+//!    side is analysed), with the stance phases widened by
+//!    [`GaitOptions::stance_tolerance`]; each side's segment 0 and `Joint(1)` in its model
+//!    frame ([`crate::wrench`]).
+//! 4. **Missing markers**: gaps in a segment's `Q` of at most [`GaitOptions::max_gap`] s
+//!    are filled by linear interpolation (reported); the trial is cut into runs of frames
+//!    where every segment is known.
+//! 5. Per run: **multibody optimisation** (default SSS), **joint kinematics**, **inverse
+//!    dynamics** (default GC, filtered at [`GaitOptions::fc`]), **joint power**. Frames
+//!    whose load is unknown (flagged, or a stance frame without any plate load) get NaN
+//!    kinetics.
+//! 6. **Cycles** between foot strikes; each kept for kinematics when all its frames are
+//!    known and for kinetics when, besides, every frame has its load; normalised to
+//!    [`GaitOptions::points`] points; mean ± SD.
+
+use std::ops::Range;
+use std::time::{Duration, Instant};
+
+use nalgebra::{Matrix3, Vector3};
+
+use kid3d_c3d::{C3d, WarningCode};
+use kid3d_invdyn::{InverseDynamics, Method, inverse_dynamics};
+use kid3d_mbo::{Chain, multibody_optimisation};
+use kid3d_model::{MarkerSet, Side, SideTrial};
+use kid3d_natcoord::joints::joint_kinematics;
+use kid3d_natcoord::{Markers, NaturalCoordinates, Segment, Trial};
+use kid3d_rigid::Compat;
+use kid3d_rigid::signal::{Butterworth, FILTFILT_PAD};
+
+use crate::assign::{AssignOptions, Assignment, Foot, Owner, assign};
+use crate::contact::ranges;
+use crate::cycles::{Cycle, LeftOut, LeftOutReason, cycles};
+use crate::error::{GaitError, Result};
+use crate::events::{
+    EventSource, GaitEvent, file_events, merge_events, plate_events, stance_mask, zeni_events,
+};
+use crate::normalise::{MeanSd, POINTS, mean_sd, normalise};
+use crate::plate::PlateLoad;
+use crate::power::{angular_velocity, joint_power};
+use crate::wrench::{GroundWrench, ground_wrench};
+
+type V = Vector3<f64>;
+
+/// Settings of the gait pipeline, with documented defaults.
+///
+/// ```
+/// use kid3d_gait::pipeline::GaitOptions;
+/// let o = GaitOptions::default();
+/// assert_eq!(o.fc, Some(6.0));
+/// assert_eq!(o.points, 101);
+/// assert!(o.validate().is_ok());
+/// ```
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct GaitOptions {
+    /// Joint models of the multibody optimisation (default SSS); `None` for none.
+    pub chain: Option<Chain>,
+    /// Inverse-dynamics method (default GC).
+    pub method: Method,
+    /// Cut-off frequency (Hz) of the low-pass filter of the inverse dynamics and of the
+    /// angular velocities of the joint power (default 6 Hz); `None` for no filter.
+    pub fc: Option<f64>,
+    /// Correct formulas (default) or the July 2016 toolbox's.
+    pub compat: Compat,
+    /// Contacts and assignment of the plates.
+    pub assign: AssignOptions,
+    /// The longest gap (s) of a segment filled by interpolation (default 0.1 s); longer
+    /// gaps cut the trial, and cycles across them are left out.
+    pub max_gap: f64,
+    /// How far (s) the stance phases of the events are widened for the assignment (default
+    /// 0.04 s from the file's events, three times that from the markers').
+    pub stance_tolerance: f64,
+    /// Half-width (s) of the window of the markers' events (default 0.25 s).
+    pub zeni_window: f64,
+    /// Plausible cycle durations (s), default 0.4 to 3 s.
+    pub cycle_durations: (f64, f64),
+    /// Points of a normalised cycle (default 101: 0 to 100 %).
+    pub points: usize,
+}
+
+impl Default for GaitOptions {
+    fn default() -> Self {
+        GaitOptions {
+            chain: Some(Chain::Sss),
+            method: Method::GC,
+            fc: Some(6.0),
+            compat: Compat::Correct,
+            assign: AssignOptions::default(),
+            max_gap: 0.1,
+            stance_tolerance: 0.04,
+            zeni_window: 0.25,
+            cycle_durations: (0.4, 3.0),
+            points: POINTS,
+        }
+    }
+}
+
+impl GaitOptions {
+    /// Checks the options.
+    ///
+    /// # Errors
+    /// [`GaitError::InvalidOption`] naming the option out of range.
+    pub fn validate(&self) -> Result<()> {
+        self.assign.validate()?;
+        let bad = |name, value, reason| {
+            Err(GaitError::InvalidOption {
+                name,
+                value,
+                reason,
+            })
+        };
+        if let Some(fc) = self.fc
+            && !(fc.is_finite() && fc > 0.0)
+        {
+            return bad(
+                "fc",
+                fc,
+                "the cut-off frequency must be finite and positive",
+            );
+        }
+        for (name, v) in [
+            ("max gap", self.max_gap),
+            ("stance tolerance", self.stance_tolerance),
+            ("Zeni window", self.zeni_window),
+        ] {
+            if !(v.is_finite() && v >= 0.0) {
+                return bad(name, v, "must be finite and not negative");
+            }
+        }
+        let (a, b) = self.cycle_durations;
+        if !(a.is_finite() && b.is_finite() && 0.0 <= a && a < b) {
+            return bad("cycle durations", a, "need 0 ≤ shortest < longest");
+        }
+        if self.points < 2 {
+            return bad("points", self.points as f64, "need at least 2");
+        }
+        Ok(())
+    }
+}
+
+/// Joint names of a lower limb (joints 1..=3).
+pub const JOINTS: [&str; 3] = ["ankle", "knee", "hip"];
+/// The anatomical planes, in the order the results give them.
+pub const PLANES: [&str; 3] = ["sagittal", "frontal", "transverse"];
+
+/// The JCS component (0 = `θ1`/`e1`, …) that lies in each plane (sagittal, frontal,
+/// transverse) at joint `j` (1 ankle, 2 knee, 3 hip): the ankle's sequence is ZYX (flexion,
+/// then rotation about the floating axis, then inversion about the foot's long axis), the
+/// knee's and hip's ZXY (flexion, ab/adduction, rotation).
+pub fn plane_components(j: usize) -> [usize; 3] {
+    if j == 1 { [0, 2, 1] } else { [0, 1, 2] }
+}
+
+/// What a curve holds.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash)]
+pub enum Quantity {
+    /// JCS angle (rad).
+    Angle,
+    /// Joint moment on the JCS axes (N m).
+    Moment,
+    /// Joint force on the JCS axes (N).
+    Force,
+    /// Joint power (W): one component.
+    Power,
+}
+
+impl Quantity {
+    /// Every quantity.
+    pub const ALL: [Quantity; 4] = [
+        Quantity::Angle,
+        Quantity::Moment,
+        Quantity::Force,
+        Quantity::Power,
+    ];
+
+    /// `"angle"`, `"moment"`, `"force"`, `"power"`.
+    pub fn name(self) -> &'static str {
+        match self {
+            Quantity::Angle => "angle",
+            Quantity::Moment => "moment",
+            Quantity::Force => "force",
+            Quantity::Power => "power",
+        }
+    }
+
+    /// The SI unit.
+    pub fn unit(self) -> &'static str {
+        match self {
+            Quantity::Angle => "rad",
+            Quantity::Moment => "N m",
+            Quantity::Force => "N",
+            Quantity::Power => "W",
+        }
+    }
+
+    /// Whether it comes from the inverse dynamics (needs the ground wrench).
+    pub fn is_kinetic(self) -> bool {
+        self != Quantity::Angle
+    }
+}
+
+/// One quantity of one joint in one plane (the power: `plane` is `"total"`), per cycle
+/// normalised, and its mean ± SD.
+#[derive(Clone, Debug, PartialEq)]
+pub struct Curve {
+    /// Joint index (1 ankle, 2 knee, 3 hip).
+    pub joint: usize,
+    /// The quantity.
+    pub quantity: Quantity,
+    /// `"sagittal"`, `"frontal"`, `"transverse"` or `"total"`.
+    pub plane: &'static str,
+    /// Per kept cycle (indices into [`SideResult::cycles`] in [`Curve::cycles`]), the
+    /// normalised curve (SI unit of the quantity).
+    pub per_cycle: Vec<Vec<f64>>,
+    /// The cycles the curves come from.
+    pub cycles: Vec<usize>,
+    /// Mean ± SD over them.
+    pub mean_sd: MeanSd,
+}
+
+/// Everything computed for one side.
+#[derive(Clone, Debug)]
+pub struct SideResult {
+    /// The side.
+    pub side: Side,
+    /// Rotation lab → ICS, and whether the side is mirrored (`T = M R`).
+    pub rotation: Matrix3<f64>,
+    /// Whether the side's model frame is mirrored (a left limb).
+    pub mirrored: bool,
+    /// The trial as analysed: segments 1–4 after gap filling and the optimisation (NaN
+    /// where unknown), segment 0 and the ground wrench from the plates.
+    pub trial: Trial,
+    /// The ground wrench as assigned (model frame), with its contact and flagged frames.
+    pub ground: GroundWrench,
+    /// Joint centres (model frame) from the marker model.
+    pub centres: Vec<kid3d_model::CentreSeries>,
+    /// The events used, and their sources.
+    pub events: Vec<GaitEvent>,
+    /// Per joint (index 0 = ankle), JCS angles (rad) per frame; NaN where unknown.
+    pub angles: [Vec<V>; 3],
+    /// Per joint, JCS moment components (N m); NaN where unknown or the load is unknown.
+    pub moments: [Vec<V>; 3],
+    /// Per joint, JCS force components (N); NaN as the moments.
+    pub forces: [Vec<V>; 3],
+    /// Per joint, the ICS moment (N m) at the distal segment's `rP`.
+    pub moments_ics: [Vec<V>; 3],
+    /// Per joint, the ICS force (N).
+    pub forces_ics: [Vec<V>; 3],
+    /// Per joint, the joint power (W).
+    pub power: [Vec<f64>; 3],
+    /// Frames whose kinematics are known (every segment, after gap filling).
+    pub kinematics_valid: Vec<bool>,
+    /// Frames whose kinetics are known (kinematics, and the load is known).
+    pub kinetics_valid: Vec<bool>,
+    /// The gait cycles found.
+    pub cycles: Vec<Cycle>,
+    /// Per cycle: whether it is kept for the kinematics, and for the kinetics.
+    pub kept: Vec<(bool, bool)>,
+    /// Stretches between foot strikes that are not cycles, and cycles left out (of the
+    /// kinematics, or of the kinetics only), with the reason.
+    pub left_out: Vec<LeftOut>,
+    /// The normalised curves.
+    pub curves: Vec<Curve>,
+    /// Frames whose optimisation did not converge (they keep their initial `Q`).
+    pub mbo_failed: Vec<Range<usize>>,
+    /// Frames filled by interpolation, per segment (1–4).
+    pub filled: Vec<(usize, Vec<Range<usize>>)>,
+}
+
+impl SideResult {
+    /// The curve of `quantity` at `joint` (1–3) in `plane`.
+    pub fn curve(&self, joint: usize, quantity: Quantity, plane: &str) -> Option<&Curve> {
+        self.curves
+            .iter()
+            .find(|c| c.joint == joint && c.quantity == quantity && c.plane == plane)
+    }
+
+    /// The cycles kept for the kinetics.
+    pub fn kinetic_cycles(&self) -> impl Iterator<Item = &Cycle> {
+        self.cycles
+            .iter()
+            .zip(&self.kept)
+            .filter(|(_, k)| k.1)
+            .map(|(c, _)| c)
+    }
+}
+
+/// How a plate was used.
+#[derive(Clone, Debug, PartialEq)]
+pub struct PlateSummary {
+    /// The plate's number in the file (0-based).
+    pub plate: usize,
+    /// Whether its load was negated (the file gives the action on the plate).
+    pub negated: bool,
+    /// Contacts found.
+    pub contacts: usize,
+    /// Loaded runs rejected (too short).
+    pub rejected: usize,
+    /// Frames given to the right foot, to the left foot, ambiguous, unassigned.
+    pub frames: [usize; 4],
+    /// Frames whose load is not finite.
+    pub non_finite: usize,
+}
+
+/// What the pipeline found and left out, and why.
+#[derive(Clone, Debug, Default, PartialEq)]
+pub struct Summary {
+    /// Frames and rate.
+    pub n_frames: usize,
+    /// Point rate (Hz).
+    pub rate: f64,
+    /// The marker set used.
+    pub marker_set: String,
+    /// Body mass (kg).
+    pub body_mass: f64,
+    /// Per plate.
+    pub plates: Vec<PlateSummary>,
+    /// Per side analysed: the events' sources (file, plates, markers) and counts.
+    pub events: Vec<(Side, Vec<(EventSource, usize)>)>,
+    /// Per side: cycles found, kept for the kinematics, kept for the kinetics.
+    pub cycles: Vec<(Side, usize, usize, usize)>,
+    /// Frames where plate load reached no foot.
+    pub lost: Vec<Range<usize>>,
+    /// Everything else worth knowing, one sentence each (the reader's warnings about the
+    /// plates, events not used, markers missing, gaps filled, optimisation failures, cycles
+    /// left out).
+    pub notes: Vec<String>,
+}
+
+/// Time taken by one stage.
+#[derive(Clone, Debug, PartialEq)]
+pub struct StageTime {
+    /// The stage.
+    pub stage: String,
+    /// Its wall-clock time.
+    pub elapsed: Duration,
+}
+
+/// The result of the pipeline on one trial.
+#[derive(Clone, Debug)]
+pub struct GaitResult {
+    /// Per side analysed (right first).
+    pub sides: Vec<SideResult>,
+    /// The plates, as the assignment saw them (laboratory frame).
+    pub plates: Vec<PlateLoad>,
+    /// The assignment of the plates to the feet.
+    pub assignment: Assignment,
+    /// What was found and left out.
+    pub summary: Summary,
+    /// Stage times.
+    pub times: Vec<StageTime>,
+}
+
+/// Hears of each stage of the pipeline as it ends (for progress lines); the default does
+/// nothing.
+pub trait Observer: Sync {
+    /// `stage` has ended after `elapsed`.
+    fn stage(&self, _stage: &str, _elapsed: Duration) {}
+}
+
+/// An observer that does nothing.
+pub struct Silent;
+
+impl Observer for Silent {}
+
+struct Clock<'a> {
+    observer: &'a dyn Observer,
+    times: std::sync::Mutex<Vec<StageTime>>,
+}
+
+impl Clock<'_> {
+    fn time<T>(&self, stage: &str, f: impl FnOnce() -> T) -> T {
+        let start = Instant::now();
+        let out = f();
+        let elapsed = start.elapsed();
+        self.observer.stage(stage, elapsed);
+        self.times.lock().expect("not poisoned").push(StageTime {
+            stage: stage.to_string(),
+            elapsed,
+        });
+        out
+    }
+}
+
+/// The foot's points over frames in the laboratory frame from the file's labels: the
+/// marker set's foot markers and, when the set has them, the malleoli.
+fn foot_points(c3d: &C3d, set: &MarkerSet, side: Side) -> (Vec<V>, usize, Vec<String>) {
+    let mut templates: Vec<String> = set
+        .segment_markers(1)
+        .map(<[String]>::to_vec)
+        .unwrap_or_default();
+    for lm in [
+        kid3d_model::Landmark::Calcaneus,
+        kid3d_model::Landmark::LateralMalleolus,
+        kid3d_model::Landmark::MedialMalleolus,
+    ] {
+        if let Some(t) = set.label_templates(lm).first()
+            && !templates.contains(t)
+        {
+            templates.push(t.clone());
+        }
+    }
+    let idx: Vec<usize> = templates
+        .iter()
+        .filter_map(|t| c3d.point_index(&set.label(t, side)))
+        .collect();
+    let labels = idx.iter().map(|&k| c3d.point_labels[k].clone()).collect();
+    if idx.is_empty() {
+        // no foot marker in the file: one missing point, never over a plate
+        return (vec![V::repeat(f64::NAN); c3d.n_frames], 1, labels);
+    }
+    let np = c3d.n_points();
+    let k = idx.len();
+    let mut pts = Vec::with_capacity(c3d.n_frames * k);
+    for i in 0..c3d.n_frames {
+        for &j in &idx {
+            pts.push(V::from(c3d.points[i * np + j]));
+        }
+    }
+    (pts, k, labels)
+}
+
+/// The heel (most posterior foot marker along the foot's `u`), the toe (`rD` of the foot)
+/// and a pelvis point (`rP` of the pelvis) over frames, in the model frame, for Zeni's
+/// events.
+fn zeni_points(t: &Trial) -> (Vec<V>, Vec<V>, Vec<V>) {
+    let foot = &t.segments[1];
+    let nm = foot.markers.n_markers;
+    let n = t.n_frames();
+    let mut heel = Vec::with_capacity(n);
+    for i in 0..n {
+        let q = &foot.q[i];
+        let h = (0..nm)
+            .map(|k| foot.markers.positions[i * nm + k])
+            .filter(|p| p.iter().all(|x| x.is_finite()))
+            .min_by(|a, b| (a - q.rd).dot(&q.u).total_cmp(&(b - q.rd).dot(&q.u)));
+        heel.push(h.unwrap_or(V::repeat(f64::NAN)));
+    }
+    let toe = foot.q.iter().map(|q| q.rd).collect();
+    let pelvis = t.segments[4].q.iter().map(|q| q.rp).collect();
+    (heel, toe, pelvis)
+}
+
+fn lowpass_points(p: &[V], bw: Option<&Butterworth>) -> Vec<V> {
+    // each run of finite values on its own
+    let Some(bw) = bw else { return p.to_vec() };
+    let mut out = p.to_vec();
+    for r in ranges(p.len(), |i| p[i].iter().all(|x| x.is_finite())) {
+        if r.len() > FILTFILT_PAD + 1
+            && let Ok(y) = bw.filtfilt(&p[r.clone()])
+        {
+            out[r].copy_from_slice(&y);
+        }
+    }
+    out
+}
+
+/// `mask` widened by `k` frames on each side.
+fn dilate(mask: &[bool], k: usize) -> Vec<bool> {
+    let n = mask.len();
+    let mut out = vec![false; n];
+    for r in ranges(n, |i| mask[i]) {
+        out[r.start.saturating_sub(k)..(r.end + k).min(n)].fill(true);
+    }
+    out
+}
+
+/// Fills gaps of at most `max` frames inside each segment's `Q` (1–4) by linear
+/// interpolation; returns the frames filled per segment.
+fn fill_gaps(t: &mut Trial, max: usize) -> Vec<(usize, Vec<Range<usize>>)> {
+    let n = t.n_frames();
+    let mut filled = Vec::new();
+    for s in 1..t.segments.len() {
+        let q = &mut t.segments[s].q;
+        let mut done = Vec::new();
+        for r in ranges(n, |i| !q[i].is_finite()) {
+            if r.start == 0 || r.end == n || r.len() > max {
+                continue;
+            }
+            let (a, b) = (q[r.start - 1].to_array(), q[r.end].to_array());
+            let span = (r.end - r.start + 1) as f64;
+            for i in r.clone() {
+                let t = (i - r.start + 1) as f64 / span;
+                let mut x = [0.0; 12];
+                for k in 0..12 {
+                    x[k] = a[k] * (1.0 - t) + b[k] * t;
+                }
+                q[i] = NaturalCoordinates::from_array(x);
+            }
+            done.push(r);
+        }
+        if !done.is_empty() {
+            filled.push((s, done));
+        }
+    }
+    filled
+}
+
+fn slice_trial(t: &Trial, r: Range<usize>) -> Trial {
+    let segments = t
+        .segments
+        .iter()
+        .map(|s| Segment {
+            q: s.q[r.clone()].to_vec(),
+            inertial: s.inertial,
+            markers: Markers {
+                n_markers: s.markers.n_markers,
+                positions: if s.markers.n_markers == 0 {
+                    Vec::new()
+                } else {
+                    s.markers.positions[r.start * s.markers.n_markers..r.end * s.markers.n_markers]
+                        .to_vec()
+                },
+            },
+        })
+        .collect();
+    Trial {
+        segments,
+        grf_force: t.grf_force[r.clone()].to_vec(),
+        grf_moment: t.grf_moment[r].to_vec(),
+    }
+}
+
+fn fmt_ranges(r: &[Range<usize>]) -> String {
+    let shown: Vec<String> = r
+        .iter()
+        .take(6)
+        .map(|r| {
+            if r.len() == 1 {
+                format!("{}", r.start)
+            } else {
+                format!("{}..{}", r.start, r.end)
+            }
+        })
+        .collect();
+    let more = if r.len() > 6 {
+        format!(" and {} more", r.len() - 6)
+    } else {
+        String::new()
+    };
+    format!("{}{more}", shown.join(", "))
+}
+
+/// The per-run computation of one side: optimisation, kinematics, dynamics, power.
+struct RunOut {
+    range: Range<usize>,
+    trial: Trial,
+    angles: [Vec<V>; 3],
+    id: InverseDynamics,
+    power: [Vec<f64>; 3],
+    mbo_failed: Vec<usize>,
+}
+
+fn run_frames(
+    t: &Trial,
+    r: Range<usize>,
+    rate: f64,
+    o: &GaitOptions,
+    bw: Option<&Butterworth>,
+) -> std::result::Result<RunOut, String> {
+    let sub = slice_trial(t, r.clone());
+    let (sub, mbo_failed) = match o.chain {
+        None => (sub, Vec::new()),
+        Some(chain) => {
+            let s = multibody_optimisation(&sub, chain)
+                .map_err(|e| format!("multibody optimisation ({}): {e}", chain.name()))?;
+            let failed = s.report.failed_frames();
+            (s.trial, failed)
+        }
+    };
+    let jk = joint_kinematics(&sub).map_err(|e| format!("joint kinematics: {e}"))?;
+    let angles = [0, 1, 2].map(|k| jk[k].angles.clone());
+    let options = kid3d_invdyn::Options::default()
+        .with_f(rate)
+        .with_fc(o.fc)
+        .with_compat(o.compat);
+    let id = inverse_dynamics(&sub, o.method, &options)
+        .map_err(|e| format!("inverse dynamics ({}): {e}", o.method.name()))?;
+    let omega: Vec<Vec<V>> = (1..=4)
+        .map(|s| {
+            let r = id.segments[s].r().unwrap_or_default();
+            angular_velocity(r, rate, bw).map_err(|e| format!("angular velocity: {e}"))
+        })
+        .collect::<std::result::Result<_, _>>()?;
+    let power = [1, 2, 3].map(|j| joint_power(&id.joints[j].moment, &omega[j - 1], &omega[j]));
+    Ok(RunOut {
+        range: r,
+        trial: sub,
+        angles,
+        id,
+        power,
+        mbo_failed,
+    })
+}
+
+/// The pipeline on `c3d` whose sides the marker model has built (`sides`, each with its
+/// lab → model rotation; the foot markers of both sides are read from `c3d` with `set`).
+///
+/// # Errors
+/// [`GaitError::InvalidOption`] for invalid options; [`GaitError::Side`] when a side has
+/// no frame that can be analysed. Everything that concerns part of the trial is in the
+/// result's [`Summary`] and [`SideResult::left_out`].
+pub fn analyse(
+    c3d: &C3d,
+    sides: Vec<SideTrial>,
+    set: &MarkerSet,
+    options: &GaitOptions,
+    observer: &dyn Observer,
+) -> Result<GaitResult> {
+    options.validate()?;
+    let clock = Clock {
+        observer,
+        times: std::sync::Mutex::new(Vec::new()),
+    };
+    let rate = c3d.point_rate;
+    let n = c3d.n_frames;
+    let mut summary = Summary {
+        n_frames: n,
+        rate,
+        marker_set: set.name().to_string(),
+        ..Summary::default()
+    };
+    let Some(first) = sides.first() else {
+        return Err(GaitError::InvalidOption {
+            name: "sides",
+            value: 0.0,
+            reason: "no side to analyse",
+        });
+    };
+    summary.body_mass = first.report.body_mass.0;
+    let up = first.rotation.transpose() * V::y();
+    let bw = match options.fc {
+        Some(fc) => Some(
+            Butterworth::lowpass(rate, fc).map_err(|_| GaitError::InvalidOption {
+                name: "fc",
+                value: fc,
+                reason: "the cut-off frequency must lie strictly between 0 and half the point rate",
+            })?,
+        ),
+        None => None,
+    };
+
+    // 1. plates
+    let plates: Vec<PlateLoad> = clock.time("plates", || {
+        c3d.force_plates
+            .iter()
+            .map(|p| {
+                let (pl, flipped) = PlateLoad::from_plate(p, &up);
+                if flipped {
+                    summary.notes.push(format!(
+                        "plate {}: its force points down in stance; read as the action on the plate and negated",
+                        p.index
+                    ));
+                }
+                (pl, flipped)
+            })
+            .map(|(p, f)| {
+                summary.plates.push(PlateSummary {
+                    plate: p.index,
+                    negated: f,
+                    ..PlateSummary::default_for(p.index)
+                });
+                p
+            })
+            .collect()
+    });
+    for w in c3d.warnings.iter().filter(|w| {
+        matches!(
+            w.code,
+            WarningCode::ForcePlate | WarningCode::ZeroBaseline | WarningCode::PlateOrigin
+        )
+    }) {
+        summary.notes.push(format!("C3D: {}", w.message));
+    }
+
+    // 2. events
+    let (file_ev, notes) = file_events(c3d);
+    summary.notes.extend(notes);
+    let both = [Side::Right, Side::Left];
+    let zeni_of = |s: &SideTrial| -> Vec<GaitEvent> {
+        let (h, t, p) = zeni_points(&s.trial);
+        let (h, t, p) = (
+            lowpass_points(&h, bw.as_ref()),
+            lowpass_points(&t, bw.as_ref()),
+            lowpass_points(&p, bw.as_ref()),
+        );
+        zeni_events(s.side, &h, &t, &p, &V::x(), rate, options.zeni_window)
+    };
+    let (mut events, stance) = clock.time("events", || {
+        let mut events: Vec<GaitEvent> = Vec::new();
+        let mut stance: Vec<Option<Vec<bool>>> = Vec::new();
+        for side in both {
+            let mine: Vec<GaitEvent> = file_ev.iter().filter(|e| e.side == side).copied().collect();
+            if !mine.is_empty() {
+                stance.push(stance_mask(&mine, side, n, options.stance_tolerance * rate));
+                events.extend(mine);
+                continue;
+            }
+            let z = sides
+                .iter()
+                .find(|s| s.side == side)
+                .map(zeni_of)
+                .unwrap_or_default();
+            stance.push(stance_mask(
+                &z,
+                side,
+                n,
+                3.0 * options.stance_tolerance * rate,
+            ));
+            events.extend(z);
+        }
+        (events, stance)
+    });
+
+    // 3. assignment
+    let mut notes = Vec::new();
+    let assignment = clock.time("forces to feet", || {
+        let feet: Vec<Foot> = both
+            .iter()
+            .zip(stance)
+            .map(|(&side, stance)| {
+                let (points, n_points, labels) = foot_points(c3d, set, side);
+                if labels.is_empty() {
+                    notes.push(format!(
+                        "{side} foot: none of the marker set's foot markers is in the file; no plate load can reach it"
+                    ));
+                }
+                Foot {
+                    side,
+                    n_points,
+                    points,
+                    stance,
+                }
+            })
+            .collect();
+        assign(&plates, &feet, rate, &options.assign)
+    })?;
+    summary.notes.append(&mut notes);
+    let lost = assignment.lost_frames();
+    let lost_mask: Vec<bool> = {
+        let mut m = vec![false; n];
+        for r in &lost {
+            m[r.clone()].fill(true);
+        }
+        m
+    };
+    if !lost.is_empty() {
+        summary.notes.push(format!(
+            "plate load reached no foot (no foot over the plate, or its markers missing) at frames {}",
+            fmt_ranges(&lost)
+        ));
+    }
+    summary.lost = lost;
+    for (ps, pa) in summary.plates.iter_mut().zip(&assignment.plates) {
+        ps.contacts = pa.contacts.runs.len();
+        ps.rejected = pa.contacts.rejected.len();
+        ps.non_finite = pa.contacts.non_finite.iter().map(Range::len).sum();
+        for o in &pa.owner {
+            match o {
+                Owner::Foot(Side::Right) => ps.frames[0] += 1,
+                Owner::Foot(Side::Left) => ps.frames[1] += 1,
+                Owner::Ambiguous => ps.frames[2] += 1,
+                Owner::Unassigned => ps.frames[3] += 1,
+                Owner::NoContact => {}
+            }
+        }
+        if pa.contacts.runs.is_empty() {
+            summary
+                .notes
+                .push(format!("plate {}: no contact in the trial", pa.plate));
+        }
+        if !pa.contacts.non_finite.is_empty() {
+            summary.notes.push(format!(
+                "plate {}: non-finite load (channels out of range) at frames {}",
+                pa.plate,
+                fmt_ranges(&pa.contacts.non_finite)
+            ));
+        }
+    }
+
+    // events from the plates for sides without file events
+    for side in both {
+        if file_ev.iter().any(|e| e.side == side) {
+            continue;
+        }
+        let Some(w) = assignment.feet.iter().find(|f| f.side == side) else {
+            continue;
+        };
+        let min = (0.1 * rate).round() as usize;
+        let from_plates = plate_events(w, &lost_mask, min);
+        let markers: Vec<GaitEvent> = events.iter().filter(|e| e.side == side).copied().collect();
+        let merged = merge_events(&from_plates, &markers, 0.15 * rate);
+        events.retain(|e| e.side != side);
+        events.extend(merged);
+    }
+    events.sort_by(|a, b| a.frame.total_cmp(&b.frame));
+
+    // 4–6 per side, in parallel
+    let results: Vec<std::result::Result<SideResult, GaitError>> = clock.time("sides", || {
+        use rayon::prelude::*;
+        sides
+            .into_par_iter()
+            .map(|s| {
+                let foot = assignment
+                    .feet
+                    .iter()
+                    .find(|f| f.side == s.side)
+                    .expect("both feet are assigned");
+                let ev: Vec<GaitEvent> = events
+                    .iter()
+                    .filter(|e| e.side == s.side)
+                    .copied()
+                    .collect();
+                side_result(s, foot, &plates, ev, &lost_mask, rate, options, bw.as_ref())
+            })
+            .collect()
+    });
+    let mut out_sides = Vec::new();
+    for r in results {
+        let r = r?;
+        let mut counts: Vec<(EventSource, usize)> = Vec::new();
+        for e in &r.events {
+            match counts.iter_mut().find(|(s, _)| *s == e.source) {
+                Some(c) => c.1 += 1,
+                None => counts.push((e.source, 1)),
+            }
+        }
+        summary.events.push((r.side, counts));
+        summary.cycles.push((
+            r.side,
+            r.cycles.len(),
+            r.kept.iter().filter(|k| k.0).count(),
+            r.kept.iter().filter(|k| k.1).count(),
+        ));
+        for (s, f) in &r.filled {
+            summary.notes.push(format!(
+                "{} side: segment {s} filled by interpolation at frames {}",
+                r.side,
+                fmt_ranges(f)
+            ));
+        }
+        if !r.mbo_failed.is_empty() {
+            summary.notes.push(format!(
+                "{} side: the optimisation did not converge at frames {} (they keep their initial Q)",
+                r.side,
+                fmt_ranges(&r.mbo_failed)
+            ));
+        }
+        for l in &r.left_out {
+            summary.notes.push(l.to_string());
+        }
+        out_sides.push(r);
+    }
+    out_sides.sort_by_key(|s| s.side);
+    let times = clock.times.into_inner().expect("not poisoned");
+    Ok(GaitResult {
+        sides: out_sides,
+        plates,
+        assignment,
+        summary,
+        times,
+    })
+}
+
+impl PlateSummary {
+    fn default_for(plate: usize) -> Self {
+        PlateSummary {
+            plate,
+            negated: false,
+            contacts: 0,
+            rejected: 0,
+            frames: [0; 4],
+            non_finite: 0,
+        }
+    }
+}
+
+#[allow(clippy::too_many_arguments)]
+fn side_result(
+    s: SideTrial,
+    foot: &crate::assign::FootWrench,
+    plates: &[PlateLoad],
+    events: Vec<GaitEvent>,
+    lost: &[bool],
+    rate: f64,
+    o: &GaitOptions,
+    bw: Option<&Butterworth>,
+) -> Result<SideResult> {
+    let side = s.side;
+    let n = s.trial.n_frames();
+    let to_model = s.to_model();
+    let ground = ground_wrench(foot, plates, &to_model);
+    let mut trial = s.trial;
+    trial.segments[0].q = ground.q.clone();
+    trial.grf_force = ground.force.clone();
+    trial.grf_moment = ground.moment.clone();
+
+    // 4. gaps
+    let filled = fill_gaps(&mut trial, (o.max_gap * rate).round() as usize);
+    let known: Vec<bool> = (0..n)
+        .map(|i| trial.segments[1..].iter().all(|seg| seg.q[i].is_finite()))
+        .collect();
+    let min_run = (2 * FILTFILT_PAD + 2).max(4);
+    let runs: Vec<Range<usize>> = ranges(n, |i| known[i])
+        .into_iter()
+        .filter(|r| r.len() >= min_run)
+        .collect();
+    if runs.is_empty() {
+        return Err(GaitError::Side {
+            side,
+            reason: format!(
+                "no run of {min_run} frames or more has every segment (missing markers)"
+            ),
+        });
+    }
+
+    // 5. per run
+    let nan3 = V::repeat(f64::NAN);
+    let mut angles: [Vec<V>; 3] = std::array::from_fn(|_| vec![nan3; n]);
+    let mut moments = angles.clone();
+    let mut forces = angles.clone();
+    let mut moments_ics = angles.clone();
+    let mut forces_ics = angles.clone();
+    let mut power: [Vec<f64>; 3] = std::array::from_fn(|_| vec![f64::NAN; n]);
+    let mut kin_valid = vec![false; n];
+    let mut failed_frames = Vec::new();
+    let mut run_errors: Vec<(Range<usize>, String)> = Vec::new();
+    let outs: Vec<std::result::Result<RunOut, (Range<usize>, String)>> = {
+        use rayon::prelude::*;
+        runs.par_iter()
+            .map(|r| run_frames(&trial, r.clone(), rate, o, bw).map_err(|e| (r.clone(), e)))
+            .collect()
+    };
+    for out in outs {
+        match out {
+            Err(e) => run_errors.push(e),
+            Ok(ro) => {
+                let r = ro.range.clone();
+                for (k, seg) in ro.trial.segments.iter().enumerate().skip(1) {
+                    trial.segments[k].q[r.clone()].copy_from_slice(&seg.q);
+                }
+                for j in 0..3 {
+                    angles[j][r.clone()].copy_from_slice(&ro.angles[j]);
+                    let w = &ro.id.joints[j + 1];
+                    moments[j][r.clone()].copy_from_slice(&w.moment_jcs);
+                    forces[j][r.clone()].copy_from_slice(&w.force_jcs);
+                    moments_ics[j][r.clone()].copy_from_slice(&w.moment);
+                    forces_ics[j][r.clone()].copy_from_slice(&w.force);
+                    power[j][r.clone()].copy_from_slice(&ro.power[j]);
+                }
+                kin_valid[r.clone()].fill(true);
+                failed_frames.extend(ro.mbo_failed.iter().map(|f| f + r.start));
+            }
+        }
+    }
+    let mbo_failed = ranges(n, |i| failed_frames.binary_search(&i).is_ok());
+    // segments whose frames are not in a computed run are NaN in the result
+    for (i, &v) in kin_valid.iter().enumerate() {
+        if !v {
+            for seg in trial.segments.iter_mut().skip(1) {
+                seg.q[i] = NaturalCoordinates::from_array([f64::NAN; 12]);
+            }
+        }
+    }
+
+    // the load is unknown where flagged, lost, or in stance without any plate load; the
+    // events and the contacts' hysteresis may disagree by a few frames at the ends of a
+    // stance (its first and last newtons), which are not a missing load
+    let true_stance = stance_mask(&events, side, n, 0.0);
+    let near_contact = dilate(
+        &ground.contact,
+        (o.stance_tolerance * rate).round() as usize,
+    );
+    let kinetics_valid: Vec<bool> = (0..n)
+        .map(|i| {
+            let in_stance = true_stance.as_ref().is_some_and(|m| m[i]);
+            kin_valid[i] && !ground.flagged[i] && !lost[i] && (near_contact[i] || !in_stance)
+        })
+        .collect();
+    for i in 0..n {
+        if !kinetics_valid[i] {
+            for j in 0..3 {
+                moments[j][i] = nan3;
+                forces[j][i] = nan3;
+                moments_ics[j][i] = nan3;
+                forces_ics[j][i] = nan3;
+                power[j][i] = f64::NAN;
+            }
+        }
+    }
+
+    // 6. cycles
+    let (cyc, mut left_out) = cycles(&events, side, rate, o.cycle_durations);
+    let mut kept = Vec::with_capacity(cyc.len());
+    for c in &cyc {
+        let frames = c.frames();
+        let frames = frames.start..frames.end.min(n);
+        let reason_kin = if let Some((r, e)) = run_errors
+            .iter()
+            .find(|(r, _)| r.start < frames.end && frames.start < r.end)
+        {
+            Some(LeftOutReason::Computation {
+                detail: format!("frames {}..{}: {e}", r.start, r.end),
+            })
+        } else {
+            let missing = ranges(frames.len(), |k| !kin_valid[frames.start + k]);
+            (!missing.is_empty()).then(|| {
+                let shifted: Vec<Range<usize>> = missing
+                    .iter()
+                    .map(|r| r.start + frames.start..r.end + frames.start)
+                    .collect();
+                LeftOutReason::MissingMarkers {
+                    detail: format!("segments unknown at frames {}", fmt_ranges(&shifted)),
+                }
+            })
+        };
+        let kin_ok = reason_kin.is_none();
+        if let Some(reason) = reason_kin {
+            left_out.push(LeftOut {
+                side,
+                start: c.start,
+                end: c.end,
+                reason,
+            });
+            kept.push((false, false));
+            continue;
+        }
+        let bad: Vec<usize> = frames.clone().filter(|&i| !kinetics_valid[i]).collect();
+        let kinetic_ok = bad.is_empty();
+        if !kinetic_ok {
+            let flagged = bad.iter().filter(|&&i| ground.flagged[i]).count();
+            let lost_n = bad.iter().filter(|&&i| lost[i]).count();
+            let unloaded = bad.len() - flagged - lost_n;
+            let mut what = Vec::new();
+            if flagged > 0 {
+                what.push(format!("{flagged} frames flagged (two feet on one plate)"));
+            }
+            if lost_n > 0 {
+                what.push(format!(
+                    "{lost_n} frames with plate load that reached no foot"
+                ));
+            }
+            if unloaded > 0 {
+                what.push(format!("{unloaded} stance frames without plate load"));
+            }
+            let r = ranges(n, |i| frames.contains(&i) && !kinetics_valid[i]);
+            what.push(format!("at frames {}", fmt_ranges(&r)));
+            left_out.push(LeftOut {
+                side,
+                start: c.start,
+                end: c.end,
+                reason: LeftOutReason::Kinetics {
+                    detail: what.join(", "),
+                },
+            });
+        }
+        kept.push((kin_ok, kinetic_ok));
+    }
+
+    // normalised curves
+    let mut curves = Vec::new();
+    for j in 1..=3 {
+        let comps = plane_components(j);
+        for q in Quantity::ALL {
+            let planes: Vec<(&'static str, Option<usize>)> = if q == Quantity::Power {
+                vec![("total", None)]
+            } else {
+                PLANES
+                    .iter()
+                    .zip(comps)
+                    .map(|(p, c)| (*p, Some(c)))
+                    .collect()
+            };
+            for (plane, comp) in planes {
+                let series: Vec<f64> = match (q, comp) {
+                    (Quantity::Angle, Some(c)) => angles[j - 1].iter().map(|v| v[c]).collect(),
+                    (Quantity::Moment, Some(c)) => moments[j - 1].iter().map(|v| v[c]).collect(),
+                    (Quantity::Force, Some(c)) => forces[j - 1].iter().map(|v| v[c]).collect(),
+                    _ => power[j - 1].clone(),
+                };
+                let mut per_cycle = Vec::new();
+                let mut ids = Vec::new();
+                for (k, (c, kp)) in cyc.iter().zip(&kept).enumerate() {
+                    let ok = if q.is_kinetic() { kp.1 } else { kp.0 };
+                    if !ok {
+                        continue;
+                    }
+                    if let Ok(y) = normalise(&series, c.start, c.end, o.points) {
+                        per_cycle.push(y);
+                        ids.push(k);
+                    }
+                }
+                curves.push(Curve {
+                    joint: j,
+                    quantity: q,
+                    plane,
+                    mean_sd: mean_sd(&per_cycle),
+                    per_cycle,
+                    cycles: ids,
+                });
+            }
+        }
+    }
+    for (r, e) in &run_errors {
+        left_out.push(LeftOut {
+            side,
+            start: r.start as f64,
+            end: r.end as f64,
+            reason: LeftOutReason::Computation { detail: e.clone() },
+        });
+    }
+    left_out.sort_by(|a, b| a.start.total_cmp(&b.start));
+    Ok(SideResult {
+        side,
+        rotation: s.rotation,
+        mirrored: s.mirrored,
+        trial,
+        ground,
+        centres: s.centres,
+        events,
+        angles,
+        moments,
+        forces,
+        moments_ics,
+        forces_ics,
+        power,
+        kinematics_valid: kin_valid,
+        kinetics_valid,
+        cycles: cyc,
+        kept,
+        left_out,
+        curves,
+        mbo_failed,
+        filled,
+    })
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    #[allow(clippy::single_range_in_vec_init)]
+    fn gaps_up_to_the_limit_are_filled_linearly() {
+        let q = |x: f64| NaturalCoordinates::from_array([x; 12]);
+        let nan = NaturalCoordinates::from_array([f64::NAN; 12]);
+        let mut qs: Vec<NaturalCoordinates> = (0..20).map(|i| q(i as f64)).collect();
+        for i in [3, 4, 10, 11, 12, 13] {
+            qs[i] = nan;
+        }
+        qs[0] = nan;
+        let seg = |q: Vec<NaturalCoordinates>| Segment {
+            q,
+            inertial: None,
+            markers: Markers::empty(),
+        };
+        let mut t = Trial {
+            segments: vec![seg(vec![q(0.0); 20]), seg(qs)],
+            grf_force: vec![V::zeros(); 20],
+            grf_moment: vec![V::zeros(); 20],
+        };
+        let filled = fill_gaps(&mut t, 3);
+        assert_eq!(filled, vec![(1, vec![3..5])]);
+        let q1 = &t.segments[1].q;
+        assert_eq!(q1[3].u.x, 3.0);
+        assert_eq!(q1[4].u.x, 4.0);
+        assert!(q1[0].u.x.is_nan() && q1[11].u.x.is_nan());
+    }
+}

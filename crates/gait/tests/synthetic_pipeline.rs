@@ -1,0 +1,249 @@
+//! By construction: the embedded synthetic trial as a C3D file (its markers, and a type-2
+//! force plate synthesized from its true ground reaction), read back by the C3D reader and
+//! run through [`analyse`], gives the joint moments of the MAT route (the same `Trial`
+//! with its ground wrench, through the same optimisation and inverse dynamics).
+//!
+//! The C3D route loses the load below the contact threshold (the plate's first and last
+//! newtons of each stance): with the MAT trial's wrench zeroed on the same frames the two
+//! routes agree to the single-float rounding of the file; with the full wrench, to what the
+//! 6 Hz filter spreads of those few newtons.
+
+#![allow(clippy::needless_range_loop)] // frame-by-frame comparisons of parallel series
+
+use nalgebra::{Matrix3, Vector3};
+
+use kid3d_c3d::{C3d, Parameter, ParameterData, PointKind, ReadOptions};
+use kid3d_gait::pipeline::{GaitOptions, Silent, analyse};
+use kid3d_invdyn::{Method, inverse_dynamics};
+use kid3d_mbo::{Chain, multibody_optimisation};
+use kid3d_model::build::{BuildReport, SideTrial};
+use kid3d_model::testing::LAB_FROM_ICS;
+use kid3d_model::{Limb, MarkerSet, Sex, Side};
+use kid3d_natcoord::{NaturalCoordinates, Trial};
+use kid3d_synth::{DEFAULT_SEED, SyntheticTrial, synthetic_gait};
+
+type V = Vector3<f64>;
+
+/// The toolbox-gait labels of the synthetic trial's markers, segments 1 to 4, in the order
+/// of its `rM`.
+const LABELS: [&[&str]; 4] = [
+    &["RCAL", "RMH1", "RMH5"],
+    &["RTT", "RFH", "RLM", "RMM"],
+    &["RGT", "RLE", "RME"],
+    &["RASIS", "LASIS", "RPSIS", "LPSIS"],
+];
+
+/// Plate-frame ORIGIN (mm): the measurement origin 20 mm below the surface.
+const ORIGIN_MM: [f64; 3] = [3.0, -2.0, -20.0];
+
+/// The synthetic trial as a C3D (laboratory `Z` up: `p_lab = LAB_FROM_ICS p_ICS`), with one
+/// large type-2 plate under the walk, read back from its bytes.
+fn synthetic_c3d(s: &SyntheticTrial) -> C3d {
+    let l = LAB_FROM_ICS;
+    let t = &s.trial;
+    let n = t.n_frames();
+    let mut c = C3d::new(s.truth.rate, n).unwrap();
+    for (k, labels) in LABELS.iter().enumerate() {
+        let m = &t.segments[k + 1].markers;
+        assert_eq!(m.n_markers, labels.len());
+        for (j, label) in labels.iter().enumerate() {
+            let v: Vec<[f64; 3]> = (0..n)
+                .map(|i| (l * m.positions[i * m.n_markers + j]).into())
+                .collect();
+            c.add_point(label, PointKind::Marker, &v).unwrap();
+        }
+    }
+    // the ground reaction in the laboratory: the opposite of Joint(1), at the CoP
+    let force: Vec<V> = t.grf_force.iter().map(|f| -(l * f)).collect();
+    let free: Vec<V> = t.grf_moment.iter().map(|m| -(l * m)).collect();
+    let cop: Vec<V> = t.segments[0].q.iter().map(|q| l * q.rp).collect();
+    let loaded: Vec<usize> = (0..n).filter(|&i| force[i].norm() > 1.0).collect();
+    let (mut lo, mut hi) = (V::repeat(f64::INFINITY), V::repeat(f64::NEG_INFINITY));
+    for &i in &loaded {
+        lo = lo.inf(&cop[i]);
+        hi = hi.sup(&cop[i]);
+    }
+    let centre = V::new((lo.x + hi.x) / 2.0, (lo.y + hi.y) / 2.0, lo.z);
+    let half = ((hi.x - lo.x) / 2.0 + 0.4, (hi.y - lo.y) / 2.0 + 0.4);
+    // plate axes: x = lab x, y = −lab y, z = −lab z (into the plate)
+    let axes = Matrix3::from_columns(&[V::x(), -V::y(), -V::z()]);
+    let o = V::from(ORIGIN_MM) / 1000.0;
+    let mut values = Vec::with_capacity(6 * n);
+    for i in 0..n {
+        let m_c = free[i] + (cop[i] - centre).cross(&force[i]);
+        let f_p = axes.transpose() * force[i];
+        let m_o = axes.transpose() * m_c + o.cross(&f_p);
+        values.extend_from_slice(&[f_p.x, f_p.y, f_p.z]);
+        values.extend(m_o.iter().map(|x| x * 1000.0));
+    }
+    let labels: Vec<String> = ["Fx1", "Fy1", "Fz1", "Mx1", "My1", "Mz1"]
+        .map(String::from)
+        .to_vec();
+    let units: Vec<String> = ["N", "N", "N", "Nmm", "Nmm", "Nmm"]
+        .map(String::from)
+        .to_vec();
+    c.set_analogs(1, &labels, &units, values).unwrap();
+    let corner = |sx: f64, sy: f64| {
+        let p = centre + axes.column(0) * (sx * half.0) + axes.column(1) * (sy * half.1);
+        p.map(|x| (x * 1e3) as f32)
+    };
+    let corners: Vec<f32> = [(1., 1.), (-1., 1.), (-1., -1.), (1., -1.)]
+        .iter()
+        .flat_map(|&(a, b)| corner(a, b).iter().copied().collect::<Vec<_>>())
+        .collect();
+    let g = c.parameters.group_mut("FORCE_PLATFORM");
+    g.set(Parameter::ints("USED", &[1]));
+    g.set(Parameter::ints("TYPE", &[2]));
+    g.set(Parameter::new(
+        "CORNERS",
+        vec![3, 4, 1],
+        ParameterData::Float(corners),
+    ));
+    g.set(Parameter::new(
+        "ORIGIN",
+        vec![3, 1],
+        ParameterData::Float(ORIGIN_MM.map(|x| x as f32).to_vec()),
+    ));
+    g.set(Parameter::new(
+        "CHANNEL",
+        vec![6, 1],
+        ParameterData::Int16((1..=6).collect()),
+    ));
+    let bytes = kid3d_c3d::to_bytes(&c).unwrap();
+    kid3d_c3d::from_bytes(&bytes, &ReadOptions::default()).unwrap()
+}
+
+/// The right side as the marker model hands it over: segments 1–4 of the trial, segment 0
+/// and the wrench unknown (NaN, so that nothing of the MAT trial's wrench can leak in).
+fn side_trial(s: &SyntheticTrial, mass: f64) -> SideTrial {
+    let mut trial: Trial = s.trial.clone();
+    let n = trial.n_frames();
+    trial.segments[0].q = vec![NaturalCoordinates::from_array([f64::NAN; 12]); n];
+    trial.grf_force = vec![V::repeat(f64::NAN); n];
+    trial.grf_moment = vec![V::repeat(f64::NAN); n];
+    SideTrial {
+        side: Side::Right,
+        trial,
+        rotation: LAB_FROM_ICS.transpose(),
+        mirrored: false,
+        centres: Vec::new(),
+        report: BuildReport {
+            marker_set: "toolbox-gait".into(),
+            side: Side::Right,
+            limb: Limb::Lower,
+            n_frames: n,
+            substitutions: Vec::new(),
+            constructions: Vec::new(),
+            missing: Vec::new(),
+            incomplete: Vec::new(),
+            pelvic_dimensions: None,
+            body_mass: (mass, "options"),
+            sex: (Sex::Male, "default"),
+            segment_length: [0.0; 4],
+            length_range: [0.0; 4],
+            inertia_rotation: [0.0; 4],
+            calibrated: Vec::new(),
+            orientation: "by construction".into(),
+            notes: Vec::new(),
+        },
+    }
+}
+
+fn mat_route(trial: &Trial, rate: f64) -> Vec<Vec<V>> {
+    let opt = multibody_optimisation(trial, Chain::Sss).unwrap().trial;
+    let options = kid3d_invdyn::Options::default()
+        .with_f(rate)
+        .with_fc(Some(6.0));
+    let id = inverse_dynamics(&opt, Method::GC, &options).unwrap();
+    (1..=3).map(|j| id.joints[j].moment.clone()).collect()
+}
+
+#[test]
+fn the_c3d_route_gives_the_mat_routes_joint_moments() {
+    let s = synthetic_gait(DEFAULT_SEED);
+    let rate = s.truth.rate;
+    let n = s.trial.n_frames();
+    let mass: f64 = (1..=4)
+        .map(|k| s.trial.segments[k].inertial.unwrap().mass)
+        .sum();
+    let c3d = synthetic_c3d(&s);
+    assert_eq!(c3d.force_plates.len(), 1, "{:?}", c3d.warnings);
+    let set = MarkerSet::bundled("toolbox-gait").unwrap();
+    let r = analyse(
+        &c3d,
+        vec![side_trial(&s, mass)],
+        &set,
+        &GaitOptions::default(),
+        &Silent,
+    )
+    .unwrap();
+    assert_eq!(r.sides.len(), 1);
+    let side = &r.sides[0];
+
+    // the plate's load reached the foot on every loaded frame
+    assert!(r.summary.lost.is_empty(), "{:?}", r.summary.lost);
+    let truth_f: Vec<V> = s.trial.grf_force.clone();
+    for i in 0..n {
+        if truth_f[i].norm() > 25.0 {
+            assert!(
+                side.ground.contact[i],
+                "frame {i}: {} N not in contact",
+                truth_f[i].norm()
+            );
+        }
+        if side.ground.contact[i] {
+            // Joint(1) and the centre of pressure, back through the file (single floats)
+            let e = (side.ground.force[i] - truth_f[i]).norm();
+            assert!(e < 1e-3, "frame {i}: force off by {e} N");
+            let e = (side.ground.q[i].rp - s.trial.segments[0].q[i].rp).norm();
+            assert!(e < 1e-5, "frame {i}: CoP off by {e} m");
+            let e = (side.ground.moment[i] - s.trial.grf_moment[i]).norm();
+            assert!(e < 1e-3, "frame {i}: free moment off by {e} N m");
+        }
+    }
+
+    // the cycles are the trial's, from the plate's contacts
+    // (the trial starts at a strike, whose contact has no onset, and ends at the last one)
+    let strikes: Vec<(f64, f64)> = side.cycles.iter().map(|c| (c.start, c.end)).collect();
+    let hs = &s.truth.heel_strikes;
+    assert_eq!(side.cycles.len(), hs.len() - 2, "{strikes:?} vs {hs:?}");
+    for c in &side.cycles {
+        let near = |x: f64| hs.iter().any(|&h| (h as f64 - x).abs() <= 2.0);
+        assert!(
+            near(c.start) && near(c.end),
+            "cycle {c:?} vs heel strikes {hs:?}"
+        );
+    }
+    assert!(side.kept.iter().all(|k| k.0 && k.1), "{:?}", side.left_out);
+
+    // the MAT route with the wrench zeroed where the plate saw no contact: equal
+    let mut zeroed = s.trial.clone();
+    for i in 0..n {
+        if !side.ground.contact[i] {
+            zeroed.grf_force[i] = V::zeros();
+            zeroed.grf_moment[i] = V::zeros();
+        }
+    }
+    let strict = mat_route(&zeroed, rate);
+    let full = mat_route(&s.trial, rate);
+    for j in 0..3 {
+        let peak = full[j].iter().map(|m| m.amax()).fold(0.0, f64::max);
+        let (mut e_strict, mut e_full) = (0.0f64, 0.0f64);
+        for i in 0..n {
+            assert!(side.kinetics_valid[i], "frame {i}");
+            let got = side.moments_ics[j][i];
+            e_strict = e_strict.max((got - strict[j][i]).amax());
+            e_full = e_full.max((got - full[j][i]).amax());
+        }
+        eprintln!(
+            "joint {}: peak {peak:.1} N m, |C3D − MAT (zeroed below contact)| ≤ {e_strict:.2e}, |C3D − MAT| ≤ {e_full:.2e} N m",
+            j + 1
+        );
+        assert!(e_strict < 1e-3, "joint {}: {e_strict} N m", j + 1);
+        assert!(
+            e_full < 0.005 * peak,
+            "joint {}: {e_full} N m of {peak}",
+            j + 1
+        );
+    }
+}
