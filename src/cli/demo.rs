@@ -155,6 +155,7 @@ fn joint_figure<'t>(
                 x_label: "time (s)".to_string(),
                 y_label: y_label.to_string(),
                 series,
+                ..Panel::default()
             });
         }
     }

@@ -103,6 +103,34 @@ pub struct Panel {
     pub y_label: String,
     /// The curves.
     pub series: Vec<Series>,
+    /// Shaded bands between two curves (e.g. mean ± SD), drawn under the curves.
+    pub bands: Vec<Band>,
+    /// Vertical lines (e.g. a stance/swing boundary), drawn under the curves.
+    pub marks: Vec<Mark>,
+}
+
+/// A shaded band between `lo` and `hi` against `x` (non-finite points are gaps).
+#[derive(Clone, Debug)]
+pub struct Band {
+    /// Fill colour.
+    pub color: Rgb,
+    /// Opacity, 0 to 1.
+    pub opacity: f64,
+    /// Abscissae.
+    pub x: Vec<f64>,
+    /// Lower edge.
+    pub lo: Vec<f64>,
+    /// Upper edge.
+    pub hi: Vec<f64>,
+}
+
+/// A vertical line across a panel at `x`.
+#[derive(Clone, Copy, Debug)]
+pub struct Mark {
+    /// Where.
+    pub x: f64,
+    /// How it is drawn.
+    pub style: Style,
 }
 
 /// A figure: a title, one legend for all panels, and `rows` x `cols` panels filled row by
@@ -258,8 +286,11 @@ impl Panel {
     /// The ticks of the x and y axes for a frame of `width` x `height` pixels, from the
     /// panel's finite data.
     pub fn ticks(&self, width: f64, height: f64) -> (Ticks, Ticks) {
-        let (xlo, xhi) = finite_range(self.series.iter().flat_map(|s| &s.x));
-        let (ylo, yhi) = finite_range(self.series.iter().flat_map(|s| &s.y));
+        let xs = self.series.iter().flat_map(|s| &s.x);
+        let (xlo, xhi) = finite_range(xs.chain(self.bands.iter().flat_map(|b| &b.x)));
+        let ys = self.series.iter().flat_map(|s| &s.y);
+        let band_ys = self.bands.iter().flat_map(|b| b.lo.iter().chain(&b.hi));
+        let (ylo, yhi) = finite_range(ys.chain(band_ys));
         let nx = (width / 45.0).floor().max(2.0) as usize;
         let ny = (height / 30.0).floor().max(2.0) as usize;
         (nice_ticks(xlo, xhi, nx), nice_ticks(ylo, yhi, ny))
@@ -304,6 +335,42 @@ impl Panel {
             chart
                 .draw_series(LineSeries::new([(xt.lo, 0.0), (xt.hi, 0.0)], ZERO.color()))
                 .map_err(drawing)?;
+        }
+        for b in &self.bands {
+            let color = b.color.color().mix(b.opacity.clamp(0.0, 1.0));
+            let n = b.x.len().min(b.lo.len()).min(b.hi.len());
+            let ok = |i: usize| b.x[i].is_finite() && b.lo[i].is_finite() && b.hi[i].is_finite();
+            let mut i = 0;
+            while i < n {
+                if !ok(i) {
+                    i += 1;
+                    continue;
+                }
+                let start = i;
+                while i < n && ok(i) {
+                    i += 1;
+                }
+                let mut outline: Vec<(f64, f64)> = (start..i).map(|k| (b.x[k], b.hi[k])).collect();
+                outline.extend((start..i).rev().map(|k| (b.x[k], b.lo[k])));
+                if outline.len() >= 4 {
+                    chart
+                        .draw_series([Polygon::new(outline, color.filled())])
+                        .map_err(drawing)?;
+                }
+            }
+        }
+        for m in &self.marks {
+            if m.x.is_finite() {
+                let line = [(m.x, yt.lo), (m.x, yt.hi)];
+                if m.style.dashed {
+                    let dashes = DashedLineSeries::new(line, 8, 5, m.style.stroke());
+                    chart.draw_series(dashes).map_err(drawing)?;
+                } else {
+                    chart
+                        .draw_series(LineSeries::new(line, m.style.stroke()))
+                        .map_err(drawing)?;
+                }
+            }
         }
         for s in &self.series {
             for run in s.runs() {
@@ -599,6 +666,7 @@ mod tests {
             x_label: "x".into(),
             y_label: "y".into(),
             series: vec![series(vec![f64::NAN; 4], vec![f64::NAN; 4])],
+            ..Panel::default()
         };
         let constant = Panel {
             series: vec![series(vec![1.0; 4], vec![2.0; 4])],
@@ -620,6 +688,37 @@ mod tests {
         let pixels = figure.render().unwrap();
         // the constant series and the lone point are dots in the middle of their panels
         assert!(count(&pixels, bluish) > 0);
+    }
+
+    #[test]
+    fn bands_are_filled_and_marks_drawn() {
+        let x: Vec<f64> = (0..=10).map(f64::from).collect();
+        let red = Rgb(200, 0, 0);
+        let band = Band {
+            color: red,
+            opacity: 1.0,
+            x: x.clone(),
+            lo: vec![0.0; 11],
+            hi: vec![1.0; 11],
+        };
+        let mut figure = one(series(x.clone(), vec![2.0; 11]));
+        let empty = count(&figure.render().unwrap(), |c| c == red);
+        figure.panels[0].bands.push(band.clone());
+        let filled = count(&figure.render().unwrap(), |c| c == red);
+        // the band spans 0 to 1 of an axis from 0 to 2: about half the plot area
+        assert_eq!(empty, 0);
+        assert!(filled > 300 * 200 / 8, "{filled} pixels");
+        let green = Rgb(0, 150, 0);
+        figure.panels[0].marks.push(Mark {
+            x: 5.0,
+            style: Style {
+                color: green,
+                width: 1.0,
+                dashed: false,
+            },
+        });
+        let marked = count(&figure.render().unwrap(), |c| c == green);
+        assert!(marked > 50, "{marked} pixels of the mark");
     }
 
     #[test]
@@ -656,6 +755,7 @@ mod tests {
             x_label: "time (s)".into(),
             y_label: "angle (deg)".into(),
             series: vec![series(x, y)],
+            ..Panel::default()
         };
         let figure = Figure {
             width: 600,

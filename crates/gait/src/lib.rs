@@ -9,7 +9,9 @@
 //! * [`cycles`]: gait cycles and what was left out;
 //! * [`normalise`]: time normalisation to 101 points, mean ± SD;
 //! * [`power`]: joint power;
-//! * [`pipeline`]: the whole job on a trial whose sides the marker model has built.
+//! * [`pipeline`]: the whole job on a trial whose sides the marker model has built;
+//! * [`output`]: the results as point channels of a copy of the C3D file;
+//! * [`synthesize`]: a force plate made from a known ground reaction.
 
 pub mod assign;
 pub mod contact;
@@ -17,9 +19,11 @@ pub mod cycles;
 pub mod error;
 pub mod events;
 pub mod normalise;
+pub mod output;
 pub mod pipeline;
 pub mod plate;
 pub mod power;
+pub mod synthesize;
 pub mod wrench;
 
 pub use error::{GaitError, Result};

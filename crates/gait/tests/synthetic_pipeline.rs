@@ -10,10 +10,12 @@
 
 #![allow(clippy::needless_range_loop)] // frame-by-frame comparisons of parallel series
 
-use nalgebra::{Matrix3, Vector3};
+use nalgebra::Vector3;
 
-use kid3d_c3d::{C3d, Parameter, ParameterData, PointKind, ReadOptions};
-use kid3d_gait::pipeline::{GaitOptions, Silent, analyse};
+use kid3d_c3d::{C3d, PointKind, ReadOptions};
+use kid3d_gait::output::{SUFFIX, results_c3d};
+use kid3d_gait::pipeline::{GaitOptions, Silent, analyse, plane_components};
+use kid3d_gait::synthesize::{GroundReaction, add_force_plate};
 use kid3d_invdyn::{Method, inverse_dynamics};
 use kid3d_mbo::{Chain, multibody_optimisation};
 use kid3d_model::build::{BuildReport, SideTrial};
@@ -33,9 +35,6 @@ const LABELS: [&[&str]; 4] = [
     &["RASIS", "LASIS", "RPSIS", "LPSIS"],
 ];
 
-/// Plate-frame ORIGIN (mm): the measurement origin 20 mm below the surface.
-const ORIGIN_MM: [f64; 3] = [3.0, -2.0, -20.0];
-
 /// The synthetic trial as a C3D (laboratory `Z` up: `p_lab = LAB_FROM_ICS p_ICS`), with one
 /// large type-2 plate under the walk, read back from its bytes.
 fn synthetic_c3d(s: &SyntheticTrial) -> C3d {
@@ -54,61 +53,13 @@ fn synthetic_c3d(s: &SyntheticTrial) -> C3d {
         }
     }
     // the ground reaction in the laboratory: the opposite of Joint(1), at the CoP
-    let force: Vec<V> = t.grf_force.iter().map(|f| -(l * f)).collect();
-    let free: Vec<V> = t.grf_moment.iter().map(|m| -(l * m)).collect();
-    let cop: Vec<V> = t.segments[0].q.iter().map(|q| l * q.rp).collect();
-    let loaded: Vec<usize> = (0..n).filter(|&i| force[i].norm() > 1.0).collect();
-    let (mut lo, mut hi) = (V::repeat(f64::INFINITY), V::repeat(f64::NEG_INFINITY));
-    for &i in &loaded {
-        lo = lo.inf(&cop[i]);
-        hi = hi.sup(&cop[i]);
-    }
-    let centre = V::new((lo.x + hi.x) / 2.0, (lo.y + hi.y) / 2.0, lo.z);
-    let half = ((hi.x - lo.x) / 2.0 + 0.4, (hi.y - lo.y) / 2.0 + 0.4);
-    // plate axes: x = lab x, y = −lab y, z = −lab z (into the plate)
-    let axes = Matrix3::from_columns(&[V::x(), -V::y(), -V::z()]);
-    let o = V::from(ORIGIN_MM) / 1000.0;
-    let mut values = Vec::with_capacity(6 * n);
-    for i in 0..n {
-        let m_c = free[i] + (cop[i] - centre).cross(&force[i]);
-        let f_p = axes.transpose() * force[i];
-        let m_o = axes.transpose() * m_c + o.cross(&f_p);
-        values.extend_from_slice(&[f_p.x, f_p.y, f_p.z]);
-        values.extend(m_o.iter().map(|x| x * 1000.0));
-    }
-    let labels: Vec<String> = ["Fx1", "Fy1", "Fz1", "Mx1", "My1", "Mz1"]
-        .map(String::from)
-        .to_vec();
-    let units: Vec<String> = ["N", "N", "N", "Nmm", "Nmm", "Nmm"]
-        .map(String::from)
-        .to_vec();
-    c.set_analogs(1, &labels, &units, values).unwrap();
-    let corner = |sx: f64, sy: f64| {
-        let p = centre + axes.column(0) * (sx * half.0) + axes.column(1) * (sy * half.1);
-        p.map(|x| (x * 1e3) as f32)
+    let load = GroundReaction {
+        force: t.grf_force.iter().map(|f| -(l * f)).collect(),
+        cop: t.segments[0].q.iter().map(|q| l * q.rp).collect(),
+        free_moment: t.grf_moment.iter().map(|m| -(l * m)).collect(),
     };
-    let corners: Vec<f32> = [(1., 1.), (-1., 1.), (-1., -1.), (1., -1.)]
-        .iter()
-        .flat_map(|&(a, b)| corner(a, b).iter().copied().collect::<Vec<_>>())
-        .collect();
-    let g = c.parameters.group_mut("FORCE_PLATFORM");
-    g.set(Parameter::ints("USED", &[1]));
-    g.set(Parameter::ints("TYPE", &[2]));
-    g.set(Parameter::new(
-        "CORNERS",
-        vec![3, 4, 1],
-        ParameterData::Float(corners),
-    ));
-    g.set(Parameter::new(
-        "ORIGIN",
-        vec![3, 1],
-        ParameterData::Float(ORIGIN_MM.map(|x| x as f32).to_vec()),
-    ));
-    g.set(Parameter::new(
-        "CHANNEL",
-        vec![6, 1],
-        ParameterData::Int16((1..=6).collect()),
-    ));
+    // forward: the ICS X in the laboratory
+    add_force_plate(&mut c, &load, &V::z(), &(l * V::x()), 0.4).unwrap();
     let bytes = kid3d_c3d::to_bytes(&c).unwrap();
     kid3d_c3d::from_bytes(&bytes, &ReadOptions::default()).unwrap()
 }
@@ -245,5 +196,27 @@ fn the_c3d_route_gives_the_mat_routes_joint_moments() {
             "joint {}: {e_full} N m of {peak}",
             j + 1
         );
+    }
+
+    // the results C3D: read back, the knee moment in (sagittal, frontal, transverse) order
+    let (out, channels) = results_c3d(&c3d, &r).unwrap();
+    assert_eq!(channels.len(), 12);
+    let back = kid3d_c3d::from_bytes(&kid3d_c3d::to_bytes(&out).unwrap(), &ReadOptions::default())
+        .unwrap();
+    let k = back
+        .point_index(&format!("RKneeMoment{SUFFIX}"))
+        .expect("the knee moment channel");
+    assert_eq!(back.point_kinds[k], PointKind::Moment);
+    let np = back.n_points();
+    let comps = plane_components(2);
+    for i in 0..n {
+        let got = back.points[i * np + k];
+        for (c, &q) in comps.iter().enumerate() {
+            let want = side.moments[1][i][q];
+            assert!(
+                (got[c] - want).abs() < 1e-5 * (1.0 + want.abs()),
+                "frame {i}: {got:?}"
+            );
+        }
     }
 }
