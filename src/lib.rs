@@ -5,6 +5,7 @@
 
 /// C3D motion-capture files (the `kid3d-c3d` crate): reader, writer, force platforms.
 pub use kid3d_c3d as c3d;
+pub use kid3d_gait as gait;
 pub use kid3d_invdyn as invdyn;
 pub use kid3d_mbo as mbo;
 pub use kid3d_model as model;

@@ -8,6 +8,7 @@
 
 pub mod csv;
 pub mod demo;
+pub mod gait;
 pub mod metrics;
 pub mod pipeline;
 pub mod plot;
