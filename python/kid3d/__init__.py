@@ -65,6 +65,7 @@ from ._kid3d import (
     joint_kinematics,
     landmark_kinematics,
     load_mat,
+    guess_markerset,
     lowpass,
     markersets,
     optimise,
@@ -77,6 +78,7 @@ from ._kid3d import (
     save_mat,
     score,
     segment_frames,
+    trial_from_c3d,
     trial_from_markers,
     write_c3d,
     write_mat_arrays,
@@ -113,7 +115,9 @@ __all__ = [
     "JointKinematics",
     # segments from markers
     "markersets",
+    "guess_markerset",
     "trial_from_markers",
+    "trial_from_c3d",
     # optimisation and dynamics
     "optimise",
     "Report",

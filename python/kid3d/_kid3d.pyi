@@ -2,7 +2,7 @@
 
 import os
 from collections.abc import Iterable, Mapping
-from typing import Any, Literal, Optional, Union, final
+from typing import Any, Literal, Optional, Union, final, overload
 
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
@@ -39,7 +39,9 @@ __all__ = [
     "inverse_dynamics",
     "optimise",
     "markersets",
+    "guess_markerset",
     "trial_from_markers",
+    "trial_from_c3d",
     "_panic_for_testing",
 ]
 
@@ -306,6 +308,51 @@ def trial_from_markers(
     vertical: Optional[str] = ...,
     ics: bool = ...,
 ) -> tuple[Trial, dict[str, object]]: ...
+
+_Hip = Literal["harrington", "harrington-ll", "bell", "hara", "davis", "dumas"]
+
+def guess_markerset(c3d: Union[_Path, "C3d"]) -> str: ...
+@overload
+def trial_from_c3d(
+    c3d: Union[_Path, "C3d"],
+    markerset: Optional[str] = ...,
+    side: Literal["right", "left"] = ...,
+    *,
+    static: Optional[Union[_Path, "C3d"]] = ...,
+    mass: Optional[float] = ...,
+    sex: Optional[Literal["male", "female"]] = ...,
+    hip: _Hip = ...,
+    vertical: Optional[str] = ...,
+    subject: Optional[str] = ...,
+    ics: bool = ...,
+) -> tuple[Trial, dict[str, object]]: ...
+@overload
+def trial_from_c3d(
+    c3d: Union[_Path, "C3d"],
+    markerset: Optional[str],
+    side: Literal["both"],
+    *,
+    static: Optional[Union[_Path, "C3d"]] = ...,
+    mass: Optional[float] = ...,
+    sex: Optional[Literal["male", "female"]] = ...,
+    hip: _Hip = ...,
+    vertical: Optional[str] = ...,
+    subject: Optional[str] = ...,
+    ics: bool = ...,
+) -> list[tuple[Trial, dict[str, object]]]: ...
+@overload
+def trial_from_c3d(
+    c3d: Union[_Path, "C3d"],
+    *,
+    side: Literal["both"],
+    static: Optional[Union[_Path, "C3d"]] = ...,
+    mass: Optional[float] = ...,
+    sex: Optional[Literal["male", "female"]] = ...,
+    hip: _Hip = ...,
+    vertical: Optional[str] = ...,
+    subject: Optional[str] = ...,
+    ics: bool = ...,
+) -> list[tuple[Trial, dict[str, object]]]: ...
 
 _PointKind = Literal["marker", "angle", "force", "moment", "power"]
 _ParamValue = Union[str, list[str], float, int, NDArray[Any]]

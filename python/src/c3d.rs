@@ -366,7 +366,7 @@ impl PyC3d {
     }
 
     /// The whole file back as a Rust `C3d` (the arrays copied from NumPy).
-    fn to_rust(&self, py: Python<'_>) -> PyResult<C3d> {
+    pub(crate) fn to_rust(&self, py: Python<'_>) -> PyResult<C3d> {
         let mut c = (*self.inner).clone();
         let p = self.points.bind(py).readonly();
         c.points = p

@@ -71,6 +71,8 @@ fn _kid3d(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_function(wrap_pyfunction!(mbo::optimise, m)?)?;
     m.add_function(wrap_pyfunction!(model::markersets, m)?)?;
     m.add_function(wrap_pyfunction!(model::trial_from_markers, m)?)?;
+    m.add_function(wrap_pyfunction!(model::trial_from_c3d, m)?)?;
+    m.add_function(wrap_pyfunction!(model::guess_markerset_py, m)?)?;
     m.add_function(wrap_pyfunction!(_panic_for_testing, m)?)?;
     Ok(())
 }

@@ -1,17 +1,20 @@
-//! `markersets` and `trial_from_markers`: segments built from labelled markers
-//! (`kid3d::model`).
+//! `markersets`, `guess_markerset`, `trial_from_markers` and `trial_from_c3d`: segments
+//! built from labelled markers (`kid3d::model`).
 
 use nalgebra::Vector3;
 use pyo3::prelude::*;
 use pyo3::types::PyDict;
 
+use kid3d::c3d::C3d;
 use kid3d::model::centres::HipRegression;
 use kid3d::model::{
-    HipMethod, LabAxis, MarkerSet, MarkerTrajectories, ModelError, Options, Orientation, Sex, Side,
-    SideTrial, build_side, build_side_with_static,
+    C3dRequest, HipMethod, LabAxis, MarkerSet, MarkerSetChoice, MarkerTrajectories, ModelError,
+    Options, Orientation, Sex, Side, SideTrial, Sides, build_request, build_side,
+    build_side_with_static, guess_markerset,
 };
 
 use crate::arrays::{self, input};
+use crate::c3d::{PyC3d, c3d_err};
 use crate::errors::{self, Kind, err, guard};
 
 use crate::trial::PyTrial;
@@ -31,6 +34,7 @@ pub fn model_error(ctx: &str, e: &ModelError) -> PyErr {
         ModelError::Degenerate { .. } => Kind::Degenerate,
         ModelError::Shape { .. } => Kind::Shape,
         ModelError::Io { .. } => Kind::Base,
+        ModelError::C3d { .. } => Kind::C3d,
         _ => Kind::Value,
     };
     err(kind, format!("{ctx}: {e}"))
@@ -100,6 +104,15 @@ fn report<'py>(py: Python<'py>, b: &SideTrial) -> PyResult<Bound<'py, PyDict>> {
     )?;
     d.set_item("orientation", &r.orientation)?;
     d.set_item("notes", &r.notes)?;
+    d.set_item("calibrated", &r.calibrated)?;
+    let centres = PyDict::new(py);
+    for c in &b.centres {
+        centres.set_item(
+            c.name,
+            arrays::from_values(py, &[c.points.len(), 3], arrays::vectors_values(&c.points))?,
+        )?;
+    }
+    d.set_item("centres", centres)?;
     Ok(d)
 }
 
@@ -204,5 +217,109 @@ pub fn trial_from_markers<'py>(
         .map_err(|e| model_error(what, &e))?;
         let rep = report(py, &built)?;
         Ok((PyTrial::wrap(built.trial), rep))
+    })
+}
+
+/// A C3D argument: a `kid3d.C3d` (its arrays copied back) or a path read here.
+fn c3d_arg(py: Python<'_>, obj: &Bound<'_, PyAny>, what: &str) -> PyResult<C3d> {
+    if let Ok(c) = obj.cast::<PyC3d>() {
+        return c.get().to_rust(py);
+    }
+    let path = arrays::path(obj, &format!("{what} (a path or a kid3d.C3d)"))?;
+    errors::detach(py, what, || kid3d::c3d::read(&path))?.map_err(|e| c3d_err(&e))
+}
+
+/// guess_markerset(c3d) -> str
+///
+/// The bundled marker set whose labels the file (a path or a kid3d.C3d) holds on both
+/// sides; of several, the one naming the most points (e.g. "hbm2" over the Plug-in Gait
+/// markers Nexus derives from it). ValueError (kid3d.Kid3dError) when none matches,
+/// naming the closest set and the labels it lacks.
+#[pyfunction]
+#[pyo3(name = "guess_markerset")]
+pub fn guess_markerset_py(py: Python<'_>, c3d: &Bound<'_, PyAny>) -> PyResult<String> {
+    let what = "guess_markerset";
+    guard(what, || {
+        let c = c3d_arg(py, c3d, what)?;
+        let m = MarkerTrajectories::from_c3d(&c).map_err(|e| model_error(what, &e))?;
+        guess_markerset(&m)
+            .map(|g| g.name)
+            .map_err(|e| model_error(what, &e))
+    })
+}
+
+/// trial_from_c3d(c3d, markerset=None, side="right", *, static=None, mass=None, sex=None,
+/// hip="harrington", vertical=None, subject=None, ics=False) -> (Trial, dict) | list[(Trial,
+/// dict)]
+///
+/// Builds a side's Trial from a C3D file's markers (c3d: a path or a kid3d.C3d), as
+/// trial_from_markers does, with the file's point rate, its vertical (POINT:Y_SCREEN) and
+/// its subject parameters (PROCESSING:Bodymass, leg lengths, knee and ankle widths, marker
+/// diameter ...; mass/sex given here take precedence). markerset: a bundled name, a TOML
+/// file, or None to guess it from the labels. side: "right", "left" (a (Trial, dict) pair)
+/// or "both" (a list of two pairs, right first). static: a static trial (path or
+/// kid3d.C3d) for calibration. subject: keep only the labels "subject:...". vertical
+/// ("+Y" ...) overrides the file's; ics=True when the points are already in the toolbox's
+/// ICS.
+#[pyfunction]
+#[pyo3(signature = (c3d, markerset=None, side="right", *, r#static=None, mass=None, sex=None, hip="harrington", vertical=None, subject=None, ics=false))]
+#[allow(clippy::too_many_arguments)]
+pub fn trial_from_c3d<'py>(
+    py: Python<'py>,
+    c3d: &Bound<'py, PyAny>,
+    markerset: Option<&str>,
+    side: &str,
+    r#static: Option<Bound<'py, PyAny>>,
+    mass: Option<f64>,
+    sex: Option<&str>,
+    hip: &str,
+    vertical: Option<&str>,
+    subject: Option<&str>,
+    ics: bool,
+) -> PyResult<Py<PyAny>> {
+    let what = "trial_from_c3d";
+    guard(what, || {
+        let sides = Sides::parse(side).ok_or_else(|| {
+            errors::value(format!(
+                "{what}: side = {side:?}: expected \"right\", \"left\" or \"both\""
+            ))
+        })?;
+        let motion = c3d_arg(py, c3d, what)?;
+        let st = r#static
+            .map(|s| c3d_arg(py, &s, &format!("{what}: static")))
+            .transpose()?;
+        let mut request = C3dRequest {
+            markerset: match markerset {
+                None => MarkerSetChoice::Guess,
+                Some(n) => MarkerSetChoice::Set(Box::new(
+                    MarkerSet::named_or_file(n).map_err(|e| model_error(what, &e))?,
+                )),
+            },
+            sides,
+            options: options(what, mass, sex, hip, vertical, ics)?,
+            subject: subject.map(String::from),
+            static_trial: None,
+        };
+        if let Some(st) = &st {
+            request = request
+                .static_c3d(st)
+                .map_err(|e| model_error(&format!("{what}: static"), &e))?;
+        }
+        let built = errors::detach(py, what, || {
+            MarkerTrajectories::from_c3d_subject(&motion, request.subject.as_deref())
+                .and_then(|m| build_request(&m, &request))
+        })?
+        .map_err(|e| model_error(what, &e))?;
+        let mut pairs = Vec::with_capacity(built.len());
+        for b in built {
+            let rep = report(py, &b)?;
+            let t = Bound::new(py, PyTrial::wrap(b.trial))?;
+            pairs.push(arrays::tuple(py, vec![t.into_any(), rep.into_any()])?);
+        }
+        if sides == Sides::Both {
+            Ok(pyo3::types::PyList::new(py, pairs)?.into_any().unbind())
+        } else {
+            Ok(pairs.remove(0).into_any().unbind())
+        }
     })
 }

@@ -97,3 +97,79 @@ def test_a_mirror_image_left_side_builds_like_the_right(tmp_path):
     path.write_text('name = "mine"\nlimb = "lower"\n[points]\ncalcaneus = "{side}CAL"\n')
     with pytest.raises(kid3d.InvalidValueError, match="needs the point"):
         kid3d.trial_from_markers(GAIT_LABELS, m, 100.0, str(path), ics=True, mass=90.0)
+
+
+# --- trial_from_c3d -------------------------------------------------------------------------
+
+
+def gait_c3d() -> tuple[kid3d.C3d, np.ndarray]:
+    """The gait dataset's markers as an in-memory C3d (its Y is up: the build is told)."""
+    t, m = gait_markers()
+    c = kid3d.C3d(100.0, t.n_frames).with_points(GAIT_LABELS, m)
+    return c, m
+
+
+def test_trial_from_c3d_builds_what_trial_from_markers_builds(tmp_path):
+    c, m = gait_c3d()
+    want, want_rep = kid3d.trial_from_markers(GAIT_LABELS, m, 100.0, "toolbox-gait", mass=90.0, vertical="+Y")
+    got, rep = kid3d.trial_from_c3d(c, "toolbox-gait", mass=90.0, vertical="+Y")
+    for i in range(5):
+        np.testing.assert_array_equal(got.segments[i].Q, want.segments[i].Q)
+        np.testing.assert_array_equal(got.segments[i].markers, want.segments[i].markers)
+    assert rep["segment_length"] == want_rep["segment_length"]
+    assert set(rep["centres"]) == {"hip", "knee", "ankle", "lumbar", "contralateral hip"}
+    # the knee centre is the thigh's rD
+    np.testing.assert_array_equal(rep["centres"]["knee"], got.segments[3].Q[:, 6:9])
+    # from a file written by kid3d: the same within float32 storage; the set guessed
+    path = tmp_path / "gait.c3d"
+    kid3d.write_c3d(path, c)
+    from_file, rep2 = kid3d.trial_from_c3d(path, mass=90.0, vertical="+Y")
+    assert rep2["marker_set"] == "toolbox-gait"
+    assert rep2["notes"][0].startswith("marker set guessed from the labels: toolbox-gait")
+    assert kid3d.guess_markerset(path) == "toolbox-gait"
+    for i in range(1, 5):
+        np.testing.assert_allclose(from_file.segments[i].Q, want.segments[i].Q, rtol=0, atol=1e-5)
+
+
+def test_trial_from_c3d_both_sides_and_bad_input():
+    c, m = gait_c3d()
+    # the dataset has a right leg only: "both" fails on the left, naming it
+    with pytest.raises(kid3d.InvalidValueError, match="left side"):
+        kid3d.trial_from_c3d(c, "toolbox-gait", "both", mass=90.0, vertical="+Y")
+    # a left leg made by mirroring: both sides, right first, identical segments
+    left_labels = ["L" + s[1:] for s in GAIT_LABELS[:10]]
+    mirrored = m[:, :10] * np.array([1.0, 1.0, -1.0])
+    two = c.with_points(left_labels, mirrored)
+    pairs = kid3d.trial_from_c3d(two, "toolbox-gait", "both", mass=90.0, ics=True)
+    assert isinstance(pairs, list) and [r["side"] for _, r in pairs] == ["right", "left"]
+    assert [r["mirrored"] for _, r in pairs] == [False, True]
+    # the pelvis is not symmetric, so the hips differ; the foot and shank, which do not
+    # depend on the hip, are the right side's
+    for i in (1, 2):
+        np.testing.assert_allclose(pairs[1][0].segments[i].Q, pairs[0][0].segments[i].Q, rtol=0, atol=1e-12)
+    with pytest.raises(kid3d.InvalidValueError, match="side"):
+        kid3d.trial_from_c3d(c, "toolbox-gait", "up", mass=90.0)
+    with pytest.raises(kid3d.InvalidValueError, match="body mass"):
+        kid3d.trial_from_c3d(c, "toolbox-gait", vertical="+Y")
+    with pytest.raises(kid3d.C3dFileNotFoundError):
+        kid3d.trial_from_c3d("no/such/file.c3d", "toolbox-gait", mass=90.0)
+    with pytest.raises(kid3d.DTypeError):
+        kid3d.trial_from_c3d(3.0, "toolbox-gait", mass=90.0)  # type: ignore[arg-type]
+    with pytest.raises(kid3d.InvalidValueError, match="no bundled marker set matches"):
+        kid3d.guess_markerset(kid3d.C3d(100.0, 2).with_points(["A"], np.zeros((2, 1, 3))))
+
+
+def test_trial_from_c3d_on_the_treadmill_trial():
+    from conftest import shared_dir
+
+    path = shared_dir() / "c3d" / "gaitalytics_treadmill_events.c3d"
+    with pytest.warns(kid3d.C3dWarning):
+        c = kid3d.read_c3d(path)
+    pairs = kid3d.trial_from_c3d(c, side="both")
+    for t, rep in pairs:
+        assert rep["marker_set"] == "hbm2" and t.n_frames == 1206
+        assert rep["body_mass"] == pytest.approx(55.326, abs=1e-3)  # PROCESSING:Bodymass
+        assert rep["missing"] == [] and rep["incomplete"] == []
+        # the lab's Z is up (POINT:Y_SCREEN): the ICS Y is the lab's Z
+        np.testing.assert_allclose(rep["rotation"][1], [0.0, 0.0, 1.0], atol=1e-12)
+        kid3d.joint_kinematics(t)

@@ -1235,7 +1235,7 @@ fn build(
     check_limb_points(set)?;
     let (mass, mass_src) = body_mass_of(options, motion)?;
     let sex = sex_of(options, motion);
-    match set.limb() {
+    let mut built = match set.limb() {
         Limb::Lower => build_lower(
             motion,
             static_trial,
@@ -1254,7 +1254,14 @@ fn build(
             }
             build_upper(motion, set, side, options, (mass, mass_src), sex)
         }
+    }?;
+    // what the conversion from a file assumed comes first
+    if !motion.notes.is_empty() {
+        let mut notes = motion.notes.clone();
+        notes.append(&mut built.report.notes);
+        built.report.notes = notes;
     }
+    Ok(built)
 }
 
 /// Runs the per-frame construction over the frames of `src`.

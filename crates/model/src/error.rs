@@ -24,6 +24,19 @@ pub enum ModelError {
         /// The side being built.
         side: Side,
     },
+    /// A label matches several of the trial's labels once subject prefixes are ignored
+    /// (a file of several subjects): choose the subject.
+    #[error(
+        "marker set {set:?}: the label {label:?} matches several markers ({candidates}): choose a subject"
+    )]
+    AmbiguousLabel {
+        /// The marker set's name.
+        set: String,
+        /// The label looked for.
+        label: String,
+        /// The trial's labels it matches, comma separated.
+        candidates: String,
+    },
     /// None of the labels of one side exist in the trial.
     #[error("marker set {set:?}: the trial has no marker of the {side} side")]
     NoMarkersForSide {
@@ -132,6 +145,29 @@ pub enum ModelError {
         joint: &'static str,
         /// The functional method's error.
         source: kid3d_rigid::functional::FunctionalError,
+    },
+    /// A C3D file could not be read.
+    #[error("C3D file {path}: {message}")]
+    C3d {
+        /// The file.
+        path: String,
+        /// The reader's message (it names the offset or the parameter).
+        message: String,
+    },
+    /// No bundled marker set has all its labels in the trial (the guess from the labels).
+    #[error(
+        "no bundled marker set matches the trial's labels: the closest, {closest:?}, has {found} \
+         of its {needed} labels (missing: {missing}); give a marker set"
+    )]
+    NoMarkerSetMatches {
+        /// The bundled set with the largest share of its labels present.
+        closest: String,
+        /// Its labels the trial has (both sides).
+        found: usize,
+        /// Its labels (both sides).
+        needed: usize,
+        /// Some of the labels missing, comma separated.
+        missing: String,
     },
     /// The `Trial` could not be assembled.
     #[error("trial: {0}")]

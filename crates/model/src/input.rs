@@ -158,6 +158,10 @@ pub struct MarkerTrajectories {
     pub subject: SubjectParameters,
     /// The laboratory's vertical axis, when the file says (e.g. C3D `POINT:Y_SCREEN`).
     pub vertical: Option<LabAxis>,
+    /// What the conversion from a file assumed (units of the subject parameters, values
+    /// left out, the vertical's source …): carried into every [`crate::BuildReport`]'s
+    /// notes.
+    pub notes: Vec<String>,
 }
 
 impl MarkerTrajectories {
@@ -178,6 +182,7 @@ impl MarkerTrajectories {
             rate,
             subject: SubjectParameters::default(),
             vertical: None,
+            notes: Vec::new(),
         };
         m.validate()?;
         Ok(m)
@@ -215,13 +220,41 @@ impl MarkerTrajectories {
             .unwrap_or(0)
     }
 
-    /// Column of `label` (exact match, then ASCII case-insensitive).
+    /// Column of `label`: an exact match, then ASCII case-insensitive, then ignoring a
+    /// subject prefix on either side (`"Subject:LASI"` matches `"LASI"` and the other way
+    /// round, as C3D files of several subjects spell labels). `None` when absent, or when
+    /// the prefix-tolerant match is ambiguous (two subjects with the label).
     pub fn index(&self, label: &str) -> Option<usize> {
-        self.labels.iter().position(|l| l == label).or_else(|| {
-            self.labels
-                .iter()
-                .position(|l| l.eq_ignore_ascii_case(label))
-        })
+        if let Some(k) = self.labels.iter().position(|l| l == label) {
+            return Some(k);
+        }
+        if let Some(k) = self
+            .labels
+            .iter()
+            .position(|l| l.eq_ignore_ascii_case(label))
+        {
+            return Some(k);
+        }
+        let want = bare_label(label);
+        let mut found = self
+            .labels
+            .iter()
+            .enumerate()
+            .filter(|(_, l)| bare_label(l).eq_ignore_ascii_case(want))
+            .map(|(k, _)| k);
+        let first = found.next()?;
+        found.next().is_none().then_some(first)
+    }
+
+    /// The labels that match `label` once subject prefixes are ignored (several when the
+    /// trial holds several subjects: then [`MarkerTrajectories::index`] is `None`).
+    pub fn prefixed_matches(&self, label: &str) -> Vec<&str> {
+        let want = bare_label(label);
+        self.labels
+            .iter()
+            .filter(|l| bare_label(l).eq_ignore_ascii_case(want))
+            .map(String::as_str)
+            .collect()
     }
 
     /// Marker `k` at frame `frame`.
@@ -237,4 +270,9 @@ impl MarkerTrajectories {
     pub fn trajectory(&self, k: usize) -> Vec<Vector3<f64>> {
         (0..self.n_frames()).map(|f| self.position(f, k)).collect()
     }
+}
+
+/// A label without its subject prefix (`"Subject:LASI"` → `"LASI"`), trimmed.
+pub(crate) fn bare_label(label: &str) -> &str {
+    label.rsplit(':').next().unwrap_or(label).trim()
 }

@@ -6,6 +6,8 @@
 //! * [`centres`]: hip, lumbar, cervical and shoulder joint centres by regression, each in
 //!   its paper's coordinate system;
 //! * [`functional`]: the hip centre by SCoRE from a functional trial;
+//! * [`c3d`]: from a C3D file (`kid3d-c3d`) to the input and to a `Trial` per side, the
+//!   marker set guessed from the labels;
 //! * [`build`]: the construction table (lower and upper limb), the Plug-in Gait chord
 //!   construction, static calibration, mirroring of a left limb, the report;
 //! * [`inertia`]: Dumas, Chèze & Verriest 2007, re-expressed in each segment's `Tuv` frame;
@@ -30,6 +32,7 @@
 //! ```
 
 pub mod build;
+pub mod c3d;
 pub mod centres;
 pub mod error;
 pub mod functional;
@@ -46,10 +49,14 @@ pub use build::{
     BuildReport, CentreSeries, IncompleteSegment, MissingMarker, SideTrial, build_both, build_side,
     build_side_with_static, lab_to_ics,
 };
+pub use c3d::{
+    C3dRequest, MarkerSetChoice, Sides, build_request, guess_markerset, trial_from_c3d,
+    trial_from_c3d_path,
+};
 pub use error::ModelError;
 pub use geometry::DEGENERATE;
 pub use input::{LabAxis, MarkerTrajectories, PerSide, Sex, Side, SubjectParameters};
-pub use markerset::{Landmark, Limb, MarkerSet, bundled_names};
+pub use markerset::{Landmark, Limb, MarkerSet, MarkerSetGuess, bundled_names};
 pub use options::{
     CervicalMethod, HipMethod, LumbarMethod, Options, Orientation, PelvicPoints, ShoulderMethod,
 };

@@ -547,7 +547,21 @@ impl MarkerSet {
             .map(|(lm, l)| (*lm, l.templates()))
             .filter(|(lm, t)| !lm.bilateral() && t.iter().any(|s| s.contains("{side}")))
             .collect();
+        let ambiguous = |label: String| -> Option<ModelError> {
+            let m = trial.prefixed_matches(&label);
+            (m.len() > 1).then(|| ModelError::AmbiguousLabel {
+                set: self.file.name.clone(),
+                candidates: m.join(", "),
+                label,
+            })
+        };
         if !sided.is_empty() && !sided.iter().any(|(_, t)| find(t, side).is_some()) {
+            if let Some(e) = sided
+                .iter()
+                .find_map(|(_, t)| ambiguous(self.label(&t[0], side)))
+            {
+                return Err(e);
+            }
             return Err(ModelError::NoMarkersForSide {
                 set: self.file.name.clone(),
                 side,
@@ -561,6 +575,9 @@ impl MarkerSet {
             let Some(k) = find(&t, side) else {
                 if lenient {
                     continue;
+                }
+                if let Some(e) = ambiguous(self.label(&t[0], side)) {
+                    return Err(e);
                 }
                 return Err(ModelError::MissingLabel {
                     set: self.file.name.clone(),
@@ -648,6 +665,145 @@ impl MarkerSet {
             segment_markers,
             clusters,
         })
+    }
+}
+
+/// What [`crate::c3d::guess_markerset`] found: the bundled set chosen and how every
+/// bundled set fared against the trial's labels.
+#[derive(Clone, Debug, PartialEq)]
+pub struct MarkerSetGuess {
+    /// The bundled set chosen.
+    pub name: String,
+    /// Every bundled set: `(name, labels found, labels needed)`, both sides counted, in
+    /// the order of [`BUNDLED`].
+    pub scores: Vec<(String, usize, usize)>,
+    /// The sides of the chosen set whose labels are all in the trial (right first): both,
+    /// or one for a trial of one leg.
+    pub complete_sides: Vec<Side>,
+}
+
+impl MarkerSetGuess {
+    /// A one-line account: `"marker set guessed from the labels: hbm2 (44 of 44 labels;
+    /// also complete: plug-in-gait)"`.
+    pub fn describe(&self) -> String {
+        let (found, needed) = self
+            .scores
+            .iter()
+            .find(|s| s.0 == self.name)
+            .map_or((0, 0), |s| (s.1, s.2));
+        let others: Vec<&str> = self
+            .scores
+            .iter()
+            .filter(|s| s.0 != self.name && s.1 == s.2)
+            .map(|s| s.0.as_str())
+            .collect();
+        let also = if others.is_empty() {
+            String::new()
+        } else {
+            format!("; also complete: {}", others.join(", "))
+        };
+        let one = match self.complete_sides.as_slice() {
+            [s] => format!("; the {s} side only"),
+            _ => String::new(),
+        };
+        format!(
+            "marker set guessed from the labels: {} ({found} of {needed} labels{one}{also})",
+            self.name
+        )
+    }
+}
+
+impl MarkerSet {
+    /// The labels a build of `side` reads, each with its alternative spellings: the points
+    /// (bilateral ones on both sides), the segment lists and the clusters. A point that has
+    /// a substitute the trial may use instead is not listed.
+    fn needed_labels(&self, side: Side) -> Vec<Vec<String>> {
+        let mut out: Vec<Vec<String>> = Vec::new();
+        let mut push = |v: Vec<String>| {
+            if !out.contains(&v) {
+                out.push(v);
+            }
+        };
+        for (lm, l) in &self.file.points {
+            let t = l.templates();
+            push(t.iter().map(|x| self.label(x, side)).collect());
+            if lm.bilateral() && t.iter().any(|x| x.contains("{side}")) {
+                push(t.iter().map(|x| self.label(x, side.other())).collect());
+            }
+        }
+        for lists in [&self.file.segments, &self.file.clusters] {
+            for i in 1..=4 {
+                for t in lists.get(i, self.file.limb).into_iter().flatten() {
+                    if !t.starts_with('@') {
+                        push(vec![self.label(t, side)]);
+                    }
+                }
+            }
+        }
+        out
+    }
+}
+
+/// See [`crate::c3d::guess_markerset`].
+pub(crate) fn guess_markerset_for(
+    trial: &MarkerTrajectories,
+) -> Result<MarkerSetGuess, ModelError> {
+    let mut scores = Vec::with_capacity(BUNDLED.len());
+    // (index, complete sides, number of points) of a set complete on at least one side
+    let mut best: Option<(usize, Vec<Side>, usize)> = None;
+    let mut closest: Option<(usize, f64, Vec<String>)> = None;
+    for (i, (name, _)) in BUNDLED.iter().enumerate() {
+        let set = MarkerSet::bundled(name)?;
+        let (mut found, mut needed, mut missing) = (0, 0, Vec::new());
+        let mut complete = Vec::new();
+        for side in [Side::Right, Side::Left] {
+            let mut side_complete = true;
+            for alts in set.needed_labels(side) {
+                needed += 1;
+                if alts.iter().any(|l| trial.index(l).is_some()) {
+                    found += 1;
+                } else {
+                    side_complete = false;
+                    if !missing.contains(&alts[0]) {
+                        missing.push(alts[0].clone());
+                    }
+                }
+            }
+            if side_complete {
+                complete.push(side);
+            }
+        }
+        scores.push((name.to_string(), found, needed));
+        if !complete.is_empty() {
+            // both sides before one, then the set naming the most points
+            let points = set.file.points.len();
+            let rank = (complete.len(), points);
+            if best.as_ref().is_none_or(|(_, c, p)| rank > (c.len(), *p)) {
+                best = Some((i, complete, points));
+            }
+        } else {
+            let frac = found as f64 / needed.max(1) as f64;
+            if closest.as_ref().is_none_or(|(_, f, _)| frac > *f) {
+                closest = Some((i, frac, missing));
+            }
+        }
+    }
+    match best {
+        Some((i, complete_sides, _)) => Ok(MarkerSetGuess {
+            name: BUNDLED[i].0.to_string(),
+            scores,
+            complete_sides,
+        }),
+        None => {
+            let (i, _, missing) = closest.expect("at least one bundled set");
+            let (found, needed) = (scores[i].1, scores[i].2);
+            Err(ModelError::NoMarkerSetMatches {
+                closest: BUNDLED[i].0.to_string(),
+                found,
+                needed,
+                missing: missing.into_iter().take(12).collect::<Vec<_>>().join(", "),
+            })
+        }
     }
 }
 

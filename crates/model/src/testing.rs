@@ -182,6 +182,7 @@ pub fn walk(n: usize, symmetric: bool) -> SyntheticWalk {
             rate: 100.0,
             subject,
             vertical: Some(LabAxis::Z),
+            notes: Vec::new(),
         },
         hip: ps(hip),
         knee: ps(knee),
