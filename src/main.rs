@@ -105,6 +105,7 @@ enum Limb {
 }
 
 #[derive(Subcommand)]
+#[allow(clippy::large_enum_variant)] // parsed once
 enum Command {
     /// The whole chain on the embedded synthetic gait trial, against its exact answers.
     ///
@@ -118,14 +119,35 @@ enum Command {
     },
     /// Multibody optimisation, joint kinematics and inverse dynamics of a trial, to CSV.
     ///
-    /// The trial is the toolbox's Segment.mat and Joint.mat; the CSV files hold the joint
-    /// angles and displacements, the joint forces and moments (ICS and JCS) per method and
-    /// the optimisation's per-frame report.
+    /// `kid3d run TRIAL.c3d`: the gait pipeline on a C3D trial (markers to segments, force
+    /// plates to feet, events and cycles, optimisation, inverse dynamics, joint power):
+    /// CSV files per frame and per normalised cycle, PNG cycle plots, and a copy of the C3D
+    /// with the results as point channels.
+    ///
+    /// `kid3d run SEGMENT.mat JOINT.mat`: the toolbox's Segment.mat and Joint.mat; the CSV
+    /// files hold the joint angles and displacements, the joint forces and moments (ICS
+    /// and JCS) per method and the optimisation's per-frame report.
     Run {
-        /// The toolbox's Segment.mat (struct array `Segment`).
+        /// The C3D trial, or the toolbox's Segment.mat (struct array `Segment`).
         segment: PathBuf,
-        /// The toolbox's Joint.mat (struct array `Joint`).
-        joint: PathBuf,
+        /// The toolbox's Joint.mat (struct array `Joint`); not with a C3D trial.
+        joint: Option<PathBuf>,
+        /// C3D: the marker set, a bundled name or a TOML file (default: guessed from the
+        /// labels).
+        #[arg(long)]
+        markerset: Option<String>,
+        /// C3D: a static trial (C3D) for the calibration of the segments.
+        #[arg(long = "static")]
+        static_trial: Option<PathBuf>,
+        /// C3D: the body mass (kg), else the file's.
+        #[arg(long)]
+        mass: Option<f64>,
+        /// C3D: the sides analysed (right, left, both).
+        #[arg(long, default_value = "both")]
+        side: String,
+        /// C3D: the subject whose markers are used (labels `subject:…`).
+        #[arg(long)]
+        subject: Option<String>,
         /// Joint models of the multibody optimisation.
         #[arg(long, value_enum, ignore_case = true, default_value = "SSS")]
         model: ModelArg,
@@ -138,7 +160,7 @@ enum Command {
             default_value = "GC"
         )]
         method: Vec<MethodArg>,
-        /// Sampling frequency (Hz).
+        /// Sampling frequency (Hz) of the MAT trial (a C3D file gives its own).
         #[arg(long, default_value_t = 100.0)]
         f: f64,
         /// Cut-off frequency of the low-pass filter (Hz), below f/2.
@@ -198,6 +220,11 @@ fn run(cli: Cli) -> Result<(), Box<dyn std::error::Error>> {
         Command::Run {
             segment,
             joint,
+            markerset,
+            static_trial,
+            mass,
+            side,
+            subject,
             model,
             method,
             f,
@@ -207,6 +234,59 @@ fn run(cli: Cli) -> Result<(), Box<dyn std::error::Error>> {
             limb,
             out,
         } => {
+            let is_c3d = segment
+                .extension()
+                .is_some_and(|e| e.eq_ignore_ascii_case("c3d"));
+            if is_c3d {
+                if let Some(j) = joint {
+                    return Err(format!(
+                        "a C3D trial takes no second file ({} given)",
+                        j.display()
+                    )
+                    .into());
+                }
+                let [method] = method[..] else {
+                    return Err("the gait pipeline takes one inverse-dynamics method".into());
+                };
+                let sides = kid3d::model::Sides::parse(&side)
+                    .ok_or_else(|| format!("--side {side}: expected right, left or both"))?;
+                let mut model_request = kid3d::model::C3dRequest::default().sides(sides);
+                if let Some(m) = &markerset {
+                    model_request = model_request.markerset(m);
+                }
+                if let Some(sub) = &subject {
+                    model_request = model_request.subject(sub);
+                }
+                if let Some(kg) = mass {
+                    let o = model_request.options.clone().body_mass(kg);
+                    model_request = model_request.options(o);
+                }
+                if let Some(st) = &static_trial {
+                    model_request = model_request.static_path(st)?;
+                }
+                let options = kid3d::gait::pipeline::GaitOptions {
+                    chain: model.chain(),
+                    method: method.method(),
+                    fc: (!no_filter).then_some(fc),
+                    compat: match compat {
+                        CompatArg::Correct => Compat::Correct,
+                        CompatArg::Toolbox => Compat::Toolbox2016,
+                    },
+                    ..Default::default()
+                };
+                let run = cli::gait::C3dRun {
+                    trial: segment,
+                    request: kid3d::gait::pipeline::GaitRequest {
+                        model: model_request,
+                        options,
+                    },
+                    out,
+                };
+                return Ok(cli::gait::run_c3d(&run, &progress)?);
+            }
+            let Some(joint) = joint else {
+                return Err("kid3d run takes TRIAL.c3d, or SEGMENT.mat JOINT.mat".into());
+            };
             let upper = match limb {
                 Some(l) => matches!(l, Limb::Upper),
                 None => matches!(model, ModelArg::Uus),

@@ -3,8 +3,6 @@
 //! red and right green, the stance/swing boundary marked), the results C3D — and the
 //! printed summary.
 
-#![allow(dead_code)] // wired to `kid3d run TRIAL.c3d` in the next commit
-
 use std::fmt::Write as _;
 use std::path::{Path, PathBuf};
 
@@ -384,4 +382,59 @@ pub fn summary_text(r: &GaitResult) -> String {
         let _ = writeln!(t, "note: {n}");
     }
     t
+}
+
+/// What `kid3d run TRIAL.c3d` was asked to do.
+pub struct C3dRun {
+    /// The trial.
+    pub trial: PathBuf,
+    /// The request: marker set, sides, static trial, mass, pipeline options.
+    pub request: kid3d::gait::pipeline::GaitRequest,
+    /// Output folder.
+    pub out: PathBuf,
+}
+
+/// Progress lines on stderr, one per stage.
+struct Stderr;
+
+impl kid3d::gait::pipeline::Observer for Stderr {
+    fn stage(&self, stage: &str, elapsed: std::time::Duration) {
+        eprintln!("kid3d: {stage}: {:.1} ms", elapsed.as_secs_f64() * 1e3);
+    }
+}
+
+/// Runs the gait pipeline on the trial, writes the outputs and the results C3D, prints the
+/// summary.
+///
+/// # Errors
+/// The trial cannot be read or analysed, an output cannot be written.
+pub fn run_c3d(req: &C3dRun, progress: &super::pipeline::Progress) -> Result<(), String> {
+    let (c3d, _) = progress.step("reading the C3D", || kid3d::c3d::read(&req.trial));
+    let c3d = c3d.map_err(|e| format!("cannot read {}: {e}", req.trial.display()))?;
+    let observer: &dyn kid3d::gait::pipeline::Observer = if progress.quiet {
+        &kid3d::gait::pipeline::Silent
+    } else {
+        &Stderr
+    };
+    let result = kid3d::gait::pipeline::analyse_c3d(&c3d, &req.request, observer)
+        .map_err(|e| format!("{}: {e}", req.trial.display()))?;
+    let name = req
+        .trial
+        .file_stem()
+        .map_or_else(|| "trial".into(), |s| s.to_string_lossy().into_owned());
+    let (files, _) = progress.step("writing CSV files and plots", || {
+        write_outputs(&result, &name, req.request.options.points, &req.out)
+    });
+    let mut files = files?;
+    let (written, _) = progress.step("writing the results C3D", || {
+        let (out, _) =
+            kid3d::gait::output::results_c3d(&c3d, &result).map_err(|e| e.to_string())?;
+        let path = req.out.join(format!("{name}_kid3d.c3d"));
+        kid3d::c3d::write(&out, &path).map_err(|e| e.to_string())?;
+        Ok::<_, String>(path)
+    });
+    files.push(written?);
+    print!("{}", summary_text(&result));
+    super::report::print_files(&req.out, &files);
+    Ok(())
 }

@@ -108,49 +108,56 @@ pub fn normalise_vectors(
 /// The mean and sample standard deviation, point by point, of curves of equal length.
 #[derive(Clone, Debug, Default, PartialEq)]
 pub struct MeanSd {
-    /// The mean at each point.
+    /// The mean at each point (NaN where no curve is finite).
     pub mean: Vec<f64>,
-    /// The sample standard deviation (`n − 1` in the denominator; 0 for one curve).
+    /// The sample standard deviation (`n − 1` in the denominator; 0 for one curve; NaN
+    /// where no curve is finite).
     pub sd: Vec<f64>,
     /// The number of curves.
     pub n: usize,
+    /// The number of curves finite at each point (a curve may have gaps: frames whose load
+    /// is unknown).
+    pub count: Vec<usize>,
 }
 
-/// The mean ± SD of `curves` (each of the same length); NaN where a curve is NaN, empty
-/// for no curves.
+/// The mean ± SD of `curves` (each of the same length), at each point over the curves
+/// finite there; empty for no curves.
 ///
 /// ```
 /// use kid3d_gait::normalise::mean_sd;
-/// let m = mean_sd(&[vec![1.0, 2.0], vec![3.0, 2.0]]);
-/// assert_eq!(m.mean, vec![2.0, 2.0]);
-/// assert_eq!(m.sd, vec![2f64.sqrt(), 0.0]);
+/// let m = mean_sd(&[vec![1.0, 2.0, f64::NAN], vec![3.0, 2.0, 5.0]]);
+/// assert_eq!(m.mean, vec![2.0, 2.0, 5.0]);
+/// assert_eq!(m.sd, vec![2f64.sqrt(), 0.0, 0.0]);
+/// assert_eq!(m.count, vec![2, 2, 1]);
 /// ```
 pub fn mean_sd(curves: &[Vec<f64>]) -> MeanSd {
     let n = curves.len();
     let Some(len) = curves.first().map(Vec::len) else {
         return MeanSd::default();
     };
-    let mut mean = vec![0.0; len];
-    let mut sd = vec![0.0; len];
+    let mut mean = vec![f64::NAN; len];
+    let mut sd = vec![f64::NAN; len];
+    let mut count = vec![0; len];
     for k in 0..len {
-        let m = curves
+        let values: Vec<f64> = curves
             .iter()
-            .map(|c| c.get(k).copied().unwrap_or(f64::NAN))
-            .sum::<f64>()
-            / n as f64;
-        mean[k] = m;
-        sd[k] = if n > 1 {
-            (curves
-                .iter()
-                .map(|c| (c.get(k).copied().unwrap_or(f64::NAN) - m).powi(2))
-                .sum::<f64>()
-                / (n - 1) as f64)
-                .sqrt()
+            .filter_map(|c| c.get(k).copied())
+            .filter(|v| v.is_finite())
+            .collect();
+        let m = values.len();
+        count[k] = m;
+        if m == 0 {
+            continue;
+        }
+        let mu = values.iter().sum::<f64>() / m as f64;
+        mean[k] = mu;
+        sd[k] = if m > 1 {
+            (values.iter().map(|v| (v - mu).powi(2)).sum::<f64>() / (m - 1) as f64).sqrt()
         } else {
             0.0
         };
     }
-    MeanSd { mean, sd, n }
+    MeanSd { mean, sd, n, count }
 }
 
 #[cfg(test)]

@@ -36,7 +36,8 @@ use nalgebra::{Matrix3, Vector3};
 use kid3d_c3d::{C3d, WarningCode};
 use kid3d_invdyn::{InverseDynamics, Method, inverse_dynamics};
 use kid3d_mbo::{Chain, multibody_optimisation};
-use kid3d_model::{MarkerSet, Side, SideTrial};
+use kid3d_model::c3d::{C3dRequest, MarkerSetChoice, build_request, guess_markerset};
+use kid3d_model::{MarkerSet, MarkerTrajectories, Side, SideTrial};
 use kid3d_natcoord::joints::joint_kinematics;
 use kid3d_natcoord::{Markers, NaturalCoordinates, Segment, Trial};
 use kid3d_rigid::Compat;
@@ -90,6 +91,11 @@ pub struct GaitOptions {
     pub cycle_durations: (f64, f64),
     /// Points of a normalised cycle (default 101: 0 to 100 %).
     pub points: usize,
+    /// The largest fraction of a cycle's frames whose load may be unknown (flagged: two
+    /// feet on one plate; load that reached no foot; stance without plate load) for the
+    /// cycle to be kept for the kinetics, with gaps there (default 0.25); beyond, it is left
+    /// out of the kinetics. 0 keeps only cycles whose every frame has its load.
+    pub max_unknown_load: f64,
 }
 
 impl Default for GaitOptions {
@@ -105,6 +111,7 @@ impl Default for GaitOptions {
             zeni_window: 0.25,
             cycle_durations: (0.4, 3.0),
             points: POINTS,
+            max_unknown_load: 0.25,
         }
     }
 }
@@ -144,6 +151,13 @@ impl GaitOptions {
         let (a, b) = self.cycle_durations;
         if !(a.is_finite() && b.is_finite() && 0.0 <= a && a < b) {
             return bad("cycle durations", a, "need 0 ≤ shortest < longest");
+        }
+        if !(0.0..=1.0).contains(&self.max_unknown_load) {
+            return bad(
+                "max unknown load",
+                self.max_unknown_load,
+                "a fraction of the cycle, 0 to 1",
+            );
         }
         if self.points < 2 {
             return bad("points", self.points as f64, "need at least 2");
@@ -270,6 +284,10 @@ pub struct SideResult {
     pub cycles: Vec<Cycle>,
     /// Per cycle: whether it is kept for the kinematics, and for the kinetics.
     pub kept: Vec<(bool, bool)>,
+    /// Cycles kept for the kinetics with frames whose load is unknown (at most
+    /// [`GaitOptions::max_unknown_load`] of the cycle): the cycle's index and those frames,
+    /// whose kinetics are NaN (gaps in the normalised curves, left out of the mean there).
+    pub kinetic_gaps: Vec<(usize, Vec<Range<usize>>)>,
     /// Stretches between foot strikes that are not cycles, and cycles left out (of the
     /// kinematics, or of the kinetics only), with the reason.
     pub left_out: Vec<LeftOut>,
@@ -335,6 +353,9 @@ pub struct Summary {
     pub cycles: Vec<(Side, usize, usize, usize)>,
     /// Frames where plate load reached no foot.
     pub lost: Vec<Range<usize>>,
+    /// Sides asked for that could not be analysed, and why (the marker model could not
+    /// build them, or no frame of theirs could be analysed).
+    pub failed_sides: Vec<(Side, String)>,
     /// Everything else worth knowing, one sentence each (the reader's warnings about the
     /// plates, events not used, markers missing, gaps filled, optimisation failures, cycles
     /// left out).
@@ -396,9 +417,13 @@ impl Clock<'_> {
     }
 }
 
-/// The foot's points over frames in the laboratory frame from the file's labels: the
+/// The foot's points over frames in the laboratory frame from the trial's labels: the
 /// marker set's foot markers and, when the set has them, the malleoli.
-fn foot_points(c3d: &C3d, set: &MarkerSet, side: Side) -> (Vec<V>, usize, Vec<String>) {
+fn foot_points(
+    motion: &MarkerTrajectories,
+    set: &MarkerSet,
+    side: Side,
+) -> (Vec<V>, usize, Vec<String>) {
     let mut templates: Vec<String> = set
         .segment_markers(1)
         .map(<[String]>::to_vec)
@@ -416,22 +441,21 @@ fn foot_points(c3d: &C3d, set: &MarkerSet, side: Side) -> (Vec<V>, usize, Vec<St
     }
     let idx: Vec<usize> = templates
         .iter()
-        .filter_map(|t| c3d.point_index(&set.label(t, side)))
+        .filter_map(|t| motion.index(&set.label(t, side)))
         .collect();
-    let labels = idx.iter().map(|&k| c3d.point_labels[k].clone()).collect();
+    let labels = idx.iter().map(|&k| motion.labels[k].clone()).collect();
+    let n = motion.n_frames();
     if idx.is_empty() {
         // no foot marker in the file: one missing point, never over a plate
-        return (vec![V::repeat(f64::NAN); c3d.n_frames], 1, labels);
+        return (vec![V::repeat(f64::NAN); n], 1, labels);
     }
-    let np = c3d.n_points();
-    let k = idx.len();
-    let mut pts = Vec::with_capacity(c3d.n_frames * k);
-    for i in 0..c3d.n_frames {
+    let mut pts = Vec::with_capacity(n * idx.len());
+    for i in 0..n {
         for &j in &idx {
-            pts.push(V::from(c3d.points[i * np + j]));
+            pts.push(motion.position(i, j));
         }
     }
-    (pts, k, labels)
+    (pts, idx.len(), labels)
 }
 
 /// The heel (most posterior foot marker along the foot's `u`), the toe (`rD` of the foot)
@@ -607,15 +631,19 @@ fn run_frames(
     })
 }
 
-/// The pipeline on `c3d` whose sides the marker model has built (`sides`, each with its
-/// lab → model rotation; the foot markers of both sides are read from `c3d` with `set`).
+/// The pipeline on `c3d` whose sides the marker model has built from `motion` (its
+/// markers: `sides`, each with its lab → model rotation; the foot markers of both sides are
+/// read from `motion` with `set`). Most callers want [`analyse_c3d`] or [`analyse_file`],
+/// which build the sides.
 ///
 /// # Errors
-/// [`GaitError::InvalidOption`] for invalid options; [`GaitError::Side`] when a side has
-/// no frame that can be analysed. Everything that concerns part of the trial is in the
-/// result's [`Summary`] and [`SideResult::left_out`].
+/// [`GaitError::InvalidOption`] for invalid options; [`GaitError::Side`] when no side has
+/// a frame that can be analysed (a side without is in [`Summary::failed_sides`]).
+/// Everything that concerns part of the trial is in the result's [`Summary`] and
+/// [`SideResult::left_out`].
 pub fn analyse(
     c3d: &C3d,
+    motion: &MarkerTrajectories,
     sides: Vec<SideTrial>,
     set: &MarkerSet,
     options: &GaitOptions,
@@ -733,7 +761,7 @@ pub fn analyse(
             .iter()
             .zip(stance)
             .map(|(&side, stance)| {
-                let (points, n_points, labels) = foot_points(c3d, set, side);
+                let (points, n_points, labels) = foot_points(motion, set, side);
                 if labels.is_empty() {
                     notes.push(format!(
                         "{side} foot: none of the marker set's foot markers is in the file; no plate load can reach it"
@@ -830,8 +858,17 @@ pub fn analyse(
             .collect()
     });
     let mut out_sides = Vec::new();
+    let mut first_error = None;
     for r in results {
-        let r = r?;
+        let r = match r {
+            Ok(r) => r,
+            Err(GaitError::Side { side, reason }) => {
+                summary.failed_sides.push((side, reason.clone()));
+                first_error.get_or_insert(GaitError::Side { side, reason });
+                continue;
+            }
+            Err(e) => return Err(e),
+        };
         let mut counts: Vec<(EventSource, usize)> = Vec::new();
         for e in &r.events {
             match counts.iter_mut().find(|(s, _)| *s == e.source) {
@@ -860,10 +897,25 @@ pub fn analyse(
                 fmt_ranges(&r.mbo_failed)
             ));
         }
+        for (k, gaps) in &r.kinetic_gaps {
+            let c = &r.cycles[*k];
+            summary.notes.push(format!(
+                "{} cycle at frames {:.1}..{:.1}: kinetics unknown (NaN) at frames {} (two feet on one plate, or load that reached no foot)",
+                r.side,
+                c.start,
+                c.end,
+                fmt_ranges(gaps)
+            ));
+        }
         for l in &r.left_out {
             summary.notes.push(l.to_string());
         }
         out_sides.push(r);
+    }
+    if out_sides.is_empty()
+        && let Some(e) = first_error
+    {
+        return Err(e);
     }
     out_sides.sort_by_key(|s| s.side);
     let times = clock.times.into_inner().expect("not poisoned");
@@ -874,6 +926,153 @@ pub fn analyse(
         summary,
         times,
     })
+}
+
+/// What [`analyse_c3d`] and [`analyse_file`] do: how the marker model builds the sides
+/// (marker set, sides, static trial, body mass and joint-centre methods, subject) and the
+/// gait pipeline's options.
+///
+/// ```
+/// use kid3d_gait::pipeline::GaitRequest;
+/// use kid3d_model::c3d::{C3dRequest, Sides};
+/// let r = GaitRequest {
+///     model: C3dRequest::default().markerset("plug-in-gait").sides(Sides::Left),
+///     ..GaitRequest::default()
+/// };
+/// assert_eq!(r.options.points, 101);
+/// ```
+#[derive(Clone, Debug, Default, PartialEq)]
+pub struct GaitRequest {
+    /// The marker model's request ([`kid3d_model::c3d::trial_from_c3d`]).
+    pub model: C3dRequest,
+    /// The pipeline's options.
+    pub options: GaitOptions,
+}
+
+/// The whole job on a C3D trial already read: the marker model builds each side asked for
+/// (a side it cannot build is reported in [`Summary::failed_sides`] and the other goes
+/// on), then [`analyse`].
+///
+/// # Errors
+/// [`GaitError::Model`] when the markers cannot be read or no side can be built (the first
+/// side's error), [`GaitError::MarkerSet`] when no marker set is given and none fits the
+/// labels; as [`analyse`].
+pub fn analyse_c3d(
+    c3d: &C3d,
+    request: &GaitRequest,
+    observer: &dyn Observer,
+) -> Result<GaitResult> {
+    request.options.validate()?;
+    let start = Instant::now();
+    let side0 = request.model.sides.list()[0];
+    let motion = MarkerTrajectories::from_c3d_subject(c3d, request.model.subject.as_deref())
+        .map_err(|source| GaitError::Model {
+            side: side0,
+            source,
+        })?;
+    let mut notes = Vec::new();
+    let set = match &request.model.markerset {
+        MarkerSetChoice::Guess => {
+            let g = guess_markerset(&motion).map_err(|e| GaitError::MarkerSet {
+                reason: e.to_string(),
+            })?;
+            notes.push(g.describe());
+            MarkerSet::bundled(&g.name).map_err(|e| GaitError::MarkerSet {
+                reason: e.to_string(),
+            })?
+        }
+        MarkerSetChoice::Named(n) => {
+            MarkerSet::named_or_file(n).map_err(|e| GaitError::MarkerSet {
+                reason: format!("{n}: {e}"),
+            })?
+        }
+        MarkerSetChoice::Set(s) => (**s).clone(),
+    };
+    let build = |side: Side| {
+        let r = C3dRequest {
+            markerset: MarkerSetChoice::Set(Box::new(set.clone())),
+            sides: side.into(),
+            static_trial: request.model.static_trial.clone(),
+            options: request.model.options.clone(),
+            subject: request.model.subject.clone(),
+        };
+        build_request(&motion, &r)
+            .map(|mut v| v.remove(0))
+            .map_err(|source| GaitError::Model { side, source })
+    };
+    let built: Vec<Result<SideTrial>> = match request.model.sides.list() {
+        [a, b] => {
+            let (x, y) = rayon::join(|| build(*a), || build(*b));
+            vec![x, y]
+        }
+        list => list.iter().map(|&s| build(s)).collect(),
+    };
+    let model_time = start.elapsed();
+    observer.stage("marker model", model_time);
+    let mut sides = Vec::new();
+    let mut failed = Vec::new();
+    let mut first_error = None;
+    for b in built {
+        match b {
+            Ok(s) => sides.push(s),
+            Err(e) => {
+                if let GaitError::Model { side, source } = &e {
+                    failed.push((*side, source.to_string()));
+                }
+                first_error.get_or_insert(e);
+            }
+        }
+    }
+    if sides.is_empty() {
+        return Err(first_error.expect("a side was asked for"));
+    }
+    for s in &sides {
+        for n in &s.report.notes {
+            if !notes.contains(n) {
+                notes.push(n.clone());
+            }
+        }
+    }
+    let mut r = analyse(c3d, &motion, sides, &set, &request.options, observer)?;
+    r.summary.failed_sides.splice(0..0, failed);
+    r.summary.notes.splice(0..0, notes);
+    r.times.insert(
+        0,
+        StageTime {
+            stage: "marker model".into(),
+            elapsed: model_time,
+        },
+    );
+    Ok(r)
+}
+
+/// [`analyse_c3d`] on the C3D file `path` (the function a batch calls per file: no state,
+/// nothing printed, `Send` and `Sync` results).
+///
+/// # Errors
+/// [`GaitError::C3d`] when the file cannot be read; as [`analyse_c3d`].
+pub fn analyse_file(
+    path: impl AsRef<std::path::Path>,
+    request: &GaitRequest,
+    observer: &dyn Observer,
+) -> Result<GaitResult> {
+    let path = path.as_ref();
+    let start = Instant::now();
+    let c3d = kid3d_c3d::read(path).map_err(|source| GaitError::C3d {
+        path: path.display().to_string(),
+        source,
+    })?;
+    let read_time = start.elapsed();
+    observer.stage("reading the C3D", read_time);
+    let mut r = analyse_c3d(&c3d, request, observer)?;
+    r.times.insert(
+        0,
+        StageTime {
+            stage: "reading the C3D".into(),
+            elapsed: read_time,
+        },
+    );
+    Ok(r)
 }
 
 impl PlateSummary {
@@ -1005,6 +1204,7 @@ fn side_result(
 
     // 6. cycles
     let (cyc, mut left_out) = cycles(&events, side, rate, o.cycle_durations);
+    let mut kinetic_gaps = Vec::new();
     let mut kept = Vec::with_capacity(cyc.len());
     for c in &cyc {
         let frames = c.frames();
@@ -1040,7 +1240,13 @@ fn side_result(
             continue;
         }
         let bad: Vec<usize> = frames.clone().filter(|&i| !kinetics_valid[i]).collect();
-        let kinetic_ok = bad.is_empty();
+        let kinetic_ok = bad.len() as f64 <= o.max_unknown_load * frames.len() as f64;
+        if !bad.is_empty() && kinetic_ok {
+            kinetic_gaps.push((
+                kept.len(),
+                ranges(n, |i| frames.contains(&i) && !kinetics_valid[i]),
+            ));
+        }
         if !kinetic_ok {
             let flagged = bad.iter().filter(|&&i| ground.flagged[i]).count();
             let lost_n = bad.iter().filter(|&&i| lost[i]).count();
@@ -1142,6 +1348,7 @@ fn side_result(
         kinetics_valid,
         cycles: cyc,
         kept,
+        kinetic_gaps,
         left_out,
         curves,
         mbo_failed,
@@ -1152,6 +1359,14 @@ fn side_result(
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn results_and_requests_cross_threads() {
+        fn send_sync<T: Send + Sync>() {}
+        send_sync::<GaitResult>();
+        send_sync::<GaitRequest>();
+        send_sync::<GaitError>();
+    }
 
     #[test]
     #[allow(clippy::single_range_in_vec_init)]

@@ -20,7 +20,7 @@ use kid3d_invdyn::{Method, inverse_dynamics};
 use kid3d_mbo::{Chain, multibody_optimisation};
 use kid3d_model::build::{BuildReport, SideTrial};
 use kid3d_model::testing::LAB_FROM_ICS;
-use kid3d_model::{Limb, MarkerSet, Sex, Side};
+use kid3d_model::{Limb, MarkerSet, MarkerTrajectories, Sex, Side};
 use kid3d_natcoord::{NaturalCoordinates, Trial};
 use kid3d_synth::{DEFAULT_SEED, SyntheticTrial, synthetic_gait};
 
@@ -120,8 +120,10 @@ fn the_c3d_route_gives_the_mat_routes_joint_moments() {
     let c3d = synthetic_c3d(&s);
     assert_eq!(c3d.force_plates.len(), 1, "{:?}", c3d.warnings);
     let set = MarkerSet::bundled("toolbox-gait").unwrap();
+    let motion = MarkerTrajectories::from_c3d(&c3d).unwrap();
     let r = analyse(
         &c3d,
+        &motion,
         vec![side_trial(&s, mass)],
         &set,
         &GaitOptions::default(),
