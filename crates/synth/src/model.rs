@@ -413,10 +413,21 @@ impl GaitModel {
     /// Times of the right heel strikes `τ(t) = kT`, `k = 0..=N` (Newton's method on the
     /// monotone clock).
     pub fn heel_strikes(&self) -> Vec<f64> {
+        self.clock_times(0.0, self.motion.cycles + 1)
+    }
+
+    /// Times of the right toe-offs `τ(t) = (k + s_TO) T`, `k = 0..N` (the `N` stances of
+    /// the trial; [`Motion::toe_off`]).
+    pub fn toe_offs(&self) -> Vec<f64> {
+        self.clock_times(self.motion.toe_off, self.motion.cycles)
+    }
+
+    /// The times `t` where the clock reads `τ(t) = (k + fraction) T`, `k = 0..count`.
+    fn clock_times(&self, fraction: f64, count: usize) -> Vec<f64> {
         let m = &self.motion;
-        (0..=m.cycles)
+        (0..count)
             .map(|k| {
-                let target = k as f64 * m.period;
+                let target = (k as f64 + fraction) * m.period;
                 let mut t = target;
                 for _ in 0..50 {
                     let [tau, d1, _] = self.clock(t);
