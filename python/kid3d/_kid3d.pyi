@@ -304,12 +304,12 @@ def trial_from_markers(
     static: Optional[tuple[Iterable[str], ArrayLike]] = ...,
     mass: Optional[float] = ...,
     sex: Optional[Literal["male", "female"]] = ...,
-    hip: Literal["harrington", "harrington-ll", "bell", "hara", "davis", "dumas"] = ...,
+    hip: Literal["harrington", "harrington-ll", "bell", "hara", "davis", "dumas", "plug-in-gait"] = ...,
     vertical: Optional[str] = ...,
     ics: bool = ...,
 ) -> tuple[Trial, dict[str, object]]: ...
 
-_Hip = Literal["harrington", "harrington-ll", "bell", "hara", "davis", "dumas"]
+_Hip = Literal["harrington", "harrington-ll", "bell", "hara", "davis", "dumas", "plug-in-gait"]
 
 def guess_markerset(c3d: Union[_Path, "C3d"]) -> str: ...
 @overload

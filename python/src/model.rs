@@ -136,8 +136,10 @@ pub fn options(
         }
     };
     let r = HipRegression::from_name(hip).ok_or_else(|| {
+        let names: Vec<&str> = HipRegression::ALL.iter().map(|r| r.name()).collect();
         errors::value(format!(
-            "{what}: hip = {hip:?}: expected one of harrington, harrington-ll, bell, hara, davis, dumas"
+            "{what}: hip = {hip:?}: expected one of {}",
+            names.join(", ")
         ))
     })?;
     let orientation = if ics {

@@ -1023,7 +1023,8 @@ fn regression_paper(r: HipRegression) -> &'static str {
         HipRegression::HarringtonLegLength => "Harrington et al. 2007, with leg length",
         HipRegression::Bell => "Bell et al. 1990",
         HipRegression::Hara => "Hara et al. 2016",
-        HipRegression::Davis => "Davis et al. 1991, as Plug-in Gait",
+        HipRegression::Davis => "Davis et al. 1991",
+        HipRegression::PlugInGait => "Davis et al. 1991 with Plug-in Gait's angles",
         HipRegression::Dumas => "Dumas et al. 2007",
     }
 }

@@ -113,7 +113,7 @@ pub enum HipRegression {
     /// Hara, McGinley, Briggs, Baker & Sangeux 2016 (Sci Rep 6:37707), from leg length (mm):
     /// `x = 11 − 0.063 LL`, `y = −9 − 0.078 LL`, `z = 8 + 0.086 LL`.
     Hara,
-    /// Davis, Õunpuu, Tyburski & Gage 1991 (Hum Mov Sci 10:575–587), as Plug-in Gait uses it
+    /// Davis, Õunpuu, Tyburski & Gage 1991 (Hum Mov Sci 10:575–587), the paper's angles
     /// (mm, Davis axes `X` forward, `Y` left, `Z` up): `C = 0.115 LL − 15.3`, `θ = 28.4°`,
     /// `β = 18°`, `xdis` the ASIS–trochanter distance (measured, or `0.1288 LL − 48.56`),
     /// `r` the marker radius, `aa` half the inter-ASIS distance;
@@ -123,21 +123,28 @@ pub enum HipRegression {
     /// Dumas, Chèze & Verriest 2007 (J Biomech 40:543–553, after Reed et al. 1999), in
     /// percent of pelvic width: men `(−9.5, −37.0, 36.1) %`, women `(−13.9, −33.6, 37.2) %`.
     Dumas,
+    /// Davis et al. 1991 as Vicon's Plug-in Gait computes it: the same equations with
+    /// `θ = 0.5 rad` (28.65°) and `β = 0.314 rad` (17.99°), which move the hip by about
+    /// 0.4 mm. The Plug-in Gait files of `../shared/c3d` agree with these to within their
+    /// storage (`tests/model_c3d_pig.rs`: the hip on Vicon's femur axis), not with the
+    /// paper's.
+    PlugInGait,
 }
 
 impl HipRegression {
     /// Every regression.
-    pub const ALL: [HipRegression; 6] = [
+    pub const ALL: [HipRegression; 7] = [
         HipRegression::Harrington,
         HipRegression::HarringtonLegLength,
         HipRegression::Bell,
         HipRegression::Hara,
         HipRegression::Davis,
         HipRegression::Dumas,
+        HipRegression::PlugInGait,
     ];
 
     /// Short name (`"harrington"`, `"harrington-ll"`, `"bell"`, `"hara"`, `"davis"`,
-    /// `"dumas"`).
+    /// `"dumas"`, `"plug-in-gait"`).
     pub fn name(self) -> &'static str {
         match self {
             HipRegression::Harrington => "harrington",
@@ -146,6 +153,7 @@ impl HipRegression {
             HipRegression::Hara => "hara",
             HipRegression::Davis => "davis",
             HipRegression::Dumas => "dumas",
+            HipRegression::PlugInGait => "plug-in-gait",
         }
     }
 
@@ -192,7 +200,7 @@ impl HipRegression {
                 let ll = ll()?;
                 V::new(11.0 - 0.063 * ll, -9.0 - 0.078 * ll, 8.0 + 0.086 * ll)
             }
-            HipRegression::Davis => {
+            HipRegression::Davis | HipRegression::PlugInGait => {
                 let ll = ll()?;
                 let r = d
                     .marker_radius
@@ -214,7 +222,11 @@ impl HipRegression {
                 };
                 let aa = d.inter_asis.filter(|&a| a > 0.0).map_or(pw, |a| a * mm) / 2.0;
                 let c = 0.115 * ll - 15.3;
-                let (theta, beta) = (28.4_f64.to_radians(), 18.0_f64.to_radians());
+                let (theta, beta) = if self == HipRegression::Davis {
+                    (28.4_f64.to_radians(), 18.0_f64.to_radians())
+                } else {
+                    (0.5, 0.314)
+                };
                 let x = c * theta.cos() * beta.sin() - (xdis + r) * beta.cos();
                 let y_left = -(c * theta.sin() - aa);
                 let z_up = -c * theta.cos() * beta.cos() - (xdis + r) * beta.sin();
@@ -344,6 +356,18 @@ mod tests {
             davis * 1000.0,
             V::new(-44.92, -94.05, 79.14),
             epsilon = 0.01
+        );
+        // Plug-in Gait's angles, θ = 0.5 rad, β = 0.314 rad: within 0.5 mm of the paper's
+        let (ct, st) = (0.5_f64.cos(), 0.5_f64.sin());
+        let (cb, sb) = (0.314_f64.cos(), 0.314_f64.sin());
+        let pig = mm(c * ct * sb - xr * cb, -c * ct * cb - xr * sb, aa - c * st);
+        let got = HipRegression::PlugInGait.right_hip(&d, Sex::Male).unwrap();
+        assert_relative_eq!(got, pig, epsilon = 1e-12);
+        let shift = (got - davis).norm();
+        assert!(shift > 2e-4 && shift < 5e-4, "{shift}");
+        assert_eq!(
+            HipRegression::from_name("Plug-in-Gait"),
+            Some(HipRegression::PlugInGait)
         );
     }
 
