@@ -325,6 +325,7 @@ def trial_from_c3d(
     vertical: Optional[str] = ...,
     subject: Optional[str] = ...,
     ics: bool = ...,
+    marker_diameter: Optional[float] = ...,
 ) -> tuple[Trial, dict[str, object]]: ...
 @overload
 def trial_from_c3d(
@@ -339,6 +340,7 @@ def trial_from_c3d(
     vertical: Optional[str] = ...,
     subject: Optional[str] = ...,
     ics: bool = ...,
+    marker_diameter: Optional[float] = ...,
 ) -> list[tuple[Trial, dict[str, object]]]: ...
 @overload
 def trial_from_c3d(
@@ -352,6 +354,7 @@ def trial_from_c3d(
     vertical: Optional[str] = ...,
     subject: Optional[str] = ...,
     ics: bool = ...,
+    marker_diameter: Optional[float] = ...,
 ) -> list[tuple[Trial, dict[str, object]]]: ...
 
 _PointKind = Literal["marker", "angle", "force", "moment", "power"]

@@ -251,8 +251,8 @@ pub fn guess_markerset_py(py: Python<'_>, c3d: &Bound<'_, PyAny>) -> PyResult<St
 }
 
 /// trial_from_c3d(c3d, markerset=None, side="right", *, static=None, mass=None, sex=None,
-/// hip="harrington", vertical=None, subject=None, ics=False) -> (Trial, dict) | list[(Trial,
-/// dict)]
+/// hip="harrington", vertical=None, subject=None, ics=False, marker_diameter=None) -> (Trial,
+/// dict) | list[(Trial, dict)]
 ///
 /// Builds a side's Trial from a C3D file's markers (c3d: a path or a kid3d.C3d), as
 /// trial_from_markers does, with the file's point rate, its vertical (POINT:Y_SCREEN) and
@@ -262,9 +262,11 @@ pub fn guess_markerset_py(py: Python<'_>, c3d: &Bound<'_, PyAny>) -> PyResult<St
 /// or "both" (a list of two pairs, right first). static: a static trial (path or
 /// kid3d.C3d) for calibration. subject: keep only the labels "subject:...". vertical
 /// ("+Y" ...) overrides the file's; ics=True when the points are already in the toolbox's
-/// ICS.
+/// ICS. marker_diameter (m) overrides the file's (Plug-in Gait's chord and its Davis hip
+/// need one; Vicon's default is 0.014). hip="plug-in-gait" is Davis et al. 1991 with
+/// Plug-in Gait's angles, "davis" the paper's.
 #[pyfunction]
-#[pyo3(signature = (c3d, markerset=None, side="right", *, r#static=None, mass=None, sex=None, hip="harrington", vertical=None, subject=None, ics=false))]
+#[pyo3(signature = (c3d, markerset=None, side="right", *, r#static=None, mass=None, sex=None, hip="harrington", vertical=None, subject=None, ics=false, marker_diameter=None))]
 #[allow(clippy::too_many_arguments)]
 pub fn trial_from_c3d<'py>(
     py: Python<'py>,
@@ -278,9 +280,17 @@ pub fn trial_from_c3d<'py>(
     vertical: Option<&str>,
     subject: Option<&str>,
     ics: bool,
+    marker_diameter: Option<f64>,
 ) -> PyResult<Py<PyAny>> {
     let what = "trial_from_c3d";
     guard(what, || {
+        if let Some(d) = marker_diameter
+            && !(d.is_finite() && d >= 0.0)
+        {
+            return Err(errors::value(format!(
+                "{what}: marker_diameter = {d}: must be finite and non-negative (m)"
+            )));
+        }
         let sides = Sides::parse(side).ok_or_else(|| {
             errors::value(format!(
                 "{what}: side = {side:?}: expected \"right\", \"left\" or \"both\""
@@ -290,6 +300,8 @@ pub fn trial_from_c3d<'py>(
         let st = r#static
             .map(|s| c3d_arg(py, &s, &format!("{what}: static")))
             .transpose()?;
+        let mut opts = options(what, mass, sex, hip, vertical, ics)?;
+        opts.subject.marker_diameter = marker_diameter;
         let mut request = C3dRequest {
             markerset: match markerset {
                 None => MarkerSetChoice::Guess,
@@ -298,7 +310,7 @@ pub fn trial_from_c3d<'py>(
                 )),
             },
             sides,
-            options: options(what, mass, sex, hip, vertical, ics)?,
+            options: opts,
             subject: subject.map(String::from),
             static_trial: None,
         };

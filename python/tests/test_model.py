@@ -167,9 +167,37 @@ def test_trial_from_c3d_on_the_treadmill_trial():
         c = kid3d.read_c3d(path)
     pairs = kid3d.trial_from_c3d(c, side="both")
     for t, rep in pairs:
-        assert rep["marker_set"] == "hbm2" and t.n_frames == 1206
-        assert rep["body_mass"] == pytest.approx(55.326, abs=1e-3)  # PROCESSING:Bodymass
+        assert rep["marker_set"] == "hbm2" and t.n_frames == c.n_frames
+        assert rep["body_mass"] == float(np.asarray(c.parameter("PROCESSING", "Bodymass")).ravel()[0])
         assert rep["missing"] == [] and rep["incomplete"] == []
         # the lab's Z is up (POINT:Y_SCREEN): the ICS Y is the lab's Z
         np.testing.assert_allclose(rep["rotation"][1], [0.0, 0.0, 1.0], atol=1e-12)
         kid3d.joint_kinematics(t)
+
+
+def test_trial_from_c3d_plug_in_gait_gives_vicons_knee_centre_and_hip_angles():
+    """Plug-in Gait's chord and hip (hip="plug-in-gait", the marker diameter given: the file
+    has none) on a Plug-in Gait file: the knee centre is Vicon's femur origin (RFEO) within
+    float32 storage and the hip angles Vicon's RHipAngles within 0.01 degrees; the paper's
+    Davis angles move the hip, and a bad diameter is a ValueError naming it."""
+    from conftest import shared_dir
+
+    path = shared_dir() / "c3d" / "btk_PiG_Motion3_FF.c3d"
+    with pytest.warns(kid3d.C3dWarning):  # its plates' origins
+        c = kid3d.read_c3d(path)
+    pairs = kid3d.trial_from_c3d(c, "plug-in-gait", "both", hip="plug-in-gait", marker_diameter=0.014)
+    for (t, rep), s in zip(pairs, "RL"):
+        rotation = rep["rotation"]
+        knee = rep["centres"]["knee"]
+        if rep["mirrored"]:
+            knee = knee * np.array([1.0, 1.0, -1.0])
+        knee_lab = knee @ rotation  # p_lab = R^T p_ics, frames first
+        np.testing.assert_allclose(knee_lab, c.point(s + "FEO"), rtol=0, atol=1e-5)
+        vicon = c.point(s + "HipAngles") if c.point_index(s + "HipAngles") is not None else c.point(s + "HipAnglesV")
+        hip = kid3d.joint_kinematics(t).angles[3]
+        np.testing.assert_allclose(np.degrees(hip), np.degrees(vicon), rtol=0, atol=0.01)
+    _, davis = kid3d.trial_from_c3d(c, "plug-in-gait", hip="davis", marker_diameter=0.014)
+    shift = np.linalg.norm(davis["centres"]["hip"] - pairs[0][1]["centres"]["hip"], axis=1)
+    assert np.all((shift > 1e-4) & (shift < 1e-3))
+    with pytest.raises(kid3d.InvalidValueError, match="marker_diameter"):
+        kid3d.trial_from_c3d(c, "plug-in-gait", marker_diameter=-1.0)
