@@ -16,7 +16,12 @@
 //! and the joints' projections run in parallel.
 //!
 //! Results are written into reused outputs (`*_into`), as a stream of trials would be
-//! processed. Needs `../shared/data/gait`; prints a message and measures nothing without it.
+//! processed, except in `allocating_vs_into`: the API a user calls once per trial
+//! (`inverse_dynamics`, fresh outputs every call, `fresh`) beside `inverse_dynamics_into`
+//! (`into`), the four methods at 131, 10,000 and 100,000 frames, on one thread
+//! (`allocating_vs_into`) and on every core (`allocating_vs_into_all_threads`, 10,000 and
+//! 100,000 frames). Needs `../shared/data/gait`; prints a message and measures nothing
+//! without it.
 
 // criterion_group! generates an undocumented function
 #![allow(missing_docs)]
@@ -29,8 +34,8 @@ use criterion::{BenchmarkId, Criterion, Throughput, criterion_group, criterion_m
 
 use kid3d::Trial;
 use kid3d::invdyn::{
-    InverseDynamics, Kinematics, Method, Options, dynamics_into, inverse_dynamics_into,
-    segment_kinematics_into,
+    InverseDynamics, Kinematics, Method, Options, dynamics_into, inverse_dynamics,
+    inverse_dynamics_into, segment_kinematics_into,
 };
 use kid3d::rigid::signal::Butterworth;
 
@@ -60,6 +65,46 @@ fn pipeline(
         for method in Method::ALL {
             let mut out = InverseDynamics::default();
             group.bench_with_input(BenchmarkId::new(method.name(), label), trial, |b, t| {
+                pool.install(|| {
+                    b.iter(|| {
+                        inverse_dynamics_into(black_box(t), method, options, &mut out)
+                            .expect("inverse dynamics");
+                        black_box(&out);
+                    })
+                });
+            });
+        }
+    }
+    group.finish();
+}
+
+/// The allocating API (fresh outputs each call) beside the `_into` one (reused outputs),
+/// each method and trial length side by side.
+fn allocating(
+    c: &mut Criterion,
+    name: &str,
+    options: &Options,
+    trials: &[(&str, &Trial)],
+    pool: &rayon::ThreadPool,
+) {
+    let mut group = c.benchmark_group(name);
+    for (label, trial) in trials {
+        let n = trial.n_frames();
+        group.throughput(Throughput::Elements(n as u64));
+        group.sample_size(if n > 10_000 { 10 } else { 30 });
+        for method in Method::ALL {
+            let fresh = BenchmarkId::new(format!("{}/fresh", method.name()), label);
+            group.bench_with_input(fresh, trial, |b, t| {
+                pool.install(|| {
+                    b.iter(|| {
+                        black_box(inverse_dynamics(black_box(t), method, options))
+                            .expect("inverse dynamics")
+                    })
+                });
+            });
+            let mut out = InverseDynamics::default();
+            let into = BenchmarkId::new(format!("{}/into", method.name()), label);
+            group.bench_with_input(into, trial, |b, t| {
                 pool.install(|| {
                     b.iter(|| {
                         inverse_dynamics_into(black_box(t), method, options, &mut out)
@@ -104,10 +149,20 @@ fn bench(c: &mut Criterion) {
         return;
     };
     let big = gait.repeat_frames(100_000);
+    let mid = gait.repeat_frames(10_000);
     let trials = [("gait_131", &gait), ("tiled_100k", &big)];
     let (one, all) = (pool(Some(1)), pool(None));
     let filtered = Options::default();
     let unfiltered = Options::default().with_fc(None);
+    // what a user calls once per trial, beside the reused outputs
+    let three = [
+        ("gait_131", &gait),
+        ("tiled_10k", &mid),
+        ("tiled_100k", &big),
+    ];
+    allocating(c, "allocating_vs_into", &filtered, &three, &one);
+    let two = [("tiled_10k", &mid), ("tiled_100k", &big)];
+    allocating(c, "allocating_vs_into_all_threads", &filtered, &two, &all);
     // one core: the targets
     pipeline(c, "inverse_dynamics_filtered", &filtered, &trials, &one);
     pipeline(c, "inverse_dynamics_unfiltered", &unfiltered, &trials, &one);

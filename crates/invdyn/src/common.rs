@@ -14,8 +14,8 @@ use kid3d_rigid::signal::{Butterworth, FILTFILT_PAD};
 use kid3d_rigid::{Compat, RigidError};
 use kid3d_simd::Level;
 
-use crate::memory::FrameBuffer;
 use crate::{InvDynError, Options};
+use kid3d_simd::memory::FrameBuffer;
 
 /// From this many frames on, the segments' kinematics run in parallel (rayon), and so do
 /// the recursive dynamics (in blocks of frames) and the JCS projections (per joint); below
@@ -47,8 +47,8 @@ impl CentreOfMass {
             return [&mut [], &mut []];
         }
         let c = com.get_or_insert_with(CentreOfMass::default);
-        c.v.resize_frames(n, Vector3::zeros());
-        c.a.resize_frames(n, Vector3::zeros());
+        c.v.resize_frames(n);
+        c.a.resize_frames(n);
         [&mut c.v, &mut c.a]
     }
 }
@@ -86,6 +86,68 @@ pub(crate) struct Scratch {
 impl PartialEq for Scratch {
     fn eq(&self, _: &Self) -> bool {
         true
+    }
+}
+
+/// The work buffers of the last allocating call, for the next one: a trial's work buffers
+/// (about 100–300 B a frame, by method) are internal, so that the allocating entry points
+/// ([`crate::inverse_dynamics`], [`crate::segment_kinematics`]) need not take them fresh
+/// from the system, page by page, at every call. Kept up to [`SPARE_MAX_BYTES`].
+static SPARE: std::sync::Mutex<Option<Scratch>> = std::sync::Mutex::new(None);
+
+/// The largest work buffers kept for the next call (a trial of about 200,000 frames).
+pub(crate) const SPARE_MAX_BYTES: usize = 64 << 20;
+
+/// The bytes a series holds (its capacity).
+pub(crate) fn bytes<T>(v: &Vec<T>) -> usize {
+    v.capacity() * std::mem::size_of::<T>()
+}
+
+impl CentreOfMass {
+    /// The bytes the series hold.
+    pub(crate) fn capacity_bytes(&self) -> usize {
+        bytes(&self.v) + bytes(&self.a)
+    }
+}
+
+impl Scratch {
+    /// The bytes the buffers hold.
+    pub(crate) fn capacity_bytes(&self) -> usize {
+        self.segments
+            .iter()
+            .map(|s| {
+                let c = &s.columns;
+                c.angles
+                    .iter()
+                    .chain(&c.rc)
+                    .chain(&s.quat)
+                    .map(bytes)
+                    .sum::<usize>()
+                    + bytes(&s.v12)
+                    + bytes(&s.filter)
+            })
+            .sum()
+    }
+
+    /// The work buffers of the last allocating call (empty ones if there are none, or
+    /// another call holds them).
+    pub(crate) fn take_spare() -> Scratch {
+        SPARE
+            .try_lock()
+            .ok()
+            .and_then(|mut s| s.take())
+            .unwrap_or_default()
+    }
+
+    /// Keeps these buffers for the next allocating call (dropped when larger than
+    /// [`SPARE_MAX_BYTES`]).
+    pub(crate) fn keep_spare(self) {
+        if self.capacity_bytes() > SPARE_MAX_BYTES {
+            return;
+        }
+        if let Ok(mut s) = SPARE.try_lock() {
+            *s = Some(self);
+        }
     }
 }
 

@@ -20,9 +20,9 @@ use crate::common::{Ground, PARALLEL_MIN_FRAMES, check_shape};
 /// The checks of inertial parameters (defined in the shared helpers).
 pub use crate::common::{INERTIA_SYMMETRY_TOLERANCE, check_inertial};
 use crate::kinematics::{Kinematics, SegmentKinematics};
-use crate::memory::FrameBuffer;
 use crate::{GcSolver, InvDynError, Method, gc, hm, ve, wq};
 use kid3d_simd::kernel;
+use kid3d_simd::memory::FrameBuffer;
 
 /// The wrench at one joint over frames: the action of the proximal segment on the distal
 /// one, at the distal segment's proximal endpoint `rP`, in ICS (joint 0: the ground wrench,
@@ -43,6 +43,18 @@ pub struct JointWrench {
     /// GC with [`crate::GcSolver::Direct`] only (joints 1..=3): the Lagrange multipliers
     /// `λʳ` of the six rigid-body constraints of the distal segment.
     pub lagrange: Vec<SVector<f64, 6>>,
+}
+
+impl JointWrench {
+    /// The bytes the series hold (their capacity).
+    pub(crate) fn capacity_bytes(&self) -> usize {
+        use crate::common::bytes;
+        bytes(&self.force)
+            + bytes(&self.moment)
+            + bytes(&self.force_jcs)
+            + bytes(&self.moment_jcs)
+            + bytes(&self.lagrange)
+    }
 }
 
 fn inertial(trial: &Trial, segment: usize) -> Result<&InertialParameters, InvDynError> {
@@ -260,18 +272,21 @@ pub(crate) fn dynamics_jcs_into(
     let direct = kin.method == Method::GC && opts.gc_solver == GcSolver::Direct;
     let jcs = jcs && !direct;
     // every series is overwritten whole: sized, not cleared (no zeroing pass when a
-    // buffer is reused at the same length)
-    let zero = Vector3::zeros();
+    // buffer is reused at the same length, none either on fresh memory)
     for (j, w) in out.iter_mut().enumerate() {
         w.lagrange.clear();
-        w.force.resize_frames(n, zero);
-        w.moment.resize_frames(n, zero);
+        if j == 0 {
+            // the ground wrench as given
+            w.force.clone_from(&trial.grf_force);
+            w.moment.clone_from(&trial.grf_moment);
+        } else {
+            w.force.resize_frames(n);
+            w.moment.resize_frames(n);
+        }
         let projected = if jcs && j > 0 { n } else { 0 };
-        w.force_jcs.resize_frames(projected, zero);
-        w.moment_jcs.resize_frames(projected, zero);
+        w.force_jcs.resize_frames(projected);
+        w.moment_jcs.resize_frames(projected);
     }
-    out[0].force.copy_from_slice(&trial.grf_force);
-    out[0].moment.copy_from_slice(&trial.grf_moment);
     let g = opts.gravity;
     let seg = &kin.segments;
     let (j0, rest) = out.split_at_mut(1);

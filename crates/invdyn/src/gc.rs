@@ -40,9 +40,9 @@ use kid3d_rigid::Compat;
 
 use crate::common::{Ctx, Ground, SegmentScratch, axial, stage};
 use crate::lanes::{self, Lanes, M3, V3, WIDTH};
-use crate::memory::FrameBuffer;
 use crate::trig::acos_lanes;
 use crate::{GcSolver, InvDynError};
+use kid3d_simd::memory::FrameBuffer;
 use kid3d_simd::{Level, kernel};
 
 /// 12-vector of natural coordinates (or their derivatives): [`kid3d_natcoord`]'s.
@@ -274,7 +274,7 @@ pub(crate) fn kinematics(
     let work = &mut scratch.filter;
     // every value is written by the gradient: resizing a reused buffer of the same length
     // fills nothing
-    dq.resize_frames(n, Vector12::zeros());
+    dq.resize_frames(n);
     gradient_kernel(
         ctx.level,
         NaturalCoordinates::as_flat(q),
@@ -282,7 +282,7 @@ pub(crate) fn kinematics(
         h,
     );
     ctx.smooth([dq.as_mut_slice()], work, segment, "first derivative of Q")?;
-    k.qdd.resize_frames(n, bytemuck::Zeroable::zeroed());
+    k.qdd.resize_frames(n);
     let qdd: &mut [Vector12] = bytemuck::cast_slice_mut(k.qdd.as_mut_slice());
     gradient_kernel(
         ctx.level,
@@ -291,8 +291,8 @@ pub(crate) fn kinematics(
         h,
     );
     ctx.smooth([&mut *qdd], work, segment, "second derivative of Q")?;
-    k.alpha.resize_frames(n, Vector3::zeros());
-    k.a.resize_frames(n, Vector3::zeros());
+    k.alpha.resize_frames(n);
+    k.a.resize_frames(n);
     let nc = model.nc_coefficients();
     let singular = alpha_kernel(
         ctx.level,

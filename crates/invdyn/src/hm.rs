@@ -26,8 +26,8 @@ use kid3d_rigid::vector::skew;
 use crate::InvDynError;
 use crate::common::{CentreOfMass, Ctx, Ground, SegmentScratch, axial, grad, grad2, stage};
 use crate::lanes::{self, Lanes, M3, V3, WIDTH};
-use crate::memory::FrameBuffer;
 use kid3d_simd::kernel;
+use kid3d_simd::memory::FrameBuffer;
 
 /// The kinematics of one body segment by HM (module docs), in ICS.
 #[derive(Clone, Debug, Default, PartialEq)]
@@ -205,8 +205,8 @@ pub(crate) fn kinematics(
     scratch: &mut SegmentScratch,
 ) -> Result<(), InvDynError> {
     let n = k.r.len();
-    k.w.resize_frames(n, Matrix3x4::zeros());
-    k.h.resize_frames(n, Matrix3x4::zeros());
+    k.w.resize_frames(n);
+    k.h.resize_frames(n);
     velocity_kernel(ctx.level, &k.r, &k.rp, ctx.inv_dt, &mut k.w, &mut k.h);
     let (wr, hr) = (&mut k.w, &mut k.h);
     ctx.smooth(
@@ -216,7 +216,7 @@ pub(crate) fn kinematics(
         "homogeneous velocity and acceleration matrices",
     )?;
     for x in [&mut k.omega, &mut k.alpha] {
-        x.resize_frames(n, Vector3::zeros());
+        x.resize_frames(n);
     }
     let [v, a] = CentreOfMass::outputs(&mut k.com, com.is_some(), n);
     let [c0, c1, c2] = &scratch.columns.rc;

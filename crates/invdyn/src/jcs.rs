@@ -19,7 +19,7 @@ use kid3d_rigid::vector::vnop;
 
 use crate::InvDynError;
 use crate::lanes::{self, Lanes, V3, WIDTH};
-use crate::memory::FrameBuffer;
+use kid3d_simd::memory::FrameBuffer;
 use kid3d_simd::{Level, kernel};
 
 /// Below this norm of `e1 × e3` (unit vectors; `|e1 × e3| ≤ 1e-9 |e1| |e3|`, tested on the
@@ -195,8 +195,8 @@ pub(crate) fn project_pair_into(
     }
     // every frame is overwritten below: no need to clear what a reused output holds
     let [o0, o1] = out;
-    o0.resize_frames(n, Vector3::zeros());
-    o1.resize_frames(n, Vector3::zeros());
+    o0.resize_frames(n);
+    o1.resize_frames(n);
     let result = project_blocks(level, joint, v[0], v[1], proximal_q, distal_r, o0, o1);
     if let Err(InvDynError::DegenerateJcs { frame, .. }) = result {
         o0.truncate(frame);

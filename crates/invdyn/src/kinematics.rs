@@ -35,8 +35,8 @@ pub use crate::common::PARALLEL_MIN_FRAMES;
 use crate::common::{
     CentreOfMass, Columns, Ctx, Frames, Scratch, SegmentScratch, check_inertial, check_shape,
 };
-use crate::memory::FrameBuffer;
 use crate::{InvDynError, Method, Options, gc, hm, ve, wq};
+use kid3d_simd::memory::FrameBuffer;
 
 /// The kinematics of one segment over frames, in ICS, by the method that computed them:
 /// each method's type holds exactly the series it computes.
@@ -101,6 +101,44 @@ impl SegmentKinematics {
         match self {
             SegmentKinematics::Plate { rp } => rp,
             _ => unreachable!("just set"),
+        }
+    }
+
+    /// The bytes the series hold (their capacity).
+    pub(crate) fn capacity_bytes(&self) -> usize {
+        use crate::common::bytes;
+        let com = |c: &Option<CentreOfMass>| c.as_ref().map_or(0, CentreOfMass::capacity_bytes);
+        match self {
+            SegmentKinematics::Plate { rp } => bytes(rp),
+            SegmentKinematics::Frames(k) => bytes(&k.r) + bytes(&k.rp),
+            SegmentKinematics::Ve(k) => {
+                bytes(&k.r)
+                    + bytes(&k.rp)
+                    + bytes(&k.omega)
+                    + bytes(&k.alpha)
+                    + bytes(&k.euler)
+                    + com(&k.com)
+            }
+            SegmentKinematics::Hm(k) => {
+                bytes(&k.r)
+                    + bytes(&k.rp)
+                    + bytes(&k.w)
+                    + bytes(&k.h)
+                    + bytes(&k.omega)
+                    + bytes(&k.alpha)
+                    + com(&k.com)
+            }
+            SegmentKinematics::Wq(k) => {
+                bytes(&k.r)
+                    + bytes(&k.rp)
+                    + bytes(&k.q)
+                    + bytes(&k.omega)
+                    + bytes(&k.alpha)
+                    + com(&k.com)
+            }
+            SegmentKinematics::Gc(k) => {
+                bytes(&k.r) + bytes(&k.rp) + bytes(&k.qdd) + bytes(&k.alpha) + bytes(&k.a)
+            }
         }
     }
 
@@ -297,8 +335,8 @@ pub(crate) fn tuv_frames(
     columns: Option<ColumnsFor<'_>>,
 ) -> Result<(), InvDynError> {
     let n = q.len();
-    r.resize_frames(n, Matrix3::zeros());
-    rp.resize_frames(n, Vector3::zeros());
+    r.resize_frames(n);
+    rp.resize_frames(n);
     let bad = match columns {
         Some(ColumnsFor {
             columns,
@@ -311,10 +349,10 @@ pub(crate) fn tuv_frames(
             let with_rc = with_angles || method == Method::HM;
             let lengths = |on: bool| if on { n } else { 0 };
             for a in angles.iter_mut() {
-                a.resize_frames(lengths(with_angles), 0.0);
+                a.resize_frames(lengths(with_angles));
             }
             for a in rc.iter_mut() {
-                a.resize_frames(lengths(with_rc), 0.0);
+                a.resize_frames(lengths(with_rc));
             }
             let [a0, a1, a2] = angles;
             let [c0, c1, c2] = rc;
@@ -495,9 +533,13 @@ pub fn segment_kinematics(
     method: Method,
     options: &Options,
 ) -> Result<Kinematics, InvDynError> {
-    let mut out = Kinematics::default();
-    segment_kinematics_into(trial, method, options, &mut out)?;
-    Ok(out)
+    let mut out = Kinematics {
+        scratch: Scratch::take_spare(),
+        ..Kinematics::default()
+    };
+    let result = segment_kinematics_into(trial, method, options, &mut out);
+    std::mem::take(&mut out.scratch).keep_spare();
+    result.map(|()| out)
 }
 
 /// [`segment_kinematics`] into `out`, reusing its allocations (for repeated calls on
@@ -518,7 +560,7 @@ pub fn segment_kinematics_into(
     out.segments.resize_with(5, SegmentKinematics::default);
     out.segments.truncate(5);
     let plate = out.segments[0].plate_mut();
-    plate.resize_frames(n, Vector3::zeros());
+    plate.resize_frames(n);
     for (frame, (q, rp)) in trial.segments[0].q.iter().zip(plate.iter_mut()).enumerate() {
         if !q.rp.iter().all(|x| x.is_finite()) {
             plate.truncate(frame);

@@ -52,7 +52,6 @@ pub mod hm;
 pub mod jcs;
 pub mod kinematics;
 mod lanes;
-mod memory;
 pub mod options;
 pub mod pipeline;
 mod quat_series;
@@ -67,4 +66,7 @@ pub use jcs::Expression;
 pub use kid3d_simd::Level;
 pub use kinematics::{Kinematics, SegmentKinematics, segment_kinematics, segment_kinematics_into};
 pub use options::{GcSolver, Method, Options};
-pub use pipeline::{ForceMoment, InverseDynamics, inverse_dynamics, inverse_dynamics_into};
+pub use pipeline::{
+    ForceMoment, InverseDynamics, RECYCLE_MAX_BYTES, inverse_dynamics, inverse_dynamics_into,
+    release_recycled,
+};

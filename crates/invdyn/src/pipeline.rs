@@ -1,5 +1,7 @@
 //! The entry point: kinematics, recursive dynamics and JCS components in one call.
 
+use std::sync::Mutex;
+
 use nalgebra::Vector3;
 use rayon::prelude::*;
 
@@ -31,6 +33,75 @@ pub struct InverseDynamics {
     /// Segment kinematics, entry `i` = segment `i` (see [`SegmentKinematics`]).
     pub segments: Vec<SegmentKinematics>,
     scratch: Scratch,
+}
+
+/// The series of the last [`InverseDynamics`] dropped, for the next call of
+/// [`inverse_dynamics`] to write into (see [`inverse_dynamics`]).
+static SPARE: Mutex<Option<Buffers>> = Mutex::new(None);
+
+/// The largest result kept for reuse when dropped: 512 MiB (a trial of some 250,000
+/// frames by HM, the method with the most series).
+pub const RECYCLE_MAX_BYTES: usize = 512 << 20;
+
+/// The series of a result, without its meaning.
+struct Buffers {
+    joints: Vec<JointWrench>,
+    segments: Vec<SegmentKinematics>,
+    scratch: Scratch,
+}
+
+impl Buffers {
+    fn capacity_bytes(&self) -> usize {
+        self.joints
+            .iter()
+            .map(JointWrench::capacity_bytes)
+            .sum::<usize>()
+            + self
+                .segments
+                .iter()
+                .map(SegmentKinematics::capacity_bytes)
+                .sum::<usize>()
+            + self.scratch.capacity_bytes()
+    }
+}
+
+/// Frees the series that the last dropped [`InverseDynamics`] left for reuse (see
+/// [`inverse_dynamics`]); returns the bytes freed. For a program that is done with
+/// inverse dynamics and wants that memory back at once.
+///
+/// ```
+/// use kid3d_invdyn::{inverse_dynamics, release_recycled, Method, Options};
+/// use kid3d_synth::chain::{ChainSpec, chain_trial};
+/// let s = chain_trial(&ChainSpec::default(), 60, 100.0);
+/// drop(inverse_dynamics(&s.trial, Method::VE, &Options::default()).unwrap());
+/// assert!(release_recycled() > 0);
+/// assert_eq!(release_recycled(), 0);
+/// ```
+pub fn release_recycled() -> usize {
+    let spare = SPARE.lock().map(|mut s| s.take()).unwrap_or_default();
+    spare.map_or(0, |b| b.capacity_bytes())
+}
+
+impl Drop for InverseDynamics {
+    /// Keeps the series (up to [`RECYCLE_MAX_BYTES`]) for the next [`inverse_dynamics`]
+    /// call, in place of smaller ones kept before.
+    fn drop(&mut self) {
+        let b = Buffers {
+            joints: std::mem::take(&mut self.joints),
+            segments: std::mem::take(&mut self.segments),
+            scratch: std::mem::take(&mut self.scratch),
+        };
+        let bytes = b.capacity_bytes();
+        if bytes == 0 || bytes > RECYCLE_MAX_BYTES {
+            return;
+        }
+        // never wait: another thread taking or giving buffers makes this one a plain drop
+        if let Ok(mut spare) = SPARE.try_lock()
+            && spare.as_ref().is_none_or(|s| s.capacity_bytes() <= bytes)
+        {
+            *spare = Some(b);
+        }
+    }
 }
 
 impl Default for InverseDynamics {
@@ -108,9 +179,30 @@ pub fn inverse_dynamics(
     method: Method,
     options: &Options,
 ) -> Result<InverseDynamics, InvDynError> {
-    let mut out = InverseDynamics::default();
+    let mut out = recycled();
     inverse_dynamics_into(trial, method, options, &mut out)?;
     Ok(out)
+}
+
+/// An empty result holding the series of the last result dropped, if any (the memory
+/// [`inverse_dynamics`] writes into).
+///
+/// A result of a long trial holds some 1.2–2 kB a frame (100,000 frames: 120–200 MB).
+/// Memory that the allocator returns to the system between two calls comes back as fresh
+/// pages, each cleared by the kernel on its first write: measured, that made a call
+/// 2–4 times the cost of writing into reused outputs ([`inverse_dynamics_into`]). So a
+/// result dropped keeps its series (up to [`RECYCLE_MAX_BYTES`]) for the next call, which
+/// writes into them as `inverse_dynamics_into` would (the values are the same bits either
+/// way: every value is overwritten); [`release_recycled`] frees them.
+fn recycled() -> InverseDynamics {
+    let spare = SPARE.try_lock().ok().and_then(|mut s| s.take());
+    let mut out = InverseDynamics::default();
+    if let Some(b) = spare {
+        out.joints = b.joints;
+        out.segments = b.segments;
+        out.scratch = b.scratch;
+    }
+    out
 }
 
 /// [`inverse_dynamics`] into `out`, reusing its allocations: for repeated calls (a

@@ -32,9 +32,9 @@ use kid3d_rigid::Compat;
 use crate::InvDynError;
 use crate::common::{CentreOfMass, Ctx, Ground, SegmentScratch, grad, grad2, stage};
 use crate::lanes::{self, Lanes, M3, V3, WIDTH, block};
-use crate::memory::FrameBuffer;
 use crate::trig::{atan2, atan2_lanes};
 use kid3d_simd::kernel;
+use kid3d_simd::memory::FrameBuffer;
 
 /// The kinematics of one body segment by VE (module docs), in ICS.
 #[derive(Clone, Debug, Default, PartialEq)]
@@ -336,9 +336,9 @@ pub(crate) fn kinematics(
     let [phi, theta, psi] = &scratch.columns.angles;
     assert!(phi.len() == n && theta.len() == n && psi.len() == n);
     for s in [&mut k.omega, &mut k.alpha] {
-        s.resize_frames(n, Vector3::zeros());
+        s.resize_frames(n);
     }
-    k.euler.resize_frames(n, Matrix3::zeros());
+    k.euler.resize_frames(n);
     rates_kernel(
         ctx.level,
         [phi, theta, psi],

@@ -33,8 +33,8 @@ use crate::quat_series::quaternion_columns_kernel;
 
 use crate::InvDynError;
 use crate::common::{CentreOfMass, Ctx, SegmentScratch, grad, grad2};
-use crate::memory::FrameBuffer;
 use crate::ve::{NewtonEulerInputs, newton_euler_series};
+use kid3d_simd::memory::FrameBuffer;
 
 /// The kinematics of one body segment by WQ (module docs), in ICS.
 #[derive(Clone, Debug, Default, PartialEq)]
@@ -74,9 +74,9 @@ pub(crate) fn kinematics(
     let n = k.r.len();
     // the quaternions of R (`r2q_series`), and q and q⁻¹ as series of components (the
     // differences read each frame several times)
-    k.q.resize_frames(n, Quat::zeros());
+    k.q.resize_frames(n);
     for c in &mut scratch.quat {
-        c.resize_frames(n, 0.0);
+        c.resize_frames(n);
     }
     {
         let [i0, i1, i2, i3] = &mut scratch.quat;
@@ -84,7 +84,7 @@ pub(crate) fn kinematics(
     }
     let [i0, i1, i2, i3] = &scratch.quat;
     for x in [&mut k.omega, &mut k.alpha] {
-        x.resize_frames(n, Vector3::zeros());
+        x.resize_frames(n);
     }
     let [v, a] = CentreOfMass::outputs(&mut k.com, com.is_some(), n);
     rates_kernel(

@@ -258,3 +258,32 @@ fn reuse_gives_the_same_results_and_runs_are_deterministic() {
         assert_eq!(fresh.segments, reused.segments, "{m:?}");
     }
 }
+
+#[test]
+fn recycled_series_give_the_bits_of_fresh_ones() {
+    // `inverse_dynamics` writes into the series of the last result dropped (longer or
+    // shorter, of another method): poisoned with NaN before the drop, any value not
+    // overwritten would show
+    let t = trial(80);
+    let options = Options::default();
+    for m in Method::ALL {
+        let mut want = InverseDynamics::default();
+        inverse_dynamics_into(&t, m, &options, &mut want).unwrap();
+        for (other, n) in Method::ALL.into_iter().zip([120, 30, 80, 200]) {
+            let mut old = inverse_dynamics(&trial(n), other, &options).unwrap();
+            for j in &mut old.joints {
+                for s in [
+                    &mut j.force,
+                    &mut j.moment,
+                    &mut j.force_jcs,
+                    &mut j.moment_jcs,
+                ] {
+                    s.fill(Vector3::repeat(f64::NAN));
+                }
+            }
+            drop(old);
+            let got = inverse_dynamics(&t, m, &options).unwrap();
+            assert_eq!(got, want, "{m:?} after {other:?} on {n} frames");
+        }
+    }
+}

@@ -37,7 +37,7 @@ mod geometry;
 pub mod inertia;
 pub mod input;
 pub mod markerset;
-mod memory;
+use kid3d_simd::memory;
 pub mod options;
 mod side;
 pub mod testing;

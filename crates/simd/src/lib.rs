@@ -24,7 +24,9 @@
 //! are safe methods. The copies compiled for a feature are entered through one trampoline
 //! each ([`Avx::run`], [`Avx512::run`]), which takes the token. Every `unsafe` block of kid3d's
 //! SIMD lives in this crate's `x86` module (the trampolines, and the intrinsics behind the
-//! type invariant of `Ymm`) and `prefetch` module (the cache hint).
+//! type invariant of `Ymm`) and `prefetch` module (the cache hint); the [`memory`]
+//! module holds the other hint kid3d gives the machine (huge pages for long series, one
+//! `madvise`).
 //!
 //! # Choosing a copy
 //!
@@ -52,6 +54,7 @@
 //! ```
 
 mod lanes;
+pub mod memory;
 mod prefetch;
 #[cfg(target_arch = "x86_64")]
 mod x86;
