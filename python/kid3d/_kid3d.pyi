@@ -304,12 +304,12 @@ def trial_from_markers(
     static: Optional[tuple[Iterable[str], ArrayLike]] = ...,
     mass: Optional[float] = ...,
     sex: Optional[Literal["male", "female"]] = ...,
-    hip: Literal["harrington", "harrington-ll", "bell", "hara", "davis", "dumas"] = ...,
+    hip: Literal["harrington", "harrington-ll", "bell", "hara", "davis", "dumas", "plug-in-gait"] = ...,
     vertical: Optional[str] = ...,
     ics: bool = ...,
 ) -> tuple[Trial, dict[str, object]]: ...
 
-_Hip = Literal["harrington", "harrington-ll", "bell", "hara", "davis", "dumas"]
+_Hip = Literal["harrington", "harrington-ll", "bell", "hara", "davis", "dumas", "plug-in-gait"]
 
 def guess_markerset(c3d: Union[_Path, "C3d"]) -> str: ...
 @overload
@@ -325,6 +325,7 @@ def trial_from_c3d(
     vertical: Optional[str] = ...,
     subject: Optional[str] = ...,
     ics: bool = ...,
+    marker_diameter: Optional[float] = ...,
 ) -> tuple[Trial, dict[str, object]]: ...
 @overload
 def trial_from_c3d(
@@ -339,6 +340,7 @@ def trial_from_c3d(
     vertical: Optional[str] = ...,
     subject: Optional[str] = ...,
     ics: bool = ...,
+    marker_diameter: Optional[float] = ...,
 ) -> list[tuple[Trial, dict[str, object]]]: ...
 @overload
 def trial_from_c3d(
@@ -352,6 +354,7 @@ def trial_from_c3d(
     vertical: Optional[str] = ...,
     subject: Optional[str] = ...,
     ics: bool = ...,
+    marker_diameter: Optional[float] = ...,
 ) -> list[tuple[Trial, dict[str, object]]]: ...
 
 _PointKind = Literal["marker", "angle", "force", "moment", "power"]
