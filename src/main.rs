@@ -148,6 +148,13 @@ enum Command {
         /// C3D: the subject whose markers are used (labels `subject:…`).
         #[arg(long)]
         subject: Option<String>,
+        /// C3D: the marker diameter (m), when the file does not give it (Plug-in Gait's
+        /// knee and ankle centres need it; Vicon's default markers are 0.014 m).
+        #[arg(long)]
+        marker_diameter: Option<f64>,
+        /// C3D: the hip joint centre method: harrington (default), davis, plug-in-gait.
+        #[arg(long)]
+        hip: Option<String>,
         /// Joint models of the multibody optimisation.
         #[arg(long, value_enum, ignore_case = true, default_value = "SSS")]
         model: ModelArg,
@@ -225,6 +232,8 @@ fn run(cli: Cli) -> Result<(), Box<dyn std::error::Error>> {
             mass,
             side,
             subject,
+            marker_diameter,
+            hip,
             model,
             method,
             f,
@@ -259,6 +268,30 @@ fn run(cli: Cli) -> Result<(), Box<dyn std::error::Error>> {
                 }
                 if let Some(kg) = mass {
                     let o = model_request.options.clone().body_mass(kg);
+                    model_request = model_request.options(o);
+                }
+                if let Some(d) = marker_diameter {
+                    let mut o = model_request.options.clone();
+                    o.subject.marker_diameter = Some(d);
+                    model_request = model_request.options(o);
+                }
+                if let Some(h) = &hip {
+                    use kid3d::model::centres::HipRegression;
+                    let method = match h.to_ascii_lowercase().as_str() {
+                        "harrington" => HipRegression::Harrington,
+                        "davis" => HipRegression::Davis,
+                        "plug-in-gait" | "pig" => HipRegression::PlugInGait,
+                        _ => {
+                            return Err(format!(
+                                "--hip {h}: expected harrington, davis or plug-in-gait"
+                            )
+                            .into());
+                        }
+                    };
+                    let o = model_request
+                        .options
+                        .clone()
+                        .hip(kid3d::model::HipMethod::Regression(method));
                     model_request = model_request.options(o);
                 }
                 if let Some(st) = &static_trial {

@@ -130,8 +130,11 @@ pub fn file_events(c3d: &C3d) -> (Vec<GaitEvent>, Vec<String>) {
             ));
             continue;
         };
+        // times are stored as single floats: an event on the first or last frame may land
+        // a rounding error outside it
         let frame = e.time * rate + 1.0 - f64::from(c3d.first_frame);
-        if !(frame.is_finite() && frame >= 0.0 && frame <= (n as f64 - 1.0)) {
+        let eps = 1e-3;
+        if !(frame.is_finite() && frame >= -eps && frame <= (n as f64 - 1.0) + eps) {
             notes.push(format!(
                 "event {side} {} at {:.3} s (frame {}) lies outside the trial's frames {}..={last}; not used",
                 kind.label(),
@@ -144,7 +147,7 @@ pub fn file_events(c3d: &C3d) -> (Vec<GaitEvent>, Vec<String>) {
         out.push(GaitEvent {
             side,
             kind,
-            frame,
+            frame: frame.clamp(0.0, n as f64 - 1.0),
             source: EventSource::File,
         });
     }

@@ -756,6 +756,7 @@ pub fn analyse(
 
     // 3. assignment
     let mut notes = Vec::new();
+    let mut over_plates: Vec<(Side, Vec<bool>)> = Vec::new();
     let assignment = clock.time("forces to feet", || {
         let feet: Vec<Foot> = both
             .iter()
@@ -775,6 +776,20 @@ pub fn analyse(
                 }
             })
             .collect();
+        for f in &feet {
+            let m = options.assign.over_margin;
+            let over: Vec<bool> = (0..n)
+                .map(|i| {
+                    plates.iter().any(|p| {
+                        f.frame(i)
+                            .iter()
+                            .filter(|q| q.iter().all(|x| x.is_finite()))
+                            .any(|q| p.outside_distance(q) <= m)
+                    })
+                })
+                .collect();
+            over_plates.push((f.side, over));
+        }
         assign(&plates, &feet, rate, &options.assign)
     })?;
     summary.notes.append(&mut notes);
@@ -853,7 +868,22 @@ pub fn analyse(
                     .filter(|e| e.side == s.side)
                     .copied()
                     .collect();
-                side_result(s, foot, &plates, ev, &lost_mask, rate, options, bw.as_ref())
+                let over = &over_plates
+                    .iter()
+                    .find(|(side, _)| *side == s.side)
+                    .expect("both feet")
+                    .1;
+                side_result(
+                    s,
+                    foot,
+                    &plates,
+                    ev,
+                    &lost_mask,
+                    over,
+                    rate,
+                    options,
+                    bw.as_ref(),
+                )
             })
             .collect()
     });
@@ -900,7 +930,7 @@ pub fn analyse(
         for (k, gaps) in &r.kinetic_gaps {
             let c = &r.cycles[*k];
             summary.notes.push(format!(
-                "{} cycle at frames {:.1}..{:.1}: kinetics unknown (NaN) at frames {} (two feet on one plate, or load that reached no foot)",
+                "{} cycle at frames {:.1}..{:.1}: kinetics unknown (NaN) at frames {} (two feet on one plate, load that reached no foot, or stance without plate load)",
                 r.side,
                 c.start,
                 c.end,
@@ -1095,6 +1125,7 @@ fn side_result(
     plates: &[PlateLoad],
     events: Vec<GaitEvent>,
     lost: &[bool],
+    over_plate: &[bool],
     rate: f64,
     o: &GaitOptions,
     bw: Option<&Butterworth>,
@@ -1176,9 +1207,10 @@ fn side_result(
         }
     }
 
-    // the load is unknown where flagged, lost, or in stance without any plate load; the
+    // the load is unknown where flagged, lost, or in stance with the foot over no plate; the
     // events and the contacts' hysteresis may disagree by a few frames at the ends of a
-    // stance (its first and last newtons), which are not a missing load
+    // stance (its first and last newtons), which are not a missing load, nor is a stance
+    // frame of a foot over a plate that is not loaded (it carries no load)
     let true_stance = stance_mask(&events, side, n, 0.0);
     let near_contact = dilate(
         &ground.contact,
@@ -1187,7 +1219,10 @@ fn side_result(
     let kinetics_valid: Vec<bool> = (0..n)
         .map(|i| {
             let in_stance = true_stance.as_ref().is_some_and(|m| m[i]);
-            kin_valid[i] && !ground.flagged[i] && !lost[i] && (near_contact[i] || !in_stance)
+            kin_valid[i]
+                && !ground.flagged[i]
+                && !lost[i]
+                && (near_contact[i] || !in_stance || over_plate[i])
         })
         .collect();
     for i in 0..n {

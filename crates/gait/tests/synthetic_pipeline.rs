@@ -1,5 +1,5 @@
-//! By construction: the embedded synthetic trial as a C3D file (its markers, and a type-2
-//! force plate synthesized from its true ground reaction), read back by the C3D reader and
+//! By construction: the embedded synthetic trial as a C3D file (its markers and events, and
+//! a type-2 force plate synthesized from its true ground reaction), read back by the reader and
 //! run through [`analyse`], gives the joint moments of the MAT route (the same `Trial`
 //! with its ground wrench, through the same optimisation and inverse dynamics).
 //!
@@ -19,47 +19,30 @@ use kid3d_gait::synthesize::{GroundReaction, add_force_plate};
 use kid3d_invdyn::{Method, inverse_dynamics};
 use kid3d_mbo::{Chain, multibody_optimisation};
 use kid3d_model::build::{BuildReport, SideTrial};
-use kid3d_model::testing::LAB_FROM_ICS;
 use kid3d_model::{Limb, MarkerSet, MarkerTrajectories, Sex, Side};
 use kid3d_natcoord::{NaturalCoordinates, Trial};
+use kid3d_synth::c3d::{GaitMarkers, gait_c3d};
+use kid3d_synth::model::GaitModel;
 use kid3d_synth::{DEFAULT_SEED, SyntheticTrial, synthetic_gait};
 
 type V = Vector3<f64>;
 
-/// The toolbox-gait labels of the synthetic trial's markers, segments 1 to 4, in the order
-/// of its `rM`.
-const LABELS: [&[&str]; 4] = [
-    &["RCAL", "RMH1", "RMH5"],
-    &["RTT", "RFH", "RLM", "RMM"],
-    &["RGT", "RLE", "RME"],
-    &["RASIS", "LASIS", "RPSIS", "LPSIS"],
-];
-
-/// The synthetic trial as a C3D (laboratory `Z` up: `p_lab = LAB_FROM_ICS p_ICS`), with one
-/// large type-2 plate under the walk, read back from its bytes.
+/// The synthetic trial as a C3D file as the project writes it
+/// ([`kid3d_synth::c3d::gait_c3d`]: its markers, ICS axes, subject, events) with one large
+/// type-2 plate under the walk synthesized from its ground reaction, read back from its
+/// bytes.
 fn synthetic_c3d(s: &SyntheticTrial) -> C3d {
-    let l = LAB_FROM_ICS;
+    let mut c = gait_c3d(&GaitModel::standard(), s, GaitMarkers::Measured).unwrap();
     let t = &s.trial;
-    let n = t.n_frames();
-    let mut c = C3d::new(s.truth.rate, n).unwrap();
-    for (k, labels) in LABELS.iter().enumerate() {
-        let m = &t.segments[k + 1].markers;
-        assert_eq!(m.n_markers, labels.len());
-        for (j, label) in labels.iter().enumerate() {
-            let v: Vec<[f64; 3]> = (0..n)
-                .map(|i| (l * m.positions[i * m.n_markers + j]).into())
-                .collect();
-            c.add_point(label, PointKind::Marker, &v).unwrap();
-        }
-    }
-    // the ground reaction in the laboratory: the opposite of Joint(1), at the CoP
+    // the ground reaction: the opposite of Joint(1), at the CoP
     let load = GroundReaction {
-        force: t.grf_force.iter().map(|f| -(l * f)).collect(),
-        cop: t.segments[0].q.iter().map(|q| l * q.rp).collect(),
-        free_moment: t.grf_moment.iter().map(|m| -(l * m)).collect(),
+        force: t.grf_force.iter().map(|f| -f).collect(),
+        cop: t.segments[0].q.iter().map(|q| q.rp).collect(),
+        free_moment: t.grf_moment.iter().map(|m| -m).collect(),
     };
-    // forward: the ICS X in the laboratory
-    add_force_plate(&mut c, &load, &V::z(), &(l * V::x()), 0.4).unwrap();
+    // a stride (1.4 m) beyond the last stance: the last strike, whose stance the trial does
+    // not hold, lands on the plate
+    add_force_plate(&mut c, &load, &V::y(), &V::x(), 1.6).unwrap();
     let bytes = kid3d_c3d::to_bytes(&c).unwrap();
     kid3d_c3d::from_bytes(&bytes, &ReadOptions::default()).unwrap()
 }
@@ -75,7 +58,7 @@ fn side_trial(s: &SyntheticTrial, mass: f64) -> SideTrial {
     SideTrial {
         side: Side::Right,
         trial,
-        rotation: LAB_FROM_ICS.transpose(),
+        rotation: nalgebra::Matrix3::identity(),
         mirrored: false,
         centres: Vec::new(),
         report: BuildReport {
@@ -155,11 +138,10 @@ fn the_c3d_route_gives_the_mat_routes_joint_moments() {
         }
     }
 
-    // the cycles are the trial's, from the plate's contacts
-    // (the trial starts at a strike, whose contact has no onset, and ends at the last one)
+    // the cycles are the trial's, from the file's events
     let strikes: Vec<(f64, f64)> = side.cycles.iter().map(|c| (c.start, c.end)).collect();
     let hs = &s.truth.heel_strikes;
-    assert_eq!(side.cycles.len(), hs.len() - 2, "{strikes:?} vs {hs:?}");
+    assert_eq!(side.cycles.len(), hs.len() - 1, "{strikes:?} vs {hs:?}");
     for c in &side.cycles {
         let near = |x: f64| hs.iter().any(|&h| (h as f64 - x).abs() <= 2.0);
         assert!(

@@ -159,7 +159,8 @@ fn the_treadmill_trial_end_to_end_against_the_labs_outputs() {
         );
     }
     let total_events: usize = r.sides.iter().map(|s| s.events.len()).sum();
-    assert_eq!(total_events, 43);
+    // every foot strike and foot off of the file is used
+    assert_eq!(total_events, c3d.events.len());
 
     // no plate load lost: in every loaded frame, the plates' vertical force not on an
     // ambiguous plate reaches the feet
