@@ -61,6 +61,7 @@ from ._kid3d import (
     SegmentFrames,
     Trial,
     derivative,
+    gait_cycles,
     inverse_dynamics,
     joint_kinematics,
     landmark_kinematics,
@@ -68,6 +69,7 @@ from ._kid3d import (
     guess_markerset,
     lowpass,
     markersets,
+    normalise_cycles,
     optimise,
     q2tuv,
     q2tuw,
@@ -118,6 +120,9 @@ __all__ = [
     "guess_markerset",
     "trial_from_markers",
     "trial_from_c3d",
+    # gait cycles
+    "gait_cycles",
+    "normalise_cycles",
     # optimisation and dynamics
     "optimise",
     "Report",

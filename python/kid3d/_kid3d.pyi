@@ -42,6 +42,8 @@ __all__ = [
     "guess_markerset",
     "trial_from_markers",
     "trial_from_c3d",
+    "gait_cycles",
+    "normalise_cycles",
     "_panic_for_testing",
 ]
 
@@ -312,6 +314,14 @@ def trial_from_markers(
 _Hip = Literal["harrington", "harrington-ll", "bell", "hara", "davis", "dumas", "plug-in-gait"]
 
 def guess_markerset(c3d: Union[_Path, "C3d"]) -> str: ...
+def gait_cycles(
+    c3d: Union[_Path, "C3d"], side: Literal["right", "left"]
+) -> list[tuple[float, float, float]]: ...
+def normalise_cycles(
+    values: ArrayLike,
+    cycles: Iterable[tuple[float, ...]],
+    points: int = ...,
+) -> _F64: ...
 @overload
 def trial_from_c3d(
     c3d: Union[_Path, "C3d"],

@@ -11,6 +11,7 @@ mod c3d;
 mod dynamics;
 mod errors;
 mod functional;
+mod gait;
 mod kinematics;
 mod landmarks;
 mod mbo;
@@ -52,6 +53,8 @@ fn _kid3d(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_class::<c3d::PyPlateSeries>()?;
     m.add_class::<c3d::PyEvent>()?;
     m.add_function(wrap_pyfunction!(c3d::read_c3d, m)?)?;
+    m.add_function(wrap_pyfunction!(gait::gait_cycles, m)?)?;
+    m.add_function(wrap_pyfunction!(gait::normalise_cycles, m)?)?;
     m.add_function(wrap_pyfunction!(c3d::write_c3d, m)?)?;
     m.add_function(wrap_pyfunction!(trial::load_mat, m)?)?;
     m.add_function(wrap_pyfunction!(trial::save_mat, m)?)?;

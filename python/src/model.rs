@@ -223,7 +223,7 @@ pub fn trial_from_markers<'py>(
 }
 
 /// A C3D argument: a `kid3d.C3d` (its arrays copied back) or a path read here.
-fn c3d_arg(py: Python<'_>, obj: &Bound<'_, PyAny>, what: &str) -> PyResult<C3d> {
+pub(crate) fn c3d_arg(py: Python<'_>, obj: &Bound<'_, PyAny>, what: &str) -> PyResult<C3d> {
     if let Ok(c) = obj.cast::<PyC3d>() {
         return c.get().to_rust(py);
     }

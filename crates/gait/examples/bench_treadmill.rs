@@ -1,0 +1,87 @@
+//! The whole gait pipeline ([`analyse_c3d`]) on the treadmill trial of `../shared/c3d` and
+//! on it tiled to a long trial, with the time per stage:
+//!
+//! ```text
+//! cargo run --release -p kid3d-gait --example bench_treadmill [FRAMES]
+//! ```
+//!
+//! Tiling repeats the trial's markers, plates and events end to end (each copy shifted in
+//! time); the points jump back at each seam, where the optimisation and the filter see a
+//! step, as a long session with a few resets would.
+
+use std::time::Instant;
+
+use kid3d_c3d::C3d;
+use kid3d_gait::pipeline::{GaitRequest, Silent, analyse_c3d};
+
+fn tile(c: &C3d, frames: usize) -> C3d {
+    let n = c.n_frames;
+    let copies = frames.div_ceil(n);
+    let mut t = c.clone();
+    t.n_frames = copies * n;
+    let rep =
+        |v: &[[f64; 3]]| -> Vec<[f64; 3]> { (0..copies).flat_map(|_| v.iter().copied()).collect() };
+    t.points = rep(&c.points);
+    t.residuals = (0..copies)
+        .flat_map(|_| c.residuals.iter().copied())
+        .collect();
+    t.cameras = (0..copies)
+        .flat_map(|_| c.cameras.iter().copied())
+        .collect();
+    t.analogs = (0..copies)
+        .flat_map(|_| c.analogs.iter().copied())
+        .collect();
+    for p in &mut t.force_plates {
+        p.force = rep(&p.force);
+        p.moment = rep(&p.moment);
+        p.cop = rep(&p.cop);
+        p.free_moment = rep(&p.free_moment);
+    }
+    let span = n as f64 / c.point_rate;
+    t.events = (0..copies)
+        .flat_map(|k| {
+            c.events.iter().map(move |e| {
+                let mut e = e.clone();
+                e.time += k as f64 * span;
+                e.frame += (k * n) as i64;
+                e
+            })
+        })
+        .collect();
+    t
+}
+
+fn run(c: &C3d) {
+    let start = Instant::now();
+    let r = analyse_c3d(c, &GaitRequest::default(), &Silent).expect("the pipeline");
+    let total = start.elapsed().as_secs_f64();
+    let cycles: usize = r.sides.iter().map(|s| s.cycles.len()).sum();
+    println!(
+        "{} frames, both legs, {cycles} cycles: {total:.3} s ({:.0} frames/s)",
+        c.n_frames,
+        c.n_frames as f64 / total
+    );
+    for s in &r.times {
+        println!(
+            "  {:<16} {:>8.1} ms ({:.0} %)",
+            s.stage,
+            s.elapsed.as_secs_f64() * 1e3,
+            100.0 * s.elapsed.as_secs_f64() / total
+        );
+    }
+}
+
+fn main() {
+    let path = std::path::Path::new(env!("CARGO_MANIFEST_DIR"))
+        .join("../../../shared/c3d/gaitalytics_treadmill_events.c3d");
+    let Ok(c) = kid3d_c3d::read(&path) else {
+        eprintln!("{} not found", path.display());
+        return;
+    };
+    let frames: usize = std::env::args()
+        .nth(1)
+        .and_then(|a| a.parse().ok())
+        .unwrap_or(100_000);
+    run(&c);
+    run(&tile(&c, frames));
+}
