@@ -136,7 +136,8 @@ fn sagittal_angles_agree_with_the_lab_softwares_own() {
     // by the chord from the lateral markers and the knee/ankle widths (kid3d's: the middle
     // of the epicondyles and malleoli), its thigh and shank axes through them, its Davis
     // hip (kid3d's default Harrington), and its foot axis ankle centre → toe marker
-    // (kid3d's calcaneus → metatarsal heads; with the shank's flexion axis along the
+    // (kid3d's calcaneus → metatarsal heads: the next test builds the file's Plug-in Gait
+    // markers and gets Nexus's hip and knee angles back; with the shank's flexion axis along the
     // malleoli, the ankle's amplitude ratios kid3d/Vicon are 0.86 right, 1.31 left; knee
     // 1.06; 1.04, hip 0.95; 0.95). The other side's curve correlates at −0.18 to −0.89, the
     // wrong sign at −0.99, kid3d's other components at |r| < 0.53.
@@ -225,6 +226,52 @@ fn inverse_dynamics_runs_on_both_legs_with_a_zero_ground_wrench() {
                     s.side
                 );
             }
+        }
+    }
+}
+
+#[test]
+fn with_the_plug_in_gait_set_the_same_file_gives_nexuss_hip_and_knee_angles() {
+    // The file also holds the Plug-in Gait markers Nexus derived from the HBM2 ones and its
+    // subject's knee and ankle widths: built with the `plug-in-gait` set and hip (marker
+    // diameter 14 mm, Vicon's default; the file stores none), the hip and knee flexion are
+    // Nexus's to within 0.06° on average and 0.03° frame to frame (measured), the ankle to
+    // 1.3°; so the HBM2 build's offsets of 3–6° are the segment definitions, not the
+    // angle conventions.
+    let Some(c3d) = treadmill() else { return };
+    let subject = kid3d::model::SubjectParameters {
+        marker_diameter: Some(0.014),
+        ..Default::default()
+    };
+    let request = C3dRequest::default().markerset("plug-in-gait").options(
+        kid3d::model::Options::default()
+            .hip(kid3d::model::HipMethod::Regression(
+                kid3d::model::centres::HipRegression::PlugInGait,
+            ))
+            .subject(subject),
+    );
+    let sides = trial_from_c3d(&c3d, &request).unwrap();
+    let sign = [1.0, -1.0, 1.0];
+    for s in &sides {
+        let jk = joint_kinematics(&s.trial).unwrap();
+        let letter = if s.side == Side::Right { "R" } else { "L" };
+        for (j, joint) in ["Ankle", "Knee", "Hip"].iter().enumerate() {
+            let label = format!("{letter}{joint}Angles");
+            let vicon = c3d.point(&label).unwrap();
+            let d: Vec<f64> = jk[j]
+                .angles
+                .iter()
+                .zip(&vicon)
+                .filter(|(a, v)| a[0].is_finite() && v[0].is_finite())
+                .map(|(a, v)| (sign[j] * a[0] - v[0]).to_degrees())
+                .collect();
+            assert!(d.len() > 1000);
+            let (mean, about) = mean_sd(&d);
+            let (bm, ba) = if j == 0 { (0.5, 2.0) } else { (0.15, 0.1) };
+            assert!(
+                mean.abs() < bm && about < ba,
+                "{label}: {mean:.3}° ± {about:.3}°"
+            );
         }
     }
 }
