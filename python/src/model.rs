@@ -164,6 +164,19 @@ pub fn options(
     })
 }
 
+/// Sets the marker diameter (m) given to an entry point, checked finite and non-negative.
+fn marker_diameter(what: &str, o: &mut Options, d: Option<f64>) -> PyResult<()> {
+    if let Some(d) = d {
+        if !(d.is_finite() && d >= 0.0) {
+            return Err(errors::value(format!(
+                "{what}: marker_diameter = {d}: must be finite and non-negative (m)"
+            )));
+        }
+        o.subject.marker_diameter = Some(d);
+    }
+    Ok(())
+}
+
 /// Parses `side`.
 pub fn side(what: &str, s: &str) -> PyResult<Side> {
     match s.to_ascii_lowercase().as_str() {
@@ -233,9 +246,9 @@ fn c3d_arg(py: Python<'_>, obj: &Bound<'_, PyAny>, what: &str) -> PyResult<C3d> 
 
 /// guess_markerset(c3d) -> str
 ///
-/// The bundled marker set whose labels the file (a path or a kid3d.C3d) holds on both
-/// sides; of several, the one naming the most points (e.g. "hbm2" over the Plug-in Gait
-/// markers Nexus derives from it). ValueError (kid3d.Kid3dError) when none matches,
+/// The bundled marker set whose labels of a side the file (a path or a kid3d.C3d) holds
+/// (sets complete on both sides first); of several, the one naming the most points (e.g.
+/// "hbm2" over the Plug-in Gait markers Nexus derives from it). ValueError (kid3d.Kid3dError) when none matches,
 /// naming the closest set and the labels it lacks.
 #[pyfunction]
 #[pyo3(name = "guess_markerset")]
@@ -284,13 +297,6 @@ pub fn trial_from_c3d<'py>(
 ) -> PyResult<Py<PyAny>> {
     let what = "trial_from_c3d";
     guard(what, || {
-        if let Some(d) = marker_diameter
-            && !(d.is_finite() && d >= 0.0)
-        {
-            return Err(errors::value(format!(
-                "{what}: marker_diameter = {d}: must be finite and non-negative (m)"
-            )));
-        }
         let sides = Sides::parse(side).ok_or_else(|| {
             errors::value(format!(
                 "{what}: side = {side:?}: expected \"right\", \"left\" or \"both\""
@@ -301,7 +307,7 @@ pub fn trial_from_c3d<'py>(
             .map(|s| c3d_arg(py, &s, &format!("{what}: static")))
             .transpose()?;
         let mut opts = options(what, mass, sex, hip, vertical, ics)?;
-        opts.subject.marker_diameter = marker_diameter;
+        self::marker_diameter(what, &mut opts, marker_diameter)?;
         let mut request = C3dRequest {
             markerset: match markerset {
                 None => MarkerSetChoice::Guess,
