@@ -248,8 +248,8 @@ fn c3d_arg(py: Python<'_>, obj: &Bound<'_, PyAny>, what: &str) -> PyResult<C3d> 
 ///
 /// The bundled marker set whose labels of a side the file (a path or a kid3d.C3d) holds
 /// (sets complete on both sides first); of several, the one naming the most points (e.g.
-/// "hbm2" over the Plug-in Gait markers Nexus derives from it). ValueError (kid3d.Kid3dError) when none matches,
-/// naming the closest set and the labels it lacks.
+/// "hbm2" over the Plug-in Gait markers Nexus derives from it). ValueError
+/// (kid3d.Kid3dError) when none matches, naming the closest set and the labels it lacks.
 #[pyfunction]
 #[pyo3(name = "guess_markerset")]
 pub fn guess_markerset_py(py: Python<'_>, c3d: &Bound<'_, PyAny>) -> PyResult<String> {
