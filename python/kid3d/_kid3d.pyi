@@ -43,6 +43,8 @@ __all__ = [
     "trial_from_markers",
     "trial_from_c3d",
     "_panic_for_testing",
+    "_eager_reference",
+    "_bench",
 ]
 
 __version__: str
@@ -292,6 +294,15 @@ def landmark_kinematics(
 def lowpass(x: ArrayLike, f: float, fc: float) -> _F64: ...
 def derivative(x: ArrayLike, dt: float) -> _F64: ...
 def _panic_for_testing(detached: bool) -> None: ...
+def _eager_reference(result: InverseDynamics) -> dict[str, Optional[_F64]]: ...
+def _bench(
+    what: Literal["inverse_dynamics", "optimise", "joint_kinematics"],
+    trial: Trial,
+    arg: Optional[str] = None,
+    f: float = 100.0,
+    fc: Optional[float] = ...,
+    repeats: int = 5,
+) -> dict[str, float]: ...
 
 def markersets() -> list[str]: ...
 def trial_from_markers(

@@ -1,8 +1,9 @@
 //! `q2tuv`, `q2tuw`, `q2twu`, `segment_frames`, `joint_kinematics`.
 
-use nalgebra::Matrix4;
+use nalgebra::{Matrix4, Vector3};
 use numpy::PyArrayDyn;
 use pyo3::prelude::*;
+use pyo3::sync::PyOnceLock;
 
 use kid3d::natcoord::NatCoordError;
 use kid3d::natcoord::basis::{FrameKind, check, q2t};
@@ -210,9 +211,12 @@ pub fn segment_frames(
 }
 
 /// Joint kinematics (Joint_Kinematics), one row per joint: 0 = centre of pressure (NaN),
-/// 1 = ankle / wrist, 2 = knee / elbow, 3 = hip / shoulder.
+/// 1 = ankle / wrist, 2 = knee / elbow, 3 = hip / shoulder. The angles and displacements
+/// are made with the result; T on first access (then kept).
 #[pyclass(frozen, module = "kid3d._kid3d", name = "JointKinematics")]
 pub struct JointKinematics {
+    joints: Vec<kid3d::natcoord::joints::JointKinematics>,
+    n: usize,
     /// (4, n, 3) JCS angles [theta1, theta2, theta3] (rad), sequence ZYX at the ankle,
     /// ZXY at knee and hip.
     #[pyo3(get)]
@@ -220,16 +224,51 @@ pub struct JointKinematics {
     /// (4, n, 3) joint displacements along the JCS axes (m); hip: trial mean removed.
     #[pyo3(get)]
     displacements: Py<PyArrayDyn<f64>>,
-    /// (4, n, 4, 4) pose of the distal segment in the proximal one.
-    #[pyo3(get, name = "T")]
-    t: Py<PyArrayDyn<f64>>,
+    t: PyOnceLock<Py<PyArrayDyn<f64>>>,
+}
+
+/// `(k + 1, n, width)` values: row 0 NaN, then `frame` of each joint's frames (written once,
+/// the GIL released).
+fn joint_rows(
+    py: Python<'_>,
+    joints: &[kid3d::natcoord::joints::JointKinematics],
+    n: usize,
+    dims: &[usize],
+    frame: impl Fn(&kid3d::natcoord::joints::JointKinematics, &mut Vec<f64>) + Sync,
+) -> PyResult<Py<PyArrayDyn<f64>>> {
+    let width: usize = dims.iter().product();
+    let k = joints.len() + 1;
+    let values = errors::detach(py, "joint_kinematics", || {
+        let mut v: Vec<f64> = kid3d_simd::memory::with_frames(k * n * width);
+        v.resize(n * width, f64::NAN);
+        joints.iter().for_each(|j| frame(j, &mut v));
+        v
+    })?;
+    let mut shape = vec![k, n];
+    shape.extend_from_slice(dims);
+    Ok(arrays::from_values(py, &shape, values)?.unbind())
 }
 
 #[pymethods]
 impl JointKinematics {
-    fn __repr__(&self, py: Python<'_>) -> String {
-        let s = self.t.bind(py).shape().to_vec();
-        format!("JointKinematics(joints={}, n_frames={})", s[0], s[1])
+    /// (4, n, 4, 4) pose of the distal segment in the proximal one.
+    #[getter(T)]
+    fn t(&self, py: Python<'_>) -> PyResult<Py<PyArrayDyn<f64>>> {
+        let t = self.t.get_or_try_init(py, || {
+            joint_rows(py, &self.joints, self.n, &[4, 4], |j, out| {
+                j.t.iter()
+                    .for_each(|m| out.extend_from_slice(m.transpose().as_slice()))
+            })
+        })?;
+        Ok(t.clone_ref(py))
+    }
+
+    fn __repr__(&self) -> String {
+        format!(
+            "JointKinematics(joints={}, n_frames={})",
+            self.joints.len() + 1,
+            self.n
+        )
     }
 }
 
@@ -245,19 +284,19 @@ pub fn joint_kinematics(py: Python<'_>, trial: &Bound<'_, PyAny>) -> PyResult<Jo
         let joints = errors::detach(py, "joint_kinematics", || jk(t))?
             .map_err(|e| errors::natcoord("joint_kinematics", &e))?;
         let n = t.n_frames();
-        let mut av = vec![f64::NAN; n * 3];
-        let mut dv = vec![f64::NAN; n * 3];
-        let mut tv = vec![f64::NAN; n * 16];
-        for j in &joints {
-            av.extend(arrays::vectors_values(&j.angles));
-            dv.extend(arrays::vectors_values(&j.displacements));
-            tv.extend(arrays::matrices_values(&j.t));
-        }
-        let k = joints.len() + 1;
+        let vectors = |get: fn(&kid3d::natcoord::joints::JointKinematics) -> &[Vector3<f64>]| {
+            joint_rows(py, &joints, n, &[3], |j, out| {
+                get(j)
+                    .iter()
+                    .for_each(|x| out.extend_from_slice(x.as_slice()))
+            })
+        };
         Ok(JointKinematics {
-            angles: arrays::from_values(py, &[k, n, 3], av)?.unbind(),
-            displacements: arrays::from_values(py, &[k, n, 3], dv)?.unbind(),
-            t: arrays::from_values(py, &[k, n, 4, 4], tv)?.unbind(),
+            angles: vectors(|j| &j.angles)?,
+            displacements: vectors(|j| &j.displacements)?,
+            t: PyOnceLock::new(),
+            joints,
+            n,
         })
     })
 }

@@ -7,6 +7,7 @@
 //! C-contiguous out; Python indices are MATLAB's minus one.
 
 mod arrays;
+mod bench;
 mod c3d;
 mod dynamics;
 mod errors;
@@ -68,11 +69,13 @@ fn _kid3d(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_function(wrap_pyfunction!(functional::sara, m)?)?;
     m.add_function(wrap_pyfunction!(landmarks::landmark_kinematics, m)?)?;
     m.add_function(wrap_pyfunction!(dynamics::inverse_dynamics, m)?)?;
+    m.add_function(wrap_pyfunction!(dynamics::_eager_reference, m)?)?;
     m.add_function(wrap_pyfunction!(mbo::optimise, m)?)?;
     m.add_function(wrap_pyfunction!(model::markersets, m)?)?;
     m.add_function(wrap_pyfunction!(model::trial_from_markers, m)?)?;
     m.add_function(wrap_pyfunction!(model::trial_from_c3d, m)?)?;
     m.add_function(wrap_pyfunction!(model::guess_markerset_py, m)?)?;
     m.add_function(wrap_pyfunction!(_panic_for_testing, m)?)?;
+    m.add_function(wrap_pyfunction!(bench::_bench, m)?)?;
     Ok(())
 }

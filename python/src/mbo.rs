@@ -117,7 +117,8 @@ impl PyReport {
     }
 }
 
-fn options(kwargs: Option<&Bound<'_, PyDict>>) -> PyResult<Options> {
+/// The options of `optimise` from its keyword arguments (the defaults without).
+pub fn options(kwargs: Option<&Bound<'_, PyDict>>) -> PyResult<Options> {
     let mut o = Options::default();
     let Some(kwargs) = kwargs else { return Ok(o) };
     for (k, v) in kwargs.iter() {
