@@ -3,6 +3,9 @@
 //! The facade: re-exports of the crates (C3D files in [`c3d`]), MAT-file input/output of the
 //! toolbox's data format, and the `kid3d` command-line program.
 
+/// Many trials at once (the `kid3d-batch` crate): discovery, static trials, parallel jobs,
+/// long tables of cycles.
+pub use kid3d_batch as batch;
 /// C3D motion-capture files (the `kid3d-c3d` crate): reader, writer, force platforms.
 pub use kid3d_c3d as c3d;
 pub use kid3d_invdyn as invdyn;
