@@ -75,16 +75,24 @@
 //! (kind `panic`); the batch goes on. The panic hook still runs (by default it prints the
 //! panic's message on stderr); the command line installs a quiet one.
 
+mod columns;
+pub mod csv_io;
 mod error;
 mod job;
+#[cfg(feature = "parquet")]
+pub mod parquet_io;
 pub mod plan;
 mod run;
 mod tables;
 
+pub use columns::ColumnData;
+pub use csv_io::{read_csv, write_csv};
 pub use error::{BatchError, Result};
 pub use job::{
     CurveRows, CycleRows, FailureKind, LeftOutRow, TrialFailure, TrialInput, TrialJob, TrialRows,
 };
+#[cfg(feature = "parquet")]
+pub use parquet_io::write_parquet;
 pub use plan::{Plan, PlanOptions, PlannedFile, content_hash, discover, plan};
 pub use run::{BatchOptions, Observer, Silent, batch, run_plan, validate_rows};
 pub use tables::{
