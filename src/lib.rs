@@ -17,6 +17,7 @@ pub use kid3d_rigid as rigid;
 
 pub use kid3d_natcoord::{InertialParameters, Markers, NaturalCoordinates, Segment, Trial};
 
+pub mod gait_batch;
 pub mod mat;
 pub mod synth;
 

@@ -162,6 +162,78 @@ enum Command {
         /// Folder holding Segment.mat and Joint.mat.
         dir: PathBuf,
     },
+    /// The gait pipeline over many C3D trials, into one table of cycles.
+    ///
+    /// Every C3D file under the directories (or matching the glob patterns) is a trial;
+    /// static trials (by a manifest, `SUBJECTS:IS_STATIC`, "static" in the name, or fewer
+    /// frames than --static-frames) calibrate the motion trials of their session. The
+    /// trials run in parallel; a trial that fails is reported in trials.csv and the batch
+    /// goes on; a rerun into the same --out skips the trials already done (same content,
+    /// static and settings) unless --force. Writes trials, cycles (long format), scalars
+    /// and peaks as CSV and Parquet.
+    Batch {
+        /// Directories, C3D files or glob patterns (quote them: "data/**/*.c3d").
+        #[arg(required = true)]
+        inputs: Vec<String>,
+        /// Output folder of the tables (and of the previous run, for reruns).
+        #[arg(long)]
+        out: PathBuf,
+        /// Trials at once (default: one per core).
+        #[arg(long)]
+        jobs: Option<usize>,
+        /// Redo every trial, even those the previous run in --out has done.
+        #[arg(long)]
+        force: bool,
+        /// CSV manifest: columns path, kind (motion/static), static, subject, session.
+        #[arg(long)]
+        manifest: Option<PathBuf>,
+        /// Files with fewer frames than this are static trials.
+        #[arg(long, default_value_t = 10)]
+        static_frames: usize,
+        /// Marker set: a bundled name or a TOML file (default: guessed from each file).
+        #[arg(long)]
+        markerset: Option<String>,
+        /// Joint models of the multibody optimisation.
+        #[arg(long, value_enum, ignore_case = true, default_value = "SSS")]
+        model: ModelArg,
+        /// Inverse-dynamics method.
+        #[arg(long, value_enum, ignore_case = true, default_value = "GC")]
+        method: MethodArg,
+        /// Cut-off frequency of the low-pass filter (Hz).
+        #[arg(long, default_value_t = 6.0, conflicts_with = "no_filter")]
+        fc: f64,
+        /// No low-pass filtering.
+        #[arg(long)]
+        no_filter: bool,
+        /// CSV files only (no Parquet).
+        #[arg(long)]
+        no_parquet: bool,
+    },
+    /// Writes generated trials for scale tests of `kid3d batch`: copies of the embedded
+    /// synthetic trial as C3D files, perturbed, some broken.
+    #[command(hide = true)]
+    BatchGen {
+        /// Output folder.
+        out: PathBuf,
+        /// Trials.
+        #[arg(long, default_value_t = 1000)]
+        trials: usize,
+        /// Seed of the perturbations.
+        #[arg(long, default_value_t = 1)]
+        seed: u64,
+        /// Subjects (directories P001 …).
+        #[arg(long, default_value_t = 10)]
+        subjects: usize,
+        /// Marker noise (m, standard deviation).
+        #[arg(long, default_value_t = 0.0005)]
+        noise: f64,
+        /// Every k-th trial has a marker gap (0: none).
+        #[arg(long, default_value_t = 3)]
+        gap_every: usize,
+        /// Every k-th trial is broken (0: none).
+        #[arg(long, default_value_t = 50)]
+        broken_every: usize,
+    },
     /// C3D motion-capture files.
     C3d {
         #[command(subcommand)]
@@ -226,6 +298,64 @@ fn run(cli: Cli) -> Result<(), Box<dyn std::error::Error>> {
                 out,
             };
             Ok(cli::run::run(&request, &progress)?)
+        }
+        Command::Batch {
+            inputs,
+            out,
+            jobs,
+            force,
+            manifest,
+            static_frames,
+            markerset,
+            model,
+            method,
+            fc,
+            no_filter,
+            no_parquet,
+        } => {
+            let job = kid3d::gait_batch::GaitJob {
+                markerset: match markerset {
+                    Some(m) => kid3d::model::c3d::MarkerSetChoice::Named(m),
+                    None => kid3d::model::c3d::MarkerSetChoice::Guess,
+                },
+                options: kid3d::gait::pipeline::GaitOptions {
+                    chain: model.chain(),
+                    method: method.method(),
+                    fc: (!no_filter).then_some(fc),
+                    ..Default::default()
+                },
+            };
+            let request = cli::batch::BatchRequest {
+                inputs,
+                out,
+                jobs,
+                force,
+                manifest,
+                static_frames,
+                parquet: !no_parquet,
+                job,
+                quiet: cli.quiet,
+            };
+            Ok(cli::batch::run(&request)?)
+        }
+        Command::BatchGen {
+            out,
+            trials,
+            seed,
+            subjects,
+            noise,
+            gap_every,
+            broken_every,
+        } => {
+            let options = kid3d::gait_batch::GenOptions {
+                trials,
+                seed,
+                subjects,
+                noise,
+                gap_every,
+                broken_every,
+            };
+            Ok(cli::batch::generate(&out, &options)?)
         }
         Command::Kinematics { dir } => kinematics(&dir),
         Command::C3d {

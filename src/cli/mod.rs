@@ -6,6 +6,7 @@
 //! `metrics` and `pipeline`; `metrics` uses `pipeline`; `csv`, `plot` and `pipeline` use
 //! none of them.
 
+pub mod batch;
 pub mod csv;
 pub mod demo;
 pub mod gait;
