@@ -28,7 +28,7 @@ if [ -d python ] && [ -f python/pyproject.toml ]; then
     py=.venv/bin/python
   fi
   "$py" -m pip install --quiet --upgrade pip
-  "$py" -m pip install --quiet maturin numpy pytest mypy matplotlib ezc3d
+  "$py" -m pip install --quiet maturin numpy pytest mypy matplotlib ezc3d pandas pyarrow "dask[distributed]"
   "$py" -m pip install --quiet ./python
   "$py" -m pytest -q python/tests
 fi

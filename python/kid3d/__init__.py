@@ -19,6 +19,9 @@ Conventions
 * :func:`from_matlab` / :func:`to_matlab` convert the toolbox's ``12x1xn``, ``3x1xn``,
   ``4x4xn``, ``3xmxn`` arrays to and from these layouts.
 * Errors derive from :class:`Kid3dError` (see :mod:`kid3d._errors`).
+* :func:`batch` runs the gait pipeline over many C3D trials into tables (pandas, pyarrow or
+  NumPy); :mod:`kid3d.dask` does the same on a Dask cluster; :func:`generate_trials` writes
+  test trials for scale.
 * :func:`read_c3d` reads motion-capture files (points in metres, NaN where missing; analogs;
   force plates in the laboratory frame; events; parameters); :func:`write_c3d` writes them.
 
@@ -61,6 +64,7 @@ from ._kid3d import (
     SegmentFrames,
     Trial,
     derivative,
+    generate_trials,
     inverse_dynamics,
     joint_kinematics,
     landmark_kinematics,
@@ -83,6 +87,7 @@ from ._kid3d import (
     write_c3d,
     write_mat_arrays,
 )
+from ._batch import batch
 from ._matlab import from_matlab, to_matlab
 
 __version__: str = _kid3d.__version__
@@ -123,6 +128,9 @@ __all__ = [
     "Report",
     "inverse_dynamics",
     "InverseDynamics",
+    # many trials (kid3d.dask.batch: the same on a Dask cluster)
+    "batch",
+    "generate_trials",
     # tools
     "score",
     "sara",

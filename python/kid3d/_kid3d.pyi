@@ -42,6 +42,10 @@ __all__ = [
     "guess_markerset",
     "trial_from_markers",
     "trial_from_c3d",
+    "generate_trials",
+    "_batch_run",
+    "_batch_plan",
+    "_batch_trial",
     "_panic_for_testing",
 ]
 
@@ -484,3 +488,40 @@ def read_c3d(
     path: _Path, *, zero_baseline: bool = True, contact_threshold: float = 10.0
 ) -> C3d: ...
 def write_c3d(path: _Path, c3d: C3d) -> None: ...
+
+# the batch (kid3d.batch, kid3d.dask.batch; columns as kid3d._tables converts them)
+_Column = tuple[str, Any]
+_Tables = dict[str, dict[str, _Column]]
+
+def generate_trials(
+    dir: _Path,
+    *,
+    trials: int = 10,
+    seed: int = 1,
+    subjects: int = 1,
+    noise: float = 0.0005,
+    gap_every: int = 3,
+    broken_every: int = 0,
+) -> list[tuple[str, Literal["trial", "gap", "broken"]]]: ...
+def _batch_run(
+    paths: Union[_Path, Iterable[_Path]],
+    out: Optional[_Path],
+    jobs: Optional[int],
+    force: bool,
+    manifest: Optional[_Path],
+    static_frames: int,
+    markerset: Optional[str],
+    model: str,
+    method: str,
+    fc: Optional[float],
+) -> _Tables: ...
+def _batch_plan(
+    paths: Union[_Path, Iterable[_Path]], manifest: Optional[_Path], static_frames: int
+) -> list[dict[str, Any]]: ...
+def _batch_trial(
+    entry: dict[str, Any],
+    markerset: Optional[str],
+    model: str,
+    method: str,
+    fc: Optional[float],
+) -> _Tables: ...

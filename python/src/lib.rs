@@ -7,6 +7,7 @@
 //! C-contiguous out; Python indices are MATLAB's minus one.
 
 mod arrays;
+mod batch;
 mod c3d;
 mod dynamics;
 mod errors;
@@ -73,6 +74,10 @@ fn _kid3d(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_function(wrap_pyfunction!(model::trial_from_markers, m)?)?;
     m.add_function(wrap_pyfunction!(model::trial_from_c3d, m)?)?;
     m.add_function(wrap_pyfunction!(model::guess_markerset_py, m)?)?;
+    m.add_function(wrap_pyfunction!(batch::_batch_run, m)?)?;
+    m.add_function(wrap_pyfunction!(batch::_batch_plan, m)?)?;
+    m.add_function(wrap_pyfunction!(batch::_batch_trial, m)?)?;
+    m.add_function(wrap_pyfunction!(batch::generate_trials_py, m)?)?;
     m.add_function(wrap_pyfunction!(_panic_for_testing, m)?)?;
     Ok(())
 }
