@@ -24,14 +24,15 @@ use nalgebra::Vector3;
 use kid3d_batch::{
     CurveRows, CycleRows, FailureKind, LeftOutRow, TrialFailure, TrialInput, TrialJob, TrialRows,
 };
-use kid3d_c3d::{C3d, Parameter, PointKind};
+use kid3d_c3d::{C3d, Parameter};
 use kid3d_gait::GaitError;
 use kid3d_gait::cycles::LeftOutReason;
 use kid3d_gait::pipeline::{GaitOptions, GaitResult, JOINTS, SideResult, Silent, analyse};
 use kid3d_gait::synthesize::{GroundReaction, add_force_plate};
 use kid3d_model::c3d::{C3dRequest, MarkerSetChoice, build_request, guess_markerset};
-use kid3d_model::testing::LAB_FROM_ICS;
 use kid3d_model::{MarkerSet, MarkerTrajectories, Side};
+use kid3d_synth::c3d::{GaitMarkers, gait_c3d};
+use kid3d_synth::model::GaitModel;
 use kid3d_synth::rng::SplitMix64;
 
 type V = Vector3<f64>;
@@ -218,46 +219,26 @@ impl TrialJob for GaitJob {
     }
 }
 
-/// The toolbox-gait labels of the synthetic trial's markers, segments 1 to 4, in the order
-/// of its `rM`.
-const LABELS: [&[&str]; 4] = [
-    &["RCAL", "RMH1", "RMH5"],
-    &["RTT", "RFH", "RLM", "RMM"],
-    &["RGT", "RLE", "RME"],
-    &["RASIS", "LASIS", "RPSIS", "LPSIS"],
-];
-
 /// The embedded synthetic gait trial ([`kid3d_synth::synthetic_gait`] with `seed`) as a C3D
-/// trial: its markers in a laboratory frame whose vertical is `+Z`
-/// ([`LAB_FROM_ICS`]), toolbox-gait labels, one type-2 force plate carrying its ground
-/// reaction, the subject's body mass in `PROCESSING:Bodymass`.
+/// trial: the project's own writing of it ([`kid3d_synth::c3d::gait_c3d`]: its measured
+/// markers with toolbox-gait labels, ICS axes, the subject's mass, height and sex, its foot
+/// strikes and foot offs as events) and one type-2 force plate carrying its ground reaction
+/// ([`add_force_plate`]), a stride larger than the stances so that the last foot strike
+/// lands on it.
 ///
 /// # Errors
 /// The C3D writer's or the plate synthesis' errors (none for the embedded trial).
 pub fn synthetic_c3d(seed: u64) -> Result<C3d, Box<dyn std::error::Error + Send + Sync>> {
     let s = kid3d_synth::synthetic_gait(seed);
-    let l = LAB_FROM_ICS;
+    let mut c = gait_c3d(&GaitModel::standard(), &s, GaitMarkers::Measured)?;
     let t = &s.trial;
-    let n = t.n_frames();
-    let mut c = C3d::new(s.truth.rate, n)?;
-    for (k, labels) in LABELS.iter().enumerate() {
-        let m = &t.segments[k + 1].markers;
-        for (j, label) in labels.iter().enumerate() {
-            let v: Vec<[f64; 3]> = (0..n)
-                .map(|i| (l * m.positions[i * m.n_markers + j]).into())
-                .collect();
-            c.add_point(label, PointKind::Marker, &v)?;
-        }
-    }
+    // the ground reaction: the opposite of Joint(1), at the centre of pressure
     let load = GroundReaction {
-        force: t.grf_force.iter().map(|f| -(l * f)).collect(),
-        cop: t.segments[0].q.iter().map(|q| l * q.rp).collect(),
-        free_moment: t.grf_moment.iter().map(|m| -(l * m)).collect(),
+        force: t.grf_force.iter().map(|f| -f).collect(),
+        cop: t.segments[0].q.iter().map(|q| q.rp).collect(),
+        free_moment: t.grf_moment.iter().map(|m| -m).collect(),
     };
-    add_force_plate(&mut c, &load, &V::z(), &(l * V::x()), 0.4)?;
-    let mass = kid3d_synth::model::GaitModel::standard().subject.mass;
-    c.parameters
-        .set("PROCESSING", Parameter::floats("Bodymass", &[mass as f32]));
+    add_force_plate(&mut c, &load, &V::y(), &V::x(), 1.6)?;
     Ok(c)
 }
 

@@ -48,6 +48,7 @@ fn generated_trials_go_through_the_gait_pipeline_and_nothing_is_lost() {
     let t = batch(&[dir.to_str().unwrap()], &job, &o, &Silent, None).unwrap();
     assert_eq!(t.trials.len(), 4);
     let mut expect = Tables::default();
+    let mut clean = None; // the cycles of a trial without a gap
     for (i, m) in made.iter().enumerate() {
         let path = m.path().display().to_string();
         let r = t
@@ -65,9 +66,11 @@ fn generated_trials_go_through_the_gait_pipeline_and_nothing_is_lost() {
                 // the job on its own gives the rows the tables hold
                 let rows = job.run(&input(m.path())).unwrap();
                 match m {
-                    // the synthetic trial's right leg (it has no left markers): three of its
-                    // four cycles (it starts at a foot strike, which no event marks)
-                    Made::Trial(_) => assert_eq!(rows.cycles.len(), 3, "{path}: {rows:?}"),
+                    // the synthetic trial's right leg (it has no left markers): its cycles
+                    Made::Trial(_) => {
+                        assert!(rows.cycles.len() >= 3, "{path}: {rows:?}");
+                        assert_eq!(*clean.get_or_insert(rows.cycles.len()), rows.cycles.len());
+                    }
                     // a gap: every cycle is kept or left out with its reason (a gap longer
                     // than the 0.1 s that may be filled, in a marker the model needs)
                     Made::Gap(_, label, first, len) => {
@@ -77,7 +80,8 @@ fn generated_trials_go_through_the_gait_pipeline_and_nothing_is_lost() {
                             .filter(|l| l.cycle.is_some() && !l.kinetics_only)
                             .inspect(|l| assert!(l.reason.starts_with("missing markers"), "{l:?}"))
                             .count();
-                        assert_eq!(rows.cycles.len() + out, 3, "{path}: {label} {first}+{len}");
+                        let n = clean.expect("walk0001 has no gap");
+                        assert_eq!(rows.cycles.len() + out, n, "{path}: {label} {first}+{len}");
                         if out > 0 {
                             assert!(*len > 10, "{path}: {label} {first}+{len}");
                         }

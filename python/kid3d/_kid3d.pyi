@@ -308,12 +308,12 @@ def trial_from_markers(
     static: Optional[tuple[Iterable[str], ArrayLike]] = ...,
     mass: Optional[float] = ...,
     sex: Optional[Literal["male", "female"]] = ...,
-    hip: Literal["harrington", "harrington-ll", "bell", "hara", "davis", "dumas"] = ...,
+    hip: Literal["harrington", "harrington-ll", "bell", "hara", "davis", "dumas", "plug-in-gait"] = ...,
     vertical: Optional[str] = ...,
     ics: bool = ...,
 ) -> tuple[Trial, dict[str, object]]: ...
 
-_Hip = Literal["harrington", "harrington-ll", "bell", "hara", "davis", "dumas"]
+_Hip = Literal["harrington", "harrington-ll", "bell", "hara", "davis", "dumas", "plug-in-gait"]
 
 def guess_markerset(c3d: Union[_Path, "C3d"]) -> str: ...
 @overload
@@ -329,6 +329,7 @@ def trial_from_c3d(
     vertical: Optional[str] = ...,
     subject: Optional[str] = ...,
     ics: bool = ...,
+    marker_diameter: Optional[float] = ...,
 ) -> tuple[Trial, dict[str, object]]: ...
 @overload
 def trial_from_c3d(
@@ -343,6 +344,7 @@ def trial_from_c3d(
     vertical: Optional[str] = ...,
     subject: Optional[str] = ...,
     ics: bool = ...,
+    marker_diameter: Optional[float] = ...,
 ) -> list[tuple[Trial, dict[str, object]]]: ...
 @overload
 def trial_from_c3d(
@@ -356,6 +358,7 @@ def trial_from_c3d(
     vertical: Optional[str] = ...,
     subject: Optional[str] = ...,
     ics: bool = ...,
+    marker_diameter: Optional[float] = ...,
 ) -> list[tuple[Trial, dict[str, object]]]: ...
 
 _PointKind = Literal["marker", "angle", "force", "moment", "power"]
