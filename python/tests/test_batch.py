@@ -41,6 +41,19 @@ def equal(a: np.ndarray, b: np.ndarray) -> bool:
     return bool(np.array_equal(a, b))
 
 
+def norm(values: Any) -> list[Any]:
+    """Values as plain Python objects, None for a null (NaN, NA, None)."""
+    import math
+
+    out: list[Any] = []
+    for x in list(values):
+        if x is None or (isinstance(x, float) and math.isnan(x)) or repr(x) == "<NA>":
+            out.append(None)
+        else:
+            out.append(x.item() if hasattr(x, "item") else x)
+    return out
+
+
 def assert_same(x: dict[str, Any], y: dict[str, Any], skip: tuple[str, ...] = ("seconds",)) -> None:
     for name in ("trials", "cycles", "scalars", "peaks"):
         assert list(x[name]) == list(y[name]), name
@@ -91,15 +104,11 @@ def test_pandas_arrow_and_numpy_give_the_same_tables(trials: pathlib.Path, local
         for col in local[name]:
             if col == "seconds" or col.endswith("_valid"):
                 continue
-            a = df[name][col]
-            a = a.astype(object).where(a.notna(), None).to_numpy() if a.dtype.kind not in "fbui" else a.to_numpy()
-            b = at[name].column(col).to_pandas()
-            b = b.astype(object).where(b.notna(), None).to_numpy() if b.dtype.kind not in "fbui" else b.to_numpy()
-            want = local[name][col]
+            want = norm(local[name][col])
             if col == "frames":
-                want = np.where(local[name]["frames_valid"], want.astype(object), None)
-            for got in (a, b):
-                assert equal(np.asarray(got, dtype=want.dtype if want.dtype.kind != "O" else object), want), f"{name}.{col}"
+                want = [w if v else None for w, v in zip(want, local[name]["frames_valid"])]
+            assert norm(df[name][col]) == want, f"pandas {name}.{col}"
+            assert norm(at[name].column(col).to_pandas()) == want, f"arrow {name}.{col}"
 
 
 @pytest.mark.skipif(not (have("pandas") and have("pyarrow")), reason="pandas and pyarrow")

@@ -682,7 +682,7 @@ impl Tables {
     pub const NAMES: [&'static str; 4] = ["trials", "cycles", "scalars", "peaks"];
 
     /// Appends the rows of one trial's results (validated by
-    /// [`crate::run::validate_rows`]): a scalar row per cycle, a cycle row per curve point,
+    /// [`crate::validate_rows`]): a scalar row per cycle, a cycle row per curve point,
     /// a peak row per curve.
     pub fn append_rows(&mut self, key: &TrialKey<'_>, rows: &TrialRows) {
         for c in &rows.cycles {
