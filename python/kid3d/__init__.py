@@ -87,6 +87,7 @@ from ._kid3d import (
     write_c3d,
     write_mat_arrays,
 )
+from . import dask
 from ._batch import batch
 from ._matlab import from_matlab, to_matlab
 
@@ -130,6 +131,7 @@ __all__ = [
     "InverseDynamics",
     # many trials (kid3d.dask.batch: the same on a Dask cluster)
     "batch",
+    "dask",
     "generate_trials",
     # tools
     "score",

@@ -22,7 +22,7 @@ def batch(
     model: str = "SSS",
     method: str = "GC",
     fc: Optional[float] = 6.0,
-    as_: Optional[_tables.As] = None,
+    as_: Optional[_tables._As] = None,
 ) -> dict[str, Any]:
     """The gait pipeline on every C3D trial of ``paths`` (directories, files, glob patterns),
     in parallel, as ``kid3d batch`` does: a dict of four tables, ``"trials"`` (one row per

@@ -15,13 +15,14 @@ nullable integers.
 
 from __future__ import annotations
 
-from typing import Any, Literal, Sequence
+from typing import TYPE_CHECKING, Any, Literal, Sequence
 
 import numpy as np
 
 Column = tuple[str, Any]
 RawTables = dict[str, dict[str, Column]]
-As = Literal["pandas", "arrow", "numpy"]
+if TYPE_CHECKING:  # a type alias for the checkers only (stubtest reads Literal as a callable)
+    _As = Literal["pandas", "arrow", "numpy"]
 
 TABLES = ("trials", "cycles", "scalars", "peaks")
 
@@ -157,7 +158,7 @@ def to_arrow(raw: RawTables) -> dict[str, Any]:
     return out
 
 
-def convert(raw: RawTables, as_: As) -> dict[str, Any]:
+def convert(raw: RawTables, as_: _As) -> dict[str, Any]:
     """The tables in the form asked for."""
     if as_ == "pandas":
         return to_pandas(raw)
@@ -168,7 +169,7 @@ def convert(raw: RawTables, as_: As) -> dict[str, Any]:
     raise ValueError(f'as_: expected "pandas", "arrow" or "numpy", got {as_!r}')
 
 
-def default_as() -> As:
+def default_as() -> _As:
     """pandas when it is installed, else pyarrow when it is, else NumPy."""
     import importlib.util
 

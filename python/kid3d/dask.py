@@ -45,7 +45,7 @@ def batch(
     model: str = "SSS",
     method: str = "GC",
     fc: Optional[float] = 6.0,
-    as_: Optional[_tables.As] = None,
+    as_: Optional[_tables._As] = None,
 ) -> dict[str, Any]:
     """The tables of :func:`kid3d.batch` on ``paths``, each trial a task of the Dask
     ``client`` (a ``dask.distributed.Client``); the same arguments (no ``jobs``: the
