@@ -8,6 +8,7 @@
 
 mod arrays;
 mod bench;
+mod batch;
 mod c3d;
 mod dynamics;
 mod errors;
@@ -78,6 +79,10 @@ fn _kid3d(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_function(wrap_pyfunction!(model::trial_from_markers, m)?)?;
     m.add_function(wrap_pyfunction!(model::trial_from_c3d, m)?)?;
     m.add_function(wrap_pyfunction!(model::guess_markerset_py, m)?)?;
+    m.add_function(wrap_pyfunction!(batch::_batch_run, m)?)?;
+    m.add_function(wrap_pyfunction!(batch::_batch_plan, m)?)?;
+    m.add_function(wrap_pyfunction!(batch::_batch_trial, m)?)?;
+    m.add_function(wrap_pyfunction!(batch::generate_trials_py, m)?)?;
     m.add_function(wrap_pyfunction!(_panic_for_testing, m)?)?;
     m.add_function(wrap_pyfunction!(bench::_bench, m)?)?;
     Ok(())
