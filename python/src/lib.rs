@@ -7,8 +7,8 @@
 //! C-contiguous out; Python indices are MATLAB's minus one.
 
 mod arrays;
-mod bench;
 mod batch;
+mod bench;
 mod c3d;
 mod dynamics;
 mod errors;
