@@ -14,7 +14,7 @@
 //! assert_eq!(tables.trials.count(Status::Ok), 2, "{:?}", tables.trials.error);
 //! assert!(tables.scalars.len() >= 2 * 3); // the right leg's cycles of both trials
 //! # std::fs::remove_dir_all(&dir)?;
-//! # Ok::<(), Box<dyn std::error::Error>>(())
+//! # Ok::<(), Box<dyn std::error::Error + Send + Sync>>(())
 //! ```
 
 use std::path::{Path, PathBuf};
