@@ -6,7 +6,10 @@ released): the allocating call and, for the inverse dynamics, the reused outputs
 
     python python/benchmarks/api.py [--frames 131,10000,100000] [--repeat 5] [--read]
 
-Best of ``--repeat`` runs, one process, the Rust and Python runs alternated. ``--read``
+Rounds alternate the Rust and the Python runs in one process (each round: the Rust API
+best of two, then the Python call best of two); the columns are the best over ``--repeat``
+rounds and ``median Py/alloc`` the median over the rounds of each round's ratio, which a
+shared machine's load disturbs least. ``--read``
 also reads every attribute of each result (what a user who looks at all of them pays);
 without it a Python figure is the call and the joint forces and moments (made with the
 result). Run by hand, not in CI; on a shared machine note the load (printed).
@@ -59,15 +62,31 @@ def main() -> None:
     a = p.parse_args()
     gait = kid3d.load_mat(SHARED / "Segment.mat", SHARED / "Joint.mat")
     print(f"kid3d {kid3d.__version__}, load average {os.getloadavg()[0]:.1f} on {os.cpu_count()} CPUs")
-    print(f"{'work':<28}{'frames':>8}{'Python':>10}{'Rust alloc':>12}{'Rust _into':>12}{'Py/alloc':>10}{'alloc/into':>12}")
+    print(f"{'work':<28}{'frames':>8}{'Python':>10}{'Rust alloc':>12}{'Rust _into':>12}{'Py/alloc':>10}{'alloc/into':>12}{'median Py/alloc':>18}")
 
-    def row(work: str, n: int, py: float, rust: dict) -> None:
+    def row(work: str, n: int, py: float, rust: dict, median: float | None = None) -> None:
         alloc = rust["allocating"]
         into = rust.get("into")
         k = 1e9 / n
         cols = f"{py * k:>10.0f}{alloc * k:>12.0f}" + (f"{into * k:>12.0f}" if into else f"{'':>12}")
-        cols += f"{py / alloc:>10.2f}" + (f"{alloc / into:>12.2f}" if into else "")
+        cols += f"{py / alloc:>10.2f}" + (f"{alloc / into:>12.2f}" if into else f"{'':>12}")
+        if median is not None:
+            cols += f"{median:>18.2f}"
         print(f"{work:<28}{n:>8}{cols}", flush=True)
+
+    def rounds(
+        rust_fn: Callable[[], dict], py_fn: Callable[[], object], k: int
+    ) -> tuple[float, dict, float]:
+        """``k`` rounds of (Rust best of two, Python best of two): the best of each and the
+        median of the rounds' Python / Rust-allocating ratios."""
+        pys: list[float] = []
+        rusts: list[dict] = []
+        for _ in range(k):
+            rusts.append(rust_fn())
+            pys.append(best(py_fn, 2))
+        rust = {key: min(r[key] for r in rusts) for key in rusts[0]}
+        ratios = sorted(p / r["allocating"] for p, r in zip(pys, rusts))
+        return min(pys), rust, float(np.median(ratios))
 
     for n in [int(x) for x in a.frames.split(",")]:
         t = tiled(gait, n)
@@ -81,17 +100,24 @@ def main() -> None:
                         getattr(d, attr)
                 return d
 
-            rust = _kid3d._bench("inverse_dynamics", t, m, 100.0, 6.0, r)
-            py = best(call, r)
-            rust2 = _kid3d._bench("inverse_dynamics", t, m, 100.0, 6.0, r)
-            rust = {k: min(rust[k], rust2[k]) for k in rust}
-            row(f"inverse_dynamics {m}", n, py, rust)
-        rust = _kid3d._bench("joint_kinematics", t, None, 100.0, 6.0, r)
-        row("joint_kinematics", n, best(lambda: kid3d.joint_kinematics(t), r), rust)
+            py, rust, med = rounds(
+                lambda: _kid3d._bench("inverse_dynamics", t, m, 100.0, 6.0, 2), call, r
+            )
+            row(f"inverse_dynamics {m}", n, py, rust, med)
+        py, rust, med = rounds(
+            lambda: _kid3d._bench("joint_kinematics", t, None, 100.0, 6.0, 2),
+            lambda: kid3d.joint_kinematics(t),
+            r,
+        )
+        row("joint_kinematics", n, py, rust, med)
         if not a.skip_optimise and n <= 10_000:
             ro = max(1, r // 5)
-            rust = _kid3d._bench("optimise", t, "SSS", 100.0, 6.0, ro)
-            row("optimise SSS", n, best(lambda: kid3d.optimise(t, "SSS"), ro), rust)
+            py, rust, med = rounds(
+                lambda: _kid3d._bench("optimise", t, "SSS", 100.0, 6.0, 2),
+                lambda: kid3d.optimise(t, "SSS"),
+                ro,
+            )
+            row("optimise SSS", n, py, rust, med)
         # landmark kinematics: the four markers of segment 1 as landmarks, equal weights
         s = t.segments[1]
         if s.n_markers >= 3:

@@ -99,7 +99,7 @@ def to_numpy(raw: RawTables) -> dict[str, dict[str, np.ndarray]]:
 
 
 def to_pandas(raw: RawTables) -> dict[str, Any]:
-    import pandas as pd  # type: ignore[import-untyped,unused-ignore]
+    import pandas as pd  # type: ignore[import-untyped,import-not-found,unused-ignore]
 
     out: dict[str, Any] = {}
     for name, table in raw.items():
@@ -124,7 +124,7 @@ def to_pandas(raw: RawTables) -> dict[str, Any]:
 
 
 def to_arrow(raw: RawTables) -> dict[str, Any]:
-    import pyarrow as pa  # type: ignore[import-untyped,unused-ignore]
+    import pyarrow as pa  # type: ignore[import-untyped,import-not-found,unused-ignore]
 
     out: dict[str, Any] = {}
     for name, table in raw.items():
@@ -187,7 +187,7 @@ def write_parquet(raw: RawTables, out: Any) -> bool:
 
     if importlib.util.find_spec("pyarrow") is None:
         return False
-    import pyarrow.parquet as pq  # type: ignore[import-untyped,unused-ignore]
+    import pyarrow.parquet as pq  # type: ignore[import-untyped,import-not-found,unused-ignore]
 
     for name, table in to_arrow(raw).items():
         pq.write_table(table, os.path.join(os.fspath(out), f"{name}.parquet"), compression="snappy")

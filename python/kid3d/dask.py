@@ -51,7 +51,7 @@ def batch(
     ``client`` (a ``dask.distributed.Client``); the same arguments (no ``jobs``: the
     cluster's workers; no ``out``/``force``: write the tables yourself). Raises
     ImportError without ``dask.distributed``."""
-    import dask.distributed  # noqa: F401  (an ImportError says what is missing)
+    import dask.distributed  # type: ignore[import-untyped,import-not-found,unused-ignore]  # noqa: F401  (an ImportError says what is missing)
 
     plan = _kid3d._batch_plan(paths, None if manifest is None else os.fspath(manifest), static_frames)
     settings = (markerset, model, method, fc)

@@ -2,7 +2,7 @@
 
 use std::sync::Arc;
 
-use nalgebra::{Matrix3x4, Matrix4, SMatrix, Vector3};
+use nalgebra::{Matrix3x4, Matrix4, SMatrix, SVector, Vector3};
 use numpy::PyArrayDyn;
 use numpy::prelude::*;
 use pyo3::prelude::*;
@@ -183,9 +183,31 @@ fn push_rows<const R: usize, const C: usize>(m: &SMatrix<f64, R, C>, out: &mut V
     out.extend_from_slice(m.transpose().as_slice());
 }
 
-/// Appends a column vector.
-fn push_vector<const R: usize>(x: &SMatrix<f64, R, 1>, out: &mut Vec<f64>) {
-    out.extend_from_slice(x.as_slice());
+/// `(k, n, R)` values from one series of column vectors per entry, as [`lazy_stack`] makes
+/// them but one copy of memory per series (a vector's memory is its `R` values in order).
+fn vector_stack<const R: usize>(
+    py: Python<'_>,
+    what: &str,
+    series: &[&[SVector<f64, R>]],
+    n: usize,
+) -> PyResult<Option<Py<PyArrayDyn<f64>>>> {
+    if series.iter().all(|s| s.is_empty()) {
+        return Ok(None);
+    }
+    let values = errors::detach(py, what, || {
+        let mut values: Vec<f64> = memory::with_frames(series.len() * n * R);
+        for s in series {
+            if s.len() == n {
+                values.extend_from_slice(bytemuck::cast_slice(s));
+            } else {
+                values.resize(values.len() + n * R, f64::NAN);
+            }
+        }
+        values
+    })?;
+    Ok(Some(
+        arrays::from_values(py, &[series.len(), n, R], values)?.unbind(),
+    ))
 }
 
 /// `(k, n, 3)` joint series, NaN where a joint's series has not `n` frames (the JCS
@@ -195,7 +217,7 @@ fn joint_series(
     joints: &[&[Vector3<f64>]],
     n: usize,
 ) -> PyResult<Py<PyArrayDyn<f64>>> {
-    match lazy_stack(py, "inverse_dynamics", joints, n, &[3], push_vector)? {
+    match vector_stack(py, "inverse_dynamics", joints, n)? {
         Some(a) => Ok(a),
         None => Ok(arrays::from_values(
             py,
@@ -269,7 +291,7 @@ impl PyInverseDynamics {
     ) -> PyResult<Option<Py<PyArrayDyn<f64>>>> {
         Self::cached(py, cell, || {
             let v: Vec<&[Vector3<f64>]> = self.result.segments.iter().map(get).collect();
-            lazy_stack(py, "InverseDynamics", &v, self.n(), &[3], push_vector)
+            vector_stack(py, "InverseDynamics", &v, self.n())
         })
     }
 
@@ -373,14 +395,7 @@ impl PyInverseDynamics {
                 .iter()
                 .map(|s| s.q().unwrap_or_default())
                 .collect();
-            lazy_stack(
-                py,
-                "InverseDynamics.quaternions",
-                &v,
-                self.n(),
-                &[4],
-                push_vector,
-            )
+            vector_stack(py, "InverseDynamics.quaternions", &v, self.n())
         })
     }
 

@@ -286,9 +286,8 @@ pub fn joint_kinematics(py: Python<'_>, trial: &Bound<'_, PyAny>) -> PyResult<Jo
         let n = t.n_frames();
         let vectors = |get: fn(&kid3d::natcoord::joints::JointKinematics) -> &[Vector3<f64>]| {
             joint_rows(py, &joints, n, &[3], |j, out| {
-                get(j)
-                    .iter()
-                    .for_each(|x| out.extend_from_slice(x.as_slice()))
+                // a vector's memory is its three values in order: one copy per joint
+                out.extend_from_slice(bytemuck::cast_slice(get(j)))
             })
         };
         Ok(JointKinematics {
