@@ -4,50 +4,16 @@
 
 use std::collections::BTreeMap;
 use std::path::{Path, PathBuf};
-use std::process::{Command, Output};
 
 use kid3d::mat::{MatArray, read_arrays};
 
-const BIN: &str = env!("CARGO_BIN_EXE_kid3d");
+mod cli_common;
+mod common;
+
+use cli_common::{kid3d, ok};
+use common::{shared_dir as shared, temp_dir};
+
 const JOINTS: [&str; 3] = ["ankle", "knee", "hip"];
-
-/// A fresh empty folder under the system's temporary directory.
-fn temp_dir(tag: &str) -> PathBuf {
-    let dir = std::env::temp_dir().join(format!("kid3d-cli-{tag}-{}", std::process::id()));
-    let _ = std::fs::remove_dir_all(&dir);
-    std::fs::create_dir_all(&dir).unwrap();
-    dir
-}
-
-fn kid3d(args: &[&str]) -> Output {
-    Command::new(BIN).args(args).output().expect("run kid3d")
-}
-
-fn ok(args: &[&str]) -> String {
-    let out = kid3d(args);
-    assert!(
-        out.status.success(),
-        "kid3d {args:?} failed:\n{}",
-        String::from_utf8_lossy(&out.stderr)
-    );
-    String::from_utf8(out.stdout).unwrap()
-}
-
-/// `../shared`, or `None` (skip, with a message) when it is missing; panics instead when
-/// `KID3D_REQUIRE_SHARED=1`.
-fn shared() -> Option<PathBuf> {
-    let dir = Path::new(concat!(env!("CARGO_MANIFEST_DIR"), "/../shared"));
-    if dir.join("data/gait").is_dir() {
-        return Some(dir.to_path_buf());
-    }
-    assert!(
-        std::env::var("KID3D_REQUIRE_SHARED").as_deref() != Ok("1"),
-        "KID3D_REQUIRE_SHARED=1 but {} is missing",
-        dir.display()
-    );
-    eprintln!("skipped: {} is missing", dir.display());
-    None
-}
 
 /// A CSV file's columns by name.
 fn read_csv(path: &Path) -> BTreeMap<String, Vec<String>> {

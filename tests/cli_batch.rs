@@ -2,31 +2,11 @@
 //! tables as CSV and Parquet, a rerun that skips what is done, `--force`, and bad input
 //! named in the error.
 
-use std::path::PathBuf;
-use std::process::{Command, Output};
+mod cli_common;
+mod common;
 
-const BIN: &str = env!("CARGO_BIN_EXE_kid3d");
-
-fn temp_dir(tag: &str) -> PathBuf {
-    let dir = std::env::temp_dir().join(format!("kid3d-cli-batch-{tag}-{}", std::process::id()));
-    let _ = std::fs::remove_dir_all(&dir);
-    std::fs::create_dir_all(&dir).unwrap();
-    dir
-}
-
-fn kid3d(args: &[&str]) -> Output {
-    Command::new(BIN).args(args).output().expect("run kid3d")
-}
-
-fn ok(args: &[&str]) -> String {
-    let out = kid3d(args);
-    assert!(
-        out.status.success(),
-        "kid3d {args:?} failed:\n{}",
-        String::from_utf8_lossy(&out.stderr)
-    );
-    String::from_utf8(out.stdout).unwrap()
-}
+use cli_common::{kid3d, ok};
+use common::temp_dir;
 
 #[test]
 fn batch_writes_the_tables_and_a_rerun_skips_what_is_done() {

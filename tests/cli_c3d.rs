@@ -3,11 +3,10 @@
 //! and a message naming the file and what is wrong).
 
 use std::path::PathBuf;
-use std::process::Command;
 
 use kid3d::c3d::{C3d, Event, Parameter, PointKind};
 
-const BIN: &str = env!("CARGO_BIN_EXE_kid3d");
+mod cli_common;
 
 fn temp(name: &str) -> PathBuf {
     let dir = std::env::temp_dir().join(format!("kid3d-cli-c3d-{}", std::process::id()));
@@ -16,11 +15,7 @@ fn temp(name: &str) -> PathBuf {
 }
 
 fn info(path: &std::path::Path) -> (bool, String, String) {
-    let out = Command::new(BIN)
-        .args(["c3d", "info"])
-        .arg(path)
-        .output()
-        .expect("run kid3d");
+    let out = cli_common::kid3d(&["c3d", "info", path.to_str().expect("a UTF-8 path")]);
     (
         out.status.success(),
         String::from_utf8_lossy(&out.stdout).to_string(),
