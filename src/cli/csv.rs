@@ -1,10 +1,18 @@
 //! CSV tables: named columns, one row per frame, numbers printed so that they read back
 //! exactly (shortest round-trip representation), written by the `csv` crate (which quotes
 //! a field holding a comma, a quote or a line break).
+//!
+//! Tables of long trials run to millions of cells (100,000 frames of a dynamics table are
+//! 7.4 million numbers), so a cell is formatted into one reused byte buffer, with no
+//! allocation: the shortest digits by `ryu` (Ulf Adams, "Ryū: fast float-to-string
+//! conversion", PLDI 2018; several times faster than `core::fmt`'s float formatting), laid
+//! out as `{}` lays them out (checked against `format!` in the tests: the same text but for
+//! the last digit of a value exactly halfway between two shortest decimals, which both read
+//! back as the value), and the fields handed to the `csv` writer as bytes.
 
-use std::fmt::Write as _;
 use std::fs;
 use std::io;
+use std::io::Write as _;
 use std::path::{Path, PathBuf};
 
 use nalgebra::Vector3;
@@ -33,14 +41,14 @@ impl Column {
     }
 
     /// The text of the cell at `row` into `out` (cleared first).
-    fn cell(&self, row: usize, out: &mut String) {
+    fn cell(&self, row: usize, out: &mut Vec<u8>, digits: &mut ryu::Buffer) {
         out.clear();
         match self {
-            Column::Number(v) => push_number(v[row], out),
+            Column::Number(v) => push_number(v[row], out, digits),
             Column::Integer(v) => {
                 let _ = write!(out, "{}", v[row]);
             }
-            Column::Text(v) => out.push_str(&v[row]),
+            Column::Text(v) => out.extend_from_slice(v[row].as_bytes()),
         }
     }
 }
@@ -104,12 +112,14 @@ impl Table {
         );
         let mut w = csv::Writer::from_writer(out);
         w.write_record(self.columns.iter().map(|(n, _)| n.as_str()))?;
-        let mut cells = vec![String::new(); self.columns.len()];
+        let mut cell = Vec::with_capacity(32);
+        let mut digits = ryu::Buffer::new();
         for r in 0..rows {
-            for (cell, (_, c)) in cells.iter_mut().zip(&self.columns) {
-                c.cell(r, cell);
+            for (_, c) in &self.columns {
+                c.cell(r, &mut cell, &mut digits);
+                w.write_field(&cell)?;
             }
-            w.write_record(&cells)?;
+            w.write_record(None::<&[u8]>)?;
         }
         w.flush()?;
         Ok(())
@@ -137,14 +147,19 @@ impl Table {
 }
 
 /// `x` in its shortest round-trip form: plain for `1e-4 ≤ |x| < 1e15` (and 0), scientific
-/// otherwise; `NaN`, `inf`, `-inf` for the non-finite.
-fn push_number(x: f64, out: &mut String) {
+/// otherwise (as `format!("{x}")` and `format!("{x:e}")` write them); `NaN`, `inf`, `-inf`
+/// for the non-finite.
+fn push_number(x: f64, out: &mut Vec<u8>, digits: &mut ryu::Buffer) {
     let a = x.abs();
-    let _ = if x == 0.0 || !x.is_finite() || (1e-4..1e15).contains(&a) {
-        write!(out, "{x}")
+    if (1e-4..1e15).contains(&a) {
+        // ryu writes this range plainly, an integral value with ".0", which `{}` omits
+        let s = digits.format_finite(x).as_bytes();
+        out.extend_from_slice(s.strip_suffix(b".0").unwrap_or(s));
+    } else if x == 0.0 || !x.is_finite() {
+        let _ = write!(out, "{x}");
     } else {
-        write!(out, "{x:e}")
-    };
+        let _ = write!(out, "{x:e}");
+    }
 }
 
 /// Frame number and time columns.
@@ -245,16 +260,97 @@ pub fn write_in(dir: &Path, name: &str, table: &Table) -> Result<PathBuf, String
 mod tests {
     use super::*;
 
+    fn number(x: f64) -> String {
+        let mut out = Vec::new();
+        push_number(x, &mut out, &mut ryu::Buffer::new());
+        String::from_utf8(out).unwrap()
+    }
+
     #[test]
     fn numbers_round_trip() {
         for x in [0.0, 1.0, -0.1, 1.0 / 3.0, 1e-300, -2.5e20, 123.456, 9.99e-5] {
-            let mut s = String::new();
-            push_number(x, &mut s);
+            let s = number(x);
             assert_eq!(s.parse::<f64>().unwrap(), x, "{s}");
         }
-        let mut s = String::new();
-        push_number(f64::NAN, &mut s);
-        assert_eq!(s, "NaN");
+        assert_eq!(number(f64::NAN), "NaN");
+        assert_eq!(number(f64::NEG_INFINITY), "-inf");
+    }
+
+    /// The fast path writes exactly what `format!` writes: the range's ends, integers,
+    /// negatives, subnormals, and half a million values spread over every exponent (SplitMix64).
+    #[test]
+    fn numbers_are_written_as_format_writes_them() {
+        let reference = |x: f64| {
+            let a = x.abs();
+            if x == 0.0 || !x.is_finite() || (1e-4..1e15).contains(&a) {
+                format!("{x}")
+            } else {
+                format!("{x:e}")
+            }
+        };
+        let mut special = vec![
+            0.0,
+            -0.0,
+            1.0,
+            -1.0,
+            1e-4,
+            -1e-4,
+            1e-4 - 1e-20,
+            1e15,
+            1e15 - 0.125,
+            999_999_999_999_999.9,
+            0.1,
+            0.3,
+            2.0f64.powi(52),
+            123_456_789.0,
+            5e-324,
+            f64::MAX,
+            f64::MIN_POSITIVE,
+            f64::NAN,
+            f64::INFINITY,
+        ];
+        let mut state = 0x2545_f491_4f6c_dd1du64;
+        let mut next = || {
+            state = state.wrapping_add(0x9e37_79b9_7f4a_7c15);
+            let mut z = state;
+            z = (z ^ (z >> 30)).wrapping_mul(0xbf58_476d_1ce4_e5b9);
+            z = (z ^ (z >> 27)).wrapping_mul(0x94d0_49bb_1331_11eb);
+            z ^ (z >> 31)
+        };
+        for _ in 0..250_000 {
+            let bits = next();
+            // half any bit pattern, half a value of gait-like size with few digits
+            let x = if bits & 1 == 0 {
+                f64::from_bits(bits)
+            } else {
+                ((bits >> 11) as f64 / (1u64 << 53) as f64 - 0.5)
+                    * 10f64.powi((bits % 13) as i32 - 4)
+            };
+            special.push(x);
+            special.push((x * 1e3).round() / 1e3);
+        }
+        let (mut ties, total) = (0, special.len());
+        for x in special {
+            let (got, want) = (number(x), reference(x));
+            if got == want {
+                continue;
+            }
+            // both shortest: only where the value lies exactly halfway between two
+            // shortest decimals may the last digit differ (ryu and core round such a tie
+            // differently); it reads back as the same value
+            let n = got.len();
+            assert!(
+                n == want.len() && got[..n - 1] == want[..n - 1] && got.parse::<f64>() == Ok(x),
+                "{:#x}: {got} against {want}",
+                x.to_bits()
+            );
+            ties += 1;
+        }
+        // about one value in 10,000 here
+        assert!(
+            ties * 1000 < total,
+            "{ties} of {total} values written otherwise than by format!"
+        );
     }
 
     #[test]

@@ -73,25 +73,29 @@ pub fn run(req: &RunRequest, progress: &Progress) -> Result<(), String> {
         .map(|k| k as f64 / req.f)
         .collect();
     csv::ensure_dir(&req.out)?;
-    let mut files = vec![csv::write_in(
-        &req.out,
-        &format!("kinematics_{}.csv", output.model),
-        &csv::kinematics_table(&time, &req.names, &output.kinematics),
-    )?];
-    for m in &output.dynamics {
-        files.push(csv::write_in(
+    let (files, _) = progress.step("writing the CSV files", || {
+        let mut files = vec![csv::write_in(
             &req.out,
-            &format!("dynamics_{}_{}.csv", output.model, m.method.name()),
-            &csv::dynamics_table(&time, &req.names, &m.result),
-        )?);
-    }
-    if let Some(mbo) = &output.mbo {
-        files.push(csv::write_in(
-            &req.out,
-            &format!("mbo_{}.csv", output.model),
-            &csv::mbo_table(&time, &mbo.report),
-        )?);
-    }
+            &format!("kinematics_{}.csv", output.model),
+            &csv::kinematics_table(&time, &req.names, &output.kinematics),
+        )?];
+        for m in &output.dynamics {
+            files.push(csv::write_in(
+                &req.out,
+                &format!("dynamics_{}_{}.csv", output.model, m.method.name()),
+                &csv::dynamics_table(&time, &req.names, &m.result),
+            )?);
+        }
+        if let Some(mbo) = &output.mbo {
+            files.push(csv::write_in(
+                &req.out,
+                &format!("mbo_{}.csv", output.model),
+                &csv::mbo_table(&time, &mbo.report),
+            )?);
+        }
+        Ok::<_, String>(files)
+    });
+    let files = files?;
     report::print_run(&output, &req.names);
     report::print_files(&req.out, &files);
     Ok(())
