@@ -216,10 +216,23 @@ impl Parameter {
     }
 }
 
-/// Bytes as text: Latin-1 for bytes ≥ 0x80 (never fails), trimmed of spaces and NULs.
+/// Bytes as text, trimmed of spaces and NULs: UTF-8 where the bytes are valid UTF-8 (what
+/// this crate's writer writes, and what recent lab software writes), else Latin-1 (each byte
+/// one character, as older files hold accented labels; never fails). A Latin-1 text is
+/// seldom valid UTF-8: a byte ≥ 0x80 would have to be followed by the bytes of a UTF-8
+/// sequence (e.g. "Ã©").
 pub(crate) fn trim(bytes: &[u8]) -> String {
-    let s: String = bytes.iter().map(|&b| char::from(b)).collect();
-    s.trim_matches(|c: char| c == ' ' || c == '\0').to_string()
+    let blank = |b: &u8| *b == b' ' || *b == 0;
+    let start = bytes.iter().position(|b| !blank(b)).unwrap_or(bytes.len());
+    let end = bytes
+        .iter()
+        .rposition(|b| !blank(b))
+        .map_or(start, |e| e + 1);
+    let t = &bytes[start..end];
+    match std::str::from_utf8(t) {
+        Ok(s) => s.to_string(),
+        Err(_) => t.iter().map(|&b| char::from(b)).collect(),
+    }
 }
 
 impl fmt::Display for Parameter {

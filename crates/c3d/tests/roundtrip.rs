@@ -111,6 +111,31 @@ fn a_built_trial_round_trips_bit_for_bit() {
     assert_eq!(a.events[0].frame, 51);
 }
 
+/// Labels beyond ASCII: the writer writes UTF-8 and the reader reads it back; a file's
+/// Latin-1 byte (an older file's "é" = 0xE9, not UTF-8) reads as that character.
+#[test]
+fn labels_beyond_ascii_round_trip() {
+    let mut c = support::trial(6, 3, false, 0, 0);
+    c.point_labels = vec!["Genou_é".into(), "膝".into(), "L.Ankle".into()];
+    let a = reread(&c);
+    assert_eq!(a.point_labels, c.point_labels);
+    assert_eq!(
+        a.parameter("POINT", "LABELS")
+            .and_then(|p| p.strings_value()),
+        Some(c.point_labels.clone())
+    );
+    let mut bytes = to_bytes(&c).unwrap();
+    let at = bytes
+        .windows("Genou_é".len())
+        .position(|w| w == "Genou_é".as_bytes())
+        .expect("the label in the file");
+    // "é" in UTF-8 is two bytes; as Latin-1 it is one: write 0xE9 and a space
+    bytes[at + 6] = 0xE9;
+    bytes[at + 7] = b' ';
+    let b = from_bytes(&bytes, &ReadOptions::default()).unwrap();
+    assert_eq!(b.point_labels[0], "Genou_é");
+}
+
 #[test]
 fn model_outputs_are_points_in_their_groups_and_units() {
     let c = support::trial(10, 1, true, 0, 0);
