@@ -5,6 +5,8 @@
 //! * [`assign`]: plates assigned to feet, each foot's summed wrench, ambiguous frames;
 //! * [`wrench`]: a foot's wrench as the toolbox's segment 0 and `Joint(1)` in a side's
 //!   model frame;
+//! * [`forces`]: the plates given to the feet as the pipeline does it, each side's segment
+//!   0 and ground wrench;
 //! * [`events`]: foot strikes and foot offs from the file, the plates or the markers;
 //! * [`cycles`]: gait cycles and what was left out;
 //! * [`normalise`]: time normalisation to 101 points, mean ± SD;
@@ -18,6 +20,7 @@ pub mod contact;
 pub mod cycles;
 pub mod error;
 pub mod events;
+pub mod forces;
 pub mod normalise;
 pub mod output;
 pub mod pipeline;

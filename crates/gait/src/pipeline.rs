@@ -33,7 +33,7 @@ use std::time::{Duration, Instant};
 
 use nalgebra::{Matrix3, Vector3};
 
-use kid3d_c3d::{C3d, WarningCode};
+use kid3d_c3d::C3d;
 use kid3d_invdyn::{InverseDynamics, Method, inverse_dynamics};
 use kid3d_mbo::{Chain, multibody_optimisation};
 use kid3d_model::c3d::{C3dRequest, MarkerSetChoice, build_request, guess_markerset};
@@ -43,13 +43,12 @@ use kid3d_natcoord::{Markers, NaturalCoordinates, Segment, Trial};
 use kid3d_rigid::Compat;
 use kid3d_rigid::signal::{Butterworth, FILTFILT_PAD};
 
-use crate::assign::{AssignOptions, Assignment, Foot, Owner, assign};
+use crate::assign::{AssignOptions, Assignment};
 use crate::contact::ranges;
 use crate::cycles::{Cycle, LeftOut, LeftOutReason, cycles};
 use crate::error::{GaitError, Result};
-use crate::events::{
-    EventSource, GaitEvent, file_events, merge_events, plate_events, stance_mask, zeni_events,
-};
+use crate::events::{EventSource, GaitEvent, stance_mask};
+use crate::forces::{GroundForces, ground_forces_timed};
 use crate::normalise::{MeanSd, POINTS, mean_sd, normalise};
 use crate::plate::PlateLoad;
 use crate::power::{angular_velocity, joint_power};
@@ -398,13 +397,20 @@ pub struct Silent;
 
 impl Observer for Silent {}
 
-struct Clock<'a> {
+pub(crate) struct Clock<'a> {
     observer: &'a dyn Observer,
     times: std::sync::Mutex<Vec<StageTime>>,
 }
 
-impl Clock<'_> {
-    fn time<T>(&self, stage: &str, f: impl FnOnce() -> T) -> T {
+impl<'a> Clock<'a> {
+    pub(crate) fn new(observer: &'a dyn Observer) -> Self {
+        Clock {
+            observer,
+            times: std::sync::Mutex::new(Vec::new()),
+        }
+    }
+
+    pub(crate) fn time<T>(&self, stage: &str, f: impl FnOnce() -> T) -> T {
         let start = Instant::now();
         let out = f();
         let elapsed = start.elapsed();
@@ -419,7 +425,7 @@ impl Clock<'_> {
 
 /// The foot's points over frames in the laboratory frame from the trial's labels: the
 /// marker set's foot markers and, when the set has them, the malleoli.
-fn foot_points(
+pub(crate) fn foot_points(
     motion: &MarkerTrajectories,
     set: &MarkerSet,
     side: Side,
@@ -461,7 +467,7 @@ fn foot_points(
 /// The heel (most posterior foot marker along the foot's `u`), the toe (`rD` of the foot)
 /// and a pelvis point (`rP` of the pelvis) over frames, in the model frame, for Zeni's
 /// events.
-fn zeni_points(t: &Trial) -> (Vec<V>, Vec<V>, Vec<V>) {
+pub(crate) fn zeni_points(t: &Trial) -> (Vec<V>, Vec<V>, Vec<V>) {
     let foot = &t.segments[1];
     let nm = foot.markers.n_markers;
     let n = t.n_frames();
@@ -479,7 +485,7 @@ fn zeni_points(t: &Trial) -> (Vec<V>, Vec<V>, Vec<V>) {
     (heel, toe, pelvis)
 }
 
-fn lowpass_points(p: &[V], bw: Option<&Butterworth>) -> Vec<V> {
+pub(crate) fn lowpass_points(p: &[V], bw: Option<&Butterworth>) -> Vec<V> {
     // each run of finite values on its own
     let Some(bw) = bw else { return p.to_vec() };
     let mut out = p.to_vec();
@@ -491,6 +497,20 @@ fn lowpass_points(p: &[V], bw: Option<&Butterworth>) -> Vec<V> {
         }
     }
     out
+}
+
+/// The pipeline's low-pass filter at the point rate `rate` (none without a cut-off).
+pub(crate) fn lowpass(rate: f64, fc: Option<f64>) -> Result<Option<Butterworth>> {
+    match fc {
+        Some(fc) => Ok(Some(Butterworth::lowpass(rate, fc).map_err(|_| {
+            GaitError::InvalidOption {
+                name: "fc",
+                value: fc,
+                reason: "the cut-off frequency must lie strictly between 0 and half the point rate",
+            }
+        })?)),
+        None => Ok(None),
+    }
 }
 
 /// `mask` widened by `k` frames on each side.
@@ -559,7 +579,7 @@ fn slice_trial(t: &Trial, r: Range<usize>) -> Trial {
     }
 }
 
-fn fmt_ranges(r: &[Range<usize>]) -> String {
+pub(crate) fn fmt_ranges(r: &[Range<usize>]) -> String {
     let shown: Vec<String> = r
         .iter()
         .take(6)
@@ -650,10 +670,7 @@ pub fn analyse(
     observer: &dyn Observer,
 ) -> Result<GaitResult> {
     options.validate()?;
-    let clock = Clock {
-        observer,
-        times: std::sync::Mutex::new(Vec::new()),
-    };
+    let clock = Clock::new(observer);
     let rate = c3d.point_rate;
     let n = c3d.n_frames;
     let mut summary = Summary {
@@ -670,187 +687,22 @@ pub fn analyse(
         });
     };
     summary.body_mass = first.report.body_mass.0;
-    let up = first.rotation.transpose() * V::y();
-    let bw = match options.fc {
-        Some(fc) => Some(
-            Butterworth::lowpass(rate, fc).map_err(|_| GaitError::InvalidOption {
-                name: "fc",
-                value: fc,
-                reason: "the cut-off frequency must lie strictly between 0 and half the point rate",
-            })?,
-        ),
-        None => None,
-    };
+    let bw = lowpass(rate, options.fc)?;
 
-    // 1. plates
-    let plates: Vec<PlateLoad> = clock.time("plates", || {
-        c3d.force_plates
-            .iter()
-            .map(|p| {
-                let (pl, flipped) = PlateLoad::from_plate(p, &up);
-                if flipped {
-                    summary.notes.push(format!(
-                        "plate {}: its force points down in stance; read as the action on the plate and negated",
-                        p.index
-                    ));
-                }
-                (pl, flipped)
-            })
-            .map(|(p, f)| {
-                summary.plates.push(PlateSummary {
-                    plate: p.index,
-                    negated: f,
-                    ..PlateSummary::default_for(p.index)
-                });
-                p
-            })
-            .collect()
-    });
-    for w in c3d.warnings.iter().filter(|w| {
-        matches!(
-            w.code,
-            WarningCode::ForcePlate | WarningCode::ZeroBaseline | WarningCode::PlateOrigin
-        )
-    }) {
-        summary.notes.push(format!("C3D: {}", w.message));
-    }
-
-    // 2. events
-    let (file_ev, notes) = file_events(c3d);
+    // 1–3. plates, events, forces to feet
+    let GroundForces {
+        plates,
+        plate_summaries,
+        assignment,
+        events,
+        over_plates,
+        lost,
+        lost_mask,
+        notes,
+    } = ground_forces_timed(c3d, motion, &sides, set, options, bw.as_ref(), &clock)?;
+    summary.plates = plate_summaries;
     summary.notes.extend(notes);
-    let both = [Side::Right, Side::Left];
-    let zeni_of = |s: &SideTrial| -> Vec<GaitEvent> {
-        let (h, t, p) = zeni_points(&s.trial);
-        let (h, t, p) = (
-            lowpass_points(&h, bw.as_ref()),
-            lowpass_points(&t, bw.as_ref()),
-            lowpass_points(&p, bw.as_ref()),
-        );
-        zeni_events(s.side, &h, &t, &p, &V::x(), rate, options.zeni_window)
-    };
-    let (mut events, stance) = clock.time("events", || {
-        let mut events: Vec<GaitEvent> = Vec::new();
-        let mut stance: Vec<Option<Vec<bool>>> = Vec::new();
-        for side in both {
-            let mine: Vec<GaitEvent> = file_ev.iter().filter(|e| e.side == side).copied().collect();
-            if !mine.is_empty() {
-                stance.push(stance_mask(&mine, side, n, options.stance_tolerance * rate));
-                events.extend(mine);
-                continue;
-            }
-            let z = sides
-                .iter()
-                .find(|s| s.side == side)
-                .map(zeni_of)
-                .unwrap_or_default();
-            stance.push(stance_mask(
-                &z,
-                side,
-                n,
-                3.0 * options.stance_tolerance * rate,
-            ));
-            events.extend(z);
-        }
-        (events, stance)
-    });
-
-    // 3. assignment
-    let mut notes = Vec::new();
-    let mut over_plates: Vec<(Side, Vec<bool>)> = Vec::new();
-    let assignment = clock.time("forces to feet", || {
-        let feet: Vec<Foot> = both
-            .iter()
-            .zip(stance)
-            .map(|(&side, stance)| {
-                let (points, n_points, labels) = foot_points(motion, set, side);
-                if labels.is_empty() {
-                    notes.push(format!(
-                        "{side} foot: none of the marker set's foot markers is in the file; no plate load can reach it"
-                    ));
-                }
-                Foot {
-                    side,
-                    n_points,
-                    points,
-                    stance,
-                }
-            })
-            .collect();
-        for f in &feet {
-            let m = options.assign.over_margin;
-            let over: Vec<bool> = (0..n)
-                .map(|i| {
-                    plates.iter().any(|p| {
-                        f.frame(i)
-                            .iter()
-                            .filter(|q| q.iter().all(|x| x.is_finite()))
-                            .any(|q| p.outside_distance(q) <= m)
-                    })
-                })
-                .collect();
-            over_plates.push((f.side, over));
-        }
-        assign(&plates, &feet, rate, &options.assign)
-    })?;
-    summary.notes.append(&mut notes);
-    let lost = assignment.lost_frames();
-    let lost_mask: Vec<bool> = {
-        let mut m = vec![false; n];
-        for r in &lost {
-            m[r.clone()].fill(true);
-        }
-        m
-    };
-    if !lost.is_empty() {
-        summary.notes.push(format!(
-            "plate load reached no foot (no foot over the plate, or its markers missing) at frames {}",
-            fmt_ranges(&lost)
-        ));
-    }
     summary.lost = lost;
-    for (ps, pa) in summary.plates.iter_mut().zip(&assignment.plates) {
-        ps.contacts = pa.contacts.runs.len();
-        ps.rejected = pa.contacts.rejected.len();
-        ps.non_finite = pa.contacts.non_finite.iter().map(Range::len).sum();
-        for o in &pa.owner {
-            match o {
-                Owner::Foot(Side::Right) => ps.frames[0] += 1,
-                Owner::Foot(Side::Left) => ps.frames[1] += 1,
-                Owner::Ambiguous => ps.frames[2] += 1,
-                Owner::Unassigned => ps.frames[3] += 1,
-                Owner::NoContact => {}
-            }
-        }
-        if pa.contacts.runs.is_empty() {
-            summary
-                .notes
-                .push(format!("plate {}: no contact in the trial", pa.plate));
-        }
-        if !pa.contacts.non_finite.is_empty() {
-            summary.notes.push(format!(
-                "plate {}: non-finite load (channels out of range) at frames {}",
-                pa.plate,
-                fmt_ranges(&pa.contacts.non_finite)
-            ));
-        }
-    }
-
-    // events from the plates for sides without file events
-    for side in both {
-        if file_ev.iter().any(|e| e.side == side) {
-            continue;
-        }
-        let Some(w) = assignment.feet.iter().find(|f| f.side == side) else {
-            continue;
-        };
-        let min = (0.1 * rate).round() as usize;
-        let from_plates = plate_events(w, &lost_mask, min);
-        let markers: Vec<GaitEvent> = events.iter().filter(|e| e.side == side).copied().collect();
-        let merged = merge_events(&from_plates, &markers, 0.15 * rate);
-        events.retain(|e| e.side != side);
-        events.extend(merged);
-    }
-    events.sort_by(|a, b| a.frame.total_cmp(&b.frame));
 
     // 4–6 per side, in parallel
     let results: Vec<std::result::Result<SideResult, GaitError>> = clock.time("sides", || {
@@ -1106,7 +958,7 @@ pub fn analyse_file(
 }
 
 impl PlateSummary {
-    fn default_for(plate: usize) -> Self {
+    pub(crate) fn default_for(plate: usize) -> Self {
         PlateSummary {
             plate,
             negated: false,
