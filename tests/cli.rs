@@ -302,7 +302,81 @@ fn demo_runs_and_writes_csv_and_png() {
         // GC is drawn last and thinnest, on top of the three others: not counted
         check_figure(&out.join(format!("moments_{model}.png")), &palette[..3]);
     }
+    check_demo_gait(&out, &stdout);
     std::fs::remove_dir_all(&out).unwrap();
+}
+
+/// The demo's C3D route: the synthesized C3D and the files of `kid3d run` in `out/gait`,
+/// and its table within the tolerances of the synthetic-trial tests: against the truth,
+/// `tests/synth_invdyn.rs`'s moment bounds (GC, % of the joint's amplitude: RMS interior
+/// 1.2/6.5/9.5, max 3.0/13.5/18.0 at the ankle/knee/hip; the cycle means include the end
+/// cycles, whose filter transients the mean over four cycles dilutes); against the MAT
+/// route, `crates/gait/tests/synthetic_pipeline.rs`'s 0.5 % of the peak.
+fn check_demo_gait(out: &Path, stdout: &str) {
+    let dir = out.join("gait");
+    for f in [
+        "synthetic_gait.c3d",
+        "synthetic_gait_kid3d.c3d",
+        "frames_right.csv",
+        "cycles_right.csv",
+        "cycles_mean_sd.csv",
+        "summary.txt",
+        "cycles_angles.png",
+        "cycles_moments.png",
+        "cycles_powers.png",
+    ] {
+        let len = std::fs::metadata(dir.join(f))
+            .unwrap_or_else(|e| panic!("{f}: {e}"))
+            .len();
+        assert!(len > 300, "{f}: {len} bytes");
+    }
+    let frames = read_csv(&dir.join("frames_right.csv"));
+    assert_eq!(frames["frame"].len(), 441);
+    let cycles = read_csv(&dir.join("cycles_right.csv"));
+    assert_eq!(cycles["cycle"].len(), 4 * 101, "four cycles of 101 points");
+    // the results C3D opens in kid3d's reader with its channels
+    let back = kid3d::c3d::read(dir.join("synthetic_gait_kid3d.c3d")).unwrap();
+    assert!(back.point_index("RKneeMoment_kid3d").is_some());
+    assert!(
+        stdout.contains("4 cycles, 4 kept for the kinetics"),
+        "{stdout}"
+    );
+    let rms_bound = [1.2, 6.5, 9.5];
+    let max_bound = [3.0, 13.5, 18.0];
+    for (j, joint) in ["ankle", "knee", "hip"].iter().enumerate() {
+        let line = stdout
+            .lines()
+            .find(|l| l.starts_with(&format!("gait {joint:<5}")))
+            .unwrap_or_else(|| panic!("no gait {joint} row in:\n{stdout}"));
+        // the percentages in brackets: RMS vs truth, max vs truth, max vs MAT route
+        let pct: Vec<f64> = line
+            .split('(')
+            .skip(1)
+            .map(|c| c.split('%').next().unwrap().trim().parse().unwrap())
+            .collect();
+        assert_eq!(pct.len(), 3, "{line}");
+        assert!(pct[0] < rms_bound[j], "{joint} RMS {} %: {line}", pct[0]);
+        assert!(pct[1] < max_bound[j], "{joint} max {} %: {line}", pct[1]);
+        assert!(pct[2] < 0.5, "{joint} vs MAT {} %: {line}", pct[2]);
+        assert!(pct.iter().all(|&p| p > 0.0), "{line}");
+    }
+    // the cycle plots: the right side's green (src/cli/gait.rs), in every row of panels
+    let (w, h, rgb) = read_png(&dir.join("cycles_moments.png"));
+    let green = |rows: std::ops::Range<usize>| {
+        rgb.chunks_exact(3)
+            .skip(rows.start * w as usize)
+            .take(rows.len() * w as usize)
+            .filter(|p| *p == [20, 150, 60])
+            .count()
+    };
+    let cell = (h as usize - 100) / 3;
+    for row in 0..3 {
+        let n = green(100 + row * cell..100 + (row + 1) * cell);
+        assert!(
+            n > 1000,
+            "cycles_moments.png: {n} green pixels in row {row}"
+        );
+    }
 }
 
 /// `kid3d run` on the toolbox's gait trial with `model`, GC, toolbox compatibility, into a

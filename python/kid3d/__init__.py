@@ -52,6 +52,7 @@ from ._errors import (
     ShapeError,
 )
 from ._kid3d import (
+    analyse_gait,
     C3d,
     C3dEvent,
     ForcePlate,
@@ -126,9 +127,10 @@ __all__ = [
     "guess_markerset",
     "trial_from_markers",
     "trial_from_c3d",
-    # gait cycles
+    # gait cycles and the gait pipeline
     "gait_cycles",
     "normalise_cycles",
+    "analyse_gait",
     # optimisation and dynamics
     "optimise",
     "Report",

@@ -43,6 +43,7 @@ __all__ = [
     "trial_from_markers",
     "trial_from_c3d",
     "gait_cycles",
+    "analyse_gait",
     "normalise_cycles",
     "generate_trials",
     "_batch_run",
@@ -329,9 +330,39 @@ def trial_from_markers(
 _Hip = Literal["harrington", "harrington-ll", "bell", "hara", "davis", "dumas", "plug-in-gait"]
 
 def guess_markerset(c3d: Union[_Path, "C3d"]) -> str: ...
+@overload
 def gait_cycles(
-    c3d: Union[_Path, "C3d"], side: Literal["right", "left"]
+    c3d: Union[_Path, "C3d"],
+    side: Literal["right", "left"],
+    *,
+    markerset: Optional[str] = ...,
+    subject: Optional[str] = ...,
+    mass: Optional[float] = ...,
+    source: Literal[False] = ...,
 ) -> list[tuple[float, float, float]]: ...
+@overload
+def gait_cycles(
+    c3d: Union[_Path, "C3d"],
+    side: Literal["right", "left"],
+    *,
+    markerset: Optional[str] = ...,
+    subject: Optional[str] = ...,
+    mass: Optional[float] = ...,
+    source: Literal[True],
+) -> tuple[list[tuple[float, float, float]], Literal["file", "plates", "markers", "plates+markers"]]: ...
+def analyse_gait(
+    c3d: Union[_Path, "C3d"],
+    *,
+    markerset: Optional[str] = ...,
+    side: Literal["right", "left", "both"] = ...,
+    static: Optional[Union[_Path, "C3d"]] = ...,
+    mass: Optional[float] = ...,
+    subject: Optional[str] = ...,
+    model: Literal["none", "NNN", "SSS", "UHS"] = ...,
+    method: Literal["VE", "HM", "WQ", "GC"] = ...,
+    fc: Optional[float] = ...,
+    results_c3d: Optional[_Path] = ...,
+) -> dict[str, Any]: ...
 def normalise_cycles(
     values: ArrayLike,
     cycles: Iterable[tuple[float, ...]],
@@ -351,6 +382,7 @@ def trial_from_c3d(
     subject: Optional[str] = ...,
     ics: bool = ...,
     marker_diameter: Optional[float] = ...,
+    forces: bool = ...,
 ) -> tuple[Trial, dict[str, object]]: ...
 @overload
 def trial_from_c3d(
@@ -366,6 +398,7 @@ def trial_from_c3d(
     subject: Optional[str] = ...,
     ics: bool = ...,
     marker_diameter: Optional[float] = ...,
+    forces: bool = ...,
 ) -> list[tuple[Trial, dict[str, object]]]: ...
 @overload
 def trial_from_c3d(
@@ -380,6 +413,7 @@ def trial_from_c3d(
     subject: Optional[str] = ...,
     ics: bool = ...,
     marker_diameter: Optional[float] = ...,
+    forces: bool = ...,
 ) -> list[tuple[Trial, dict[str, object]]]: ...
 
 _PointKind = Literal["marker", "angle", "force", "moment", "power"]
@@ -507,6 +541,7 @@ class C3d:
     def with_points(
         self, labels: list[str], values: ArrayLike, kind: _PointKind = "marker"
     ) -> "C3d": ...
+    def without_events(self) -> "C3d": ...
 
 def read_c3d(
     path: _Path, *, zero_baseline: bool = True, contact_threshold: float = 10.0

@@ -29,8 +29,14 @@ fn batch_err(what: &str, e: &BatchError) -> PyErr {
     errors::err(kind, format!("{what}: {e}"))
 }
 
-/// The gait job of the settings.
-fn job(markerset: Option<String>, model: &str, method: &str, fc: Option<f64>) -> PyResult<GaitJob> {
+/// The gait job of the settings (`what` names the caller in the errors).
+pub(crate) fn job_for(
+    what: &str,
+    markerset: Option<String>,
+    model: &str,
+    method: &str,
+    fc: Option<f64>,
+) -> PyResult<GaitJob> {
     let chain = match model.to_ascii_uppercase().as_str() {
         "NONE" => None,
         "NNN" => Some(Chain::Nnn),
@@ -38,7 +44,7 @@ fn job(markerset: Option<String>, model: &str, method: &str, fc: Option<f64>) ->
         "UHS" => Some(Chain::Uhs),
         _ => {
             return Err(errors::value(format!(
-                "batch: model: expected \"none\", \"NNN\", \"SSS\" or \"UHS\", got {model:?}"
+                "{what}: model: expected \"none\", \"NNN\", \"SSS\" or \"UHS\", got {model:?}"
             )));
         }
     };
@@ -49,7 +55,7 @@ fn job(markerset: Option<String>, model: &str, method: &str, fc: Option<f64>) ->
         "GC" => Method::GC,
         _ => {
             return Err(errors::value(format!(
-                "batch: method: expected \"VE\", \"HM\", \"WQ\" or \"GC\", got {method:?}"
+                "{what}: method: expected \"VE\", \"HM\", \"WQ\" or \"GC\", got {method:?}"
             )));
         }
     };
@@ -61,7 +67,7 @@ fn job(markerset: Option<String>, model: &str, method: &str, fc: Option<f64>) ->
     };
     options
         .validate()
-        .map_err(|e| errors::value(format!("batch: {e}")))?;
+        .map_err(|e| errors::value(format!("{what}: {e}")))?;
     Ok(GaitJob {
         markerset: markerset.map_or(MarkerSetChoice::Guess, MarkerSetChoice::Named),
         options,
@@ -186,7 +192,7 @@ pub fn _batch_run<'py>(
     const WHAT: &str = "batch";
     guard(WHAT, || {
         let inputs = inputs(paths, WHAT)?;
-        let job = job(markerset, model, method, fc)?;
+        let job = job_for("batch", markerset, model, method, fc)?;
         let options = BatchOptions {
             jobs,
             force,
@@ -306,7 +312,7 @@ pub fn _batch_trial<'py>(
     const WHAT: &str = "dask.batch";
     guard(WHAT, || {
         let file = planned(entry)?;
-        let job = job(markerset, model, method, fc)?;
+        let job = job_for("batch", markerset, model, method, fc)?;
         let options = BatchOptions {
             jobs: Some(1),
             ..BatchOptions::default()

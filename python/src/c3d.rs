@@ -597,6 +597,19 @@ impl PyC3d {
         })
     }
 
+    /// without_events() -> C3d
+    ///
+    /// A new C3d without events (the EVENT group's and the header's): write_c3d writes it
+    /// with EVENT:USED = 0, e.g. to see what the gait functions find without them.
+    fn without_events(&self, py: Python<'_>) -> PyResult<PyC3d> {
+        guard("C3d.without_events", || {
+            let mut c = self.to_rust(py)?;
+            c.events.clear();
+            c.header.events.clear();
+            PyC3d::wrap(py, c)
+        })
+    }
+
     fn __repr__(&self) -> String {
         format!(
             "C3d(n_frames={}, point_rate={}, n_points={}, n_channels={}, force_plates={}, events={})",

@@ -1,30 +1,188 @@
-//! Gait cycles of a C3D trial and their time normalisation (`kid3d::gait`).
+//! Gait cycles of a C3D trial and their time normalisation, the plates given to the feet,
+//! and the whole gait pipeline on one trial (`kid3d::gait`).
 
+use numpy::PyArray1;
 use pyo3::prelude::*;
+use pyo3::types::PyDict;
 
+use kid3d::c3d::C3d;
+use kid3d::gait::GaitError;
 use kid3d::gait::cycles::cycles;
-use kid3d::gait::events::file_events;
+use kid3d::gait::events::{EventSource, file_events};
+use kid3d::gait::forces::{GroundForces, ground_forces};
 use kid3d::gait::normalise::normalise;
 use kid3d::gait::pipeline::GaitOptions;
-use kid3d::model::Side;
+use kid3d::gait::wrench::GroundWrench;
+use kid3d::model::c3d::{C3dRequest, MarkerSetChoice, build_request, guess_markerset};
+use kid3d::model::{MarkerSet, MarkerTrajectories, Side, SideTrial};
 
 use crate::arrays::{self, input};
-use crate::errors::{self, guard};
-use crate::model::c3d_arg;
+use crate::c3d::c3d_err;
+use crate::errors::{self, Kind, guard};
+use crate::model::{c3d_arg, model_error};
 
-/// gait_cycles(c3d, side) -> list[tuple[float, float, float]]
+/// A `GaitError` with the context `what`.
+pub(crate) fn gait_error(what: &str, e: &GaitError) -> PyErr {
+    match e {
+        GaitError::C3d { source, .. } => c3d_err(source),
+        GaitError::Model { source, .. } => model_error(&format!("{what}: {e}"), source),
+        _ => errors::err(Kind::Value, format!("{what}: {e}")),
+    }
+}
+
+/// The sides of `request` built from `c3d`'s markers (`wanted`, right first) and the plates
+/// given to the feet as the gait pipeline does it: both sides are built (the other one
+/// only tells its stance phases from the markers when the file has no events; its error
+/// is then ignored), in the pipeline's order.
+pub(crate) fn sides_with_forces(
+    c3d: &C3d,
+    request: &C3dRequest,
+    wanted: &[Side],
+    options: &GaitOptions,
+) -> Result<(Vec<SideTrial>, GroundForces), GaitError> {
+    let side0 = wanted[0];
+    let motion = MarkerTrajectories::from_c3d_subject(c3d, request.subject.as_deref()).map_err(
+        |source| GaitError::Model {
+            side: side0,
+            source,
+        },
+    )?;
+    let set = match &request.markerset {
+        MarkerSetChoice::Guess => {
+            let g = guess_markerset(&motion).map_err(|e| GaitError::MarkerSet {
+                reason: e.to_string(),
+            })?;
+            MarkerSet::bundled(&g.name).map_err(|e| GaitError::MarkerSet {
+                reason: e.to_string(),
+            })?
+        }
+        MarkerSetChoice::Named(n) => {
+            MarkerSet::named_or_file(n).map_err(|e| GaitError::MarkerSet {
+                reason: format!("{n}: {e}"),
+            })?
+        }
+        MarkerSetChoice::Set(s) => (**s).clone(),
+    };
+    let mut all = Vec::new();
+    for side in [Side::Right, Side::Left] {
+        let r = C3dRequest {
+            markerset: MarkerSetChoice::Set(Box::new(set.clone())),
+            sides: side.into(),
+            ..request.clone()
+        };
+        match build_request(&motion, &r) {
+            Ok(mut v) => all.push(v.remove(0)),
+            Err(source) if wanted.contains(&side) => {
+                return Err(GaitError::Model { side, source });
+            }
+            Err(_) => {}
+        }
+    }
+    // the pipeline's order: the sides asked for first (the vertical is the first one's)
+    all.sort_by_key(|s| !wanted.contains(&s.side));
+    let forces = ground_forces(c3d, &motion, &all, &set, options)?;
+    all.retain(|s| wanted.contains(&s.side));
+    Ok((all, forces))
+}
+
+fn mask_ranges(m: &[bool]) -> Vec<(usize, usize)> {
+    let mut out: Vec<(usize, usize)> = Vec::new();
+    for (i, &f) in m.iter().enumerate() {
+        match out.last_mut() {
+            Some(r) if f && r.1 == i => r.1 = i + 1,
+            _ if f => out.push((i, i + 1)),
+            _ => {}
+        }
+    }
+    out
+}
+
+fn ranges_list(r: &[std::ops::Range<usize>]) -> Vec<(usize, usize)> {
+    r.iter().map(|r| (r.start, r.end)).collect()
+}
+
+/// The `"forces"` entry of `trial_from_c3d(..., forces=True)`'s report.
+pub(crate) fn forces_report<'py>(
+    py: Python<'py>,
+    forces: &GroundForces,
+    side: Side,
+    wrench: &GroundWrench,
+) -> PyResult<Bound<'py, PyDict>> {
+    let d = PyDict::new(py);
+    d.set_item("contact", PyArray1::from_vec(py, wrench.contact.clone()))?;
+    d.set_item("flagged", PyArray1::from_vec(py, wrench.flagged.clone()))?;
+    d.set_item("lost", PyArray1::from_vec(py, forces.lost_mask.clone()))?;
+    d.set_item("flagged_frames", mask_ranges(&wrench.flagged))?;
+    d.set_item("lost_frames", ranges_list(&forces.lost))?;
+    let events: Vec<(&str, f64, &str)> = forces
+        .events_of(side)
+        .iter()
+        .map(|e| (e.kind.label(), e.frame, e.source.name()))
+        .collect();
+    d.set_item("events", events)?;
+    let plates = pyo3::types::PyList::empty(py);
+    for p in &forces.plate_summaries {
+        let pd = PyDict::new(py);
+        pd.set_item("plate", p.plate)?;
+        pd.set_item("negated", p.negated)?;
+        pd.set_item("contacts", p.contacts)?;
+        pd.set_item("rejected", p.rejected)?;
+        pd.set_item("right", p.frames[0])?;
+        pd.set_item("left", p.frames[1])?;
+        pd.set_item("ambiguous", p.frames[2])?;
+        pd.set_item("unassigned", p.frames[3])?;
+        pd.set_item("non_finite", p.non_finite)?;
+        plates.append(pd)?;
+    }
+    d.set_item("plates", plates)?;
+    d.set_item("notes", &forces.notes)?;
+    Ok(d)
+}
+
+/// `"file"`, `"plates"`, `"markers"`, or the sources joined by `+` (in that order).
+fn source_names(sources: impl Iterator<Item = EventSource>) -> String {
+    let mut seen = [false; 3];
+    for s in sources {
+        seen[match s {
+            EventSource::File => 0,
+            EventSource::Plates => 1,
+            EventSource::Markers => 2,
+        }] = true;
+    }
+    let names: Vec<&str> = ["file", "plates", "markers"]
+        .iter()
+        .zip(seen)
+        .filter(|(_, s)| *s)
+        .map(|(n, _)| *n)
+        .collect();
+    names.join("+")
+}
+
+/// gait_cycles(c3d, side, *, markerset=None, subject=None, mass=None, source=False) ->
+/// list[tuple[float, float, float]] | tuple[list[tuple[float, float, float]], str]
 ///
-/// The gait cycles of `side` ("right" or "left") from the foot strikes and foot offs of
-/// the file's EVENT group: one (start, foot_off, end) a cycle, 0-based (fractional) frame
-/// indices from one foot strike to the next of the same foot, cycles of implausible
-/// duration (0.4 to 3 s) or without one foot off left out. `c3d` is a path or a
-/// kid3d.C3d. ValueError when the file holds no foot event of that side.
+/// The gait cycles of `side` ("right" or "left"): one (start, foot_off, end) a cycle,
+/// 0-based (fractional) frame indices from one foot strike to the next of the same foot,
+/// cycles of implausible duration (0.4 to 3 s) or without one foot off left out. `c3d` is
+/// a path or a kid3d.C3d. The events are the file's EVENT group's foot strikes and foot
+/// offs; without any for that side, as the gait pipeline finds them: where the foot's load
+/// on the force plates starts and ends, completed by the markers' (Zeni et al. 2008: heel
+/// and toe against the pelvis) where the plates tell none (markerset: a bundled name or a
+/// TOML file, guessed from the labels when None; subject, mass: as trial_from_c3d).
+/// source=True returns (cycles, source), source naming where the events of the cycles
+/// come from: "file", "plates", "markers" or "plates+markers". ValueError when no event of
+/// that side is found (naming the side).
 #[pyfunction]
+#[pyo3(signature = (c3d, side, *, markerset=None, subject=None, mass=None, source=false))]
 pub fn gait_cycles(
     py: Python<'_>,
     c3d: &Bound<'_, PyAny>,
     side: &str,
-) -> PyResult<Vec<(f64, f64, f64)>> {
+    markerset: Option<&str>,
+    subject: Option<&str>,
+    mass: Option<f64>,
+    source: bool,
+) -> PyResult<Py<PyAny>> {
     let what = "gait_cycles";
     guard(what, || {
         let side = match side.trim().to_ascii_lowercase().as_str() {
@@ -37,19 +195,42 @@ pub fn gait_cycles(
             }
         };
         let c = c3d_arg(py, c3d, what)?;
+        let o = GaitOptions::default();
         let (events, _) = file_events(&c);
-        if !events.iter().any(|e| e.side == side) {
+        let events: Vec<_> = events.into_iter().filter(|e| e.side == side).collect();
+        let events = if events.is_empty() {
+            let request = C3dRequest {
+                markerset: markerset.map_or(MarkerSetChoice::Guess, |n| {
+                    MarkerSetChoice::Named(n.to_string())
+                }),
+                subject: subject.map(String::from),
+                options: kid3d::model::Options {
+                    body_mass: mass,
+                    ..kid3d::model::Options::default()
+                },
+                ..C3dRequest::default()
+            };
+            let (_, forces) =
+                errors::detach(py, what, || sides_with_forces(&c, &request, &[side], &o))?
+                    .map_err(|e| gait_error(what, &e))?;
+            forces.events_of(side)
+        } else {
+            events
+        };
+        if events.is_empty() {
             return Err(errors::value(format!(
-                "{what}: the file holds no foot strike or foot off of the {side} side"
+                "{what}: no foot strike or foot off of the {side} side, from the file's events, the plates or the markers"
             )));
         }
-        let (found, _) = cycles(
-            &events,
-            side,
-            c.point_rate,
-            GaitOptions::default().cycle_durations,
-        );
-        Ok(found.iter().map(|c| (c.start, c.foot_off, c.end)).collect())
+        let (found, _) = cycles(&events, side, c.point_rate, o.cycle_durations);
+        let list: Vec<(f64, f64, f64)> =
+            found.iter().map(|c| (c.start, c.foot_off, c.end)).collect();
+        if source {
+            let name = source_names(events.iter().map(|e| e.source));
+            Ok((list, name).into_pyobject(py)?.into_any().unbind())
+        } else {
+            Ok(list.into_pyobject(py)?.into_any().unbind())
+        }
     })
 }
 
@@ -108,5 +289,148 @@ pub fn normalise_cycles<'py>(
         let mut out_shape = vec![cycles.len(), points];
         out_shape.extend_from_slice(rest);
         arrays::from_values(py, &out_shape, out)
+    })
+}
+
+fn bools<'py>(py: Python<'py>, v: &[bool]) -> Bound<'py, PyArray1<bool>> {
+    PyArray1::from_vec(py, v.to_vec())
+}
+
+/// `(n, 3, 3)`: frames, joints (ankle, knee, hip), components.
+fn per_joint<'py>(
+    py: Python<'py>,
+    v: &[Vec<nalgebra::Vector3<f64>>; 3],
+) -> PyResult<Bound<'py, numpy::PyArrayDyn<f64>>> {
+    let n = v[0].len();
+    let mut out = Vec::with_capacity(n * 9);
+    for i in 0..n {
+        for j in v {
+            out.extend_from_slice(j[i].as_slice());
+        }
+    }
+    arrays::from_values(py, &[n, 3, 3], out)
+}
+
+/// analyse_gait(c3d, *, markerset=None, side="both", static=None, mass=None,
+/// subject=None, model="SSS", method="GC", fc=6.0, results_c3d=None) -> dict
+///
+/// The whole gait pipeline on one C3D trial, as `kid3d run TRIAL.c3d` runs it (the plates
+/// given to the feet, events and cycles, the multibody optimisation `model` ("none",
+/// "NNN", "SSS", "UHS"), joint kinematics, inverse dynamics by `method` filtered at `fc`
+/// Hz, joint power), the GIL released. c3d and static: paths or kid3d.C3d; markerset: a
+/// bundled name or a TOML file (guessed when None); mass (kg) overrides the file's.
+/// results_c3d: a path where a copy of the file with the results as point channels
+/// (labels ending in "_kid3d", in the groups and units lab software uses) is written.
+///
+/// Returns {"sides": {"right": {...}, "left": {...}}, "notes": [...], "failed_sides":
+/// [(side, why)], "body_mass": kg, "rate": Hz}; per side, frames first, model frame (ICS):
+/// "Q0" (n, 12) segment 0, "grf_force" and "grf_moment" (n, 3) Joint(1), "angles" (rad),
+/// "moments" (N m), "forces" (N): (n, 3, 3) per joint (ankle, knee, hip) on the JCS axes;
+/// "power" (n, 3) (W); "kinematics_valid", "kinetics_valid", "contact", "flagged" (bool
+/// per frame; the kinetics are NaN where not valid); "cycles" [(start, foot_off, end)];
+/// "kept" [(kinematics, kinetics)] per cycle; "left_out" [str]. ValueError (or the
+/// model's, the reader's error) when no side can be analysed.
+#[pyfunction]
+#[pyo3(signature = (c3d, *, markerset=None, side="both", r#static=None, mass=None, subject=None, model="SSS", method="GC", fc=Some(6.0), results_c3d=None))]
+#[allow(clippy::too_many_arguments)]
+pub fn analyse_gait<'py>(
+    py: Python<'py>,
+    c3d: &Bound<'py, PyAny>,
+    markerset: Option<String>,
+    side: &str,
+    r#static: Option<Bound<'py, PyAny>>,
+    mass: Option<f64>,
+    subject: Option<String>,
+    model: &str,
+    method: &str,
+    fc: Option<f64>,
+    results_c3d: Option<Bound<'py, PyAny>>,
+) -> PyResult<Bound<'py, PyDict>> {
+    let what = "analyse_gait";
+    guard(what, || {
+        let sides = kid3d::model::c3d::Sides::parse(side).ok_or_else(|| {
+            errors::value(format!(
+                "{what}: side = {side:?}: expected \"right\", \"left\" or \"both\""
+            ))
+        })?;
+        let job = crate::batch::job_for(what, markerset, model, method, fc)?;
+        let c = c3d_arg(py, c3d, what)?;
+        let mut request = kid3d::gait::pipeline::GaitRequest {
+            model: C3dRequest {
+                markerset: job.markerset,
+                sides,
+                subject,
+                options: kid3d::model::Options {
+                    body_mass: mass,
+                    ..kid3d::model::Options::default()
+                },
+                static_trial: None,
+            },
+            options: job.options,
+        };
+        if let Some(st) = r#static {
+            let st = c3d_arg(py, &st, &format!("{what}: static"))?;
+            request.model = request
+                .model
+                .static_c3d(&st)
+                .map_err(|e| model_error(&format!("{what}: static"), &e))?;
+        }
+        let out_path = results_c3d
+            .map(|p| arrays::path(&p, &format!("{what}: results_c3d")))
+            .transpose()?;
+        let r = errors::detach(py, what, || {
+            kid3d::gait::pipeline::analyse_c3d(&c, &request, &kid3d::gait::pipeline::Silent)
+        })?
+        .map_err(|e| gait_error(what, &e))?;
+        if let Some(path) = &out_path {
+            let (out, _) =
+                kid3d::gait::output::results_c3d(&c, &r).map_err(|e| gait_error(what, &e))?;
+            errors::detach(py, what, || kid3d::c3d::write(&out, path))?.map_err(|e| c3d_err(&e))?;
+        }
+        let d = PyDict::new(py);
+        let per_side = PyDict::new(py);
+        for s in &r.sides {
+            let sd = PyDict::new(py);
+            let t = &s.trial;
+            let n = t.n_frames();
+            let q0: Vec<f64> = t.segments[0].q.iter().flat_map(|q| q.to_array()).collect();
+            sd.set_item("Q0", arrays::from_values(py, &[n, 12], q0)?)?;
+            sd.set_item("grf_force", arrays::vectors(py, &t.grf_force)?)?;
+            sd.set_item("grf_moment", arrays::vectors(py, &t.grf_moment)?)?;
+            sd.set_item("angles", per_joint(py, &s.angles)?)?;
+            sd.set_item("moments", per_joint(py, &s.moments)?)?;
+            sd.set_item("forces", per_joint(py, &s.forces)?)?;
+            let mut p = Vec::with_capacity(n * 3);
+            for i in 0..n {
+                p.extend(s.power.iter().map(|j| j[i]));
+            }
+            sd.set_item("power", arrays::from_values(py, &[n, 3], p)?)?;
+            sd.set_item("kinematics_valid", bools(py, &s.kinematics_valid))?;
+            sd.set_item("kinetics_valid", bools(py, &s.kinetics_valid))?;
+            sd.set_item("contact", bools(py, &s.ground.contact))?;
+            sd.set_item("flagged", bools(py, &s.ground.flagged))?;
+            let cyc: Vec<(f64, f64, f64)> = s
+                .cycles
+                .iter()
+                .map(|c| (c.start, c.foot_off, c.end))
+                .collect();
+            sd.set_item("cycles", cyc)?;
+            sd.set_item("kept", s.kept.clone())?;
+            let left: Vec<String> = s.left_out.iter().map(ToString::to_string).collect();
+            sd.set_item("left_out", left)?;
+            per_side.set_item(s.side.name(), sd)?;
+        }
+        d.set_item("sides", per_side)?;
+        d.set_item("notes", &r.summary.notes)?;
+        let failed: Vec<(&str, String)> = r
+            .summary
+            .failed_sides
+            .iter()
+            .map(|(s, w)| (s.name(), w.clone()))
+            .collect();
+        d.set_item("failed_sides", failed)?;
+        d.set_item("body_mass", r.summary.body_mass)?;
+        d.set_item("rate", r.summary.rate)?;
+        Ok(d)
     })
 }

@@ -57,6 +57,7 @@ fn _kid3d(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_function(wrap_pyfunction!(c3d::read_c3d, m)?)?;
     m.add_function(wrap_pyfunction!(gait::gait_cycles, m)?)?;
     m.add_function(wrap_pyfunction!(gait::normalise_cycles, m)?)?;
+    m.add_function(wrap_pyfunction!(gait::analyse_gait, m)?)?;
     m.add_function(wrap_pyfunction!(c3d::write_c3d, m)?)?;
     m.add_function(wrap_pyfunction!(trial::load_mat, m)?)?;
     m.add_function(wrap_pyfunction!(trial::save_mat, m)?)?;

@@ -264,8 +264,8 @@ pub fn guess_markerset_py(py: Python<'_>, c3d: &Bound<'_, PyAny>) -> PyResult<St
 }
 
 /// trial_from_c3d(c3d, markerset=None, side="right", *, static=None, mass=None, sex=None,
-/// hip="harrington", vertical=None, subject=None, ics=False, marker_diameter=None) -> (Trial,
-/// dict) | list[(Trial, dict)]
+/// hip="harrington", vertical=None, subject=None, ics=False, marker_diameter=None,
+/// forces=False) -> (Trial, dict) | list[(Trial, dict)]
 ///
 /// Builds a side's Trial from a C3D file's markers (c3d: a path or a kid3d.C3d), as
 /// trial_from_markers does, with the file's point rate, its vertical (POINT:Y_SCREEN) and
@@ -278,8 +278,23 @@ pub fn guess_markerset_py(py: Python<'_>, c3d: &Bound<'_, PyAny>) -> PyResult<St
 /// ICS. marker_diameter (m) overrides the file's (Plug-in Gait's chord and its Davis hip
 /// need one; Vicon's default is 0.014). hip="plug-in-gait" is Davis et al. 1991 with
 /// Plug-in Gait's angles, "davis" the paper's.
+///
+/// forces=True also gives each Trial its segment 0 (the force-plate construction: rP the
+/// centre of pressure, rD the plate's centre, u and w the plate's axes) and its ground
+/// wrench (Joint(1): the foot's action on the plates at the centre of pressure, the free
+/// moment), the plates given to the feet exactly as the gait pipeline (kid3d run) does
+/// (contact hysteresis, the foot over the plate, two plates under one foot summed; events
+/// from the file, else the plates' and the markers'; both sides are built for it). The
+/// Trial is in the toolbox's ICS (Y up), so inverse_dynamics needs no gravity argument.
+/// A plate loaded by two feet at once is ambiguous: those frames hold a zero wrench (the
+/// inverse dynamics needs a finite one) and the report's "forces" dict flags them, so
+/// that their kinetics can be discarded: "flagged" (bool per frame, the foot's load
+/// unknown), "lost" (bool per frame: plate load that reached no foot), "contact" (bool per
+/// frame), "flagged_frames" and "lost_frames" ((start, end) ranges), "events" ((label,
+/// frame, source) used for the stance phases), "plates" (per plate: contacts, frames per
+/// owner) and "notes".
 #[pyfunction]
-#[pyo3(signature = (c3d, markerset=None, side="right", *, r#static=None, mass=None, sex=None, hip="harrington", vertical=None, subject=None, ics=false, marker_diameter=None))]
+#[pyo3(signature = (c3d, markerset=None, side="right", *, r#static=None, mass=None, sex=None, hip="harrington", vertical=None, subject=None, ics=false, marker_diameter=None, forces=false))]
 #[allow(clippy::too_many_arguments)]
 pub fn trial_from_c3d<'py>(
     py: Python<'py>,
@@ -294,6 +309,7 @@ pub fn trial_from_c3d<'py>(
     subject: Option<&str>,
     ics: bool,
     marker_diameter: Option<f64>,
+    forces: bool,
 ) -> PyResult<Py<PyAny>> {
     let what = "trial_from_c3d";
     guard(what, || {
@@ -325,14 +341,32 @@ pub fn trial_from_c3d<'py>(
                 .static_c3d(st)
                 .map_err(|e| model_error(&format!("{what}: static"), &e))?;
         }
-        let built = errors::detach(py, what, || {
-            MarkerTrajectories::from_c3d_subject(&motion, request.subject.as_deref())
-                .and_then(|m| build_request(&m, &request))
-        })?
-        .map_err(|e| model_error(what, &e))?;
+        let (built, ground) = if forces {
+            let (mut built, ground) = errors::detach(py, what, || {
+                crate::gait::sides_with_forces(
+                    &motion,
+                    &request,
+                    sides.list(),
+                    &kid3d::gait::pipeline::GaitOptions::default(),
+                )
+            })?
+            .map_err(|e| crate::gait::gait_error(what, &e))?;
+            let wrenches: Vec<_> = built.iter_mut().map(|b| ground.attach(b)).collect();
+            (built, Some((ground, wrenches)))
+        } else {
+            let built = errors::detach(py, what, || {
+                MarkerTrajectories::from_c3d_subject(&motion, request.subject.as_deref())
+                    .and_then(|m| build_request(&m, &request))
+            })?
+            .map_err(|e| model_error(what, &e))?;
+            (built, None)
+        };
         let mut pairs = Vec::with_capacity(built.len());
-        for b in built {
+        for (k, b) in built.into_iter().enumerate() {
             let rep = report(py, &b)?;
+            if let Some((g, w)) = &ground {
+                rep.set_item("forces", crate::gait::forces_report(py, g, b.side, &w[k])?)?;
+            }
             let t = Bound::new(py, PyTrial::wrap(b.trial))?;
             pairs.push(arrays::tuple(py, vec![t.into_any(), rep.into_any()])?);
         }

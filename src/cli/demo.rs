@@ -78,6 +78,16 @@ pub fn demo(out: &Path, progress: &Progress) -> Result<(), String> {
     println!();
     report::print_files(out, &files);
     println!("(plots drawn in {:.0} ms)", ms(plot_time));
+    println!();
+    // the C3D route, against the MAT route's SSS/GC moments
+    let mat: Option<[Vec<Vector3<f64>>; 3]> = outputs
+        .iter()
+        .find(|o| o.model == "SSS")
+        .and_then(|o| o.dynamics.iter().find(|m| m.method == Method::GC))
+        .map(|m| std::array::from_fn(|j| m.result.joints[j + 1].moment.clone()));
+    let (dir, gait_files) = super::demo_gait::gait_route(out, &synthetic, mat.as_ref(), progress)?;
+    println!();
+    report::print_files(&dir, &gait_files);
     Ok(())
 }
 

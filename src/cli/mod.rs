@@ -9,6 +9,7 @@
 pub mod batch;
 pub mod csv;
 pub mod demo;
+pub mod demo_gait;
 pub mod gait;
 pub mod metrics;
 pub mod pipeline;
