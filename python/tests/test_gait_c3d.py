@@ -165,3 +165,18 @@ def test_the_results_c3d_in_ezc3d(pipeline: Dict[str, Any]) -> None:
         scale = float(np.abs(want[finite]).max())
         np.testing.assert_allclose(got[finite], want[finite], rtol=1e-6, atol=1e-6 * scale, err_msg=label)
     assert (str(params["MOMENT_UNITS"]["value"][0]).strip(), str(params["ANGLE_UNITS"]["value"][0]).strip()) == ("Nmm", "deg")
+
+
+def test_bad_input_is_named(tmp_path: pathlib.Path) -> None:
+    path = _treadmill()
+    with pytest.raises(ValueError, match="side"):
+        kid3d.analyse_gait(path, side="middle")
+    with pytest.raises(ValueError, match="model"):
+        kid3d.analyse_gait(path, model="XYZ")
+    with pytest.raises(ValueError, match="fc"):
+        kid3d.analyse_gait(path, fc=-1.0)
+    # no events, no plates and no markers: nothing to find the cycles from
+    empty = tmp_path / "empty.c3d"
+    kid3d.write_c3d(empty, kid3d.C3d(100.0, 50))
+    with pytest.raises(kid3d.Kid3dError):
+        kid3d.gait_cycles(empty, "right")

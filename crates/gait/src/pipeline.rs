@@ -27,6 +27,9 @@
 //! 6. **Cycles** between foot strikes; each kept for kinematics when all its frames are
 //!    known and for kinetics when, besides, every frame has its load; normalised to
 //!    [`GaitOptions::points`] points; mean ± SD.
+//!
+//! Steps 1–3 are [`crate::forces::ground_forces`], public so that a `Trial` can be given
+//! the pipeline's forces outside it (Python's `trial_from_c3d(..., forces=True)`).
 
 use std::ops::Range;
 use std::time::{Duration, Instant};
