@@ -5,139 +5,17 @@ use numpy::PyArray1;
 use pyo3::prelude::*;
 use pyo3::types::PyDict;
 
-use kid3d::c3d::C3d;
-use kid3d::gait::GaitError;
 use kid3d::gait::cycles::cycles;
 use kid3d::gait::events::{EventSource, file_events};
-use kid3d::gait::forces::{GroundForces, ground_forces};
 use kid3d::gait::normalise::normalise;
 use kid3d::gait::pipeline::GaitOptions;
-use kid3d::gait::wrench::GroundWrench;
-use kid3d::model::c3d::{C3dRequest, MarkerSetChoice, build_request, guess_markerset};
-use kid3d::model::{MarkerSet, MarkerTrajectories, Side, SideTrial};
+use kid3d::model::Side;
+use kid3d::model::c3d::{C3dRequest, MarkerSetChoice};
 
 use crate::arrays::{self, input};
 use crate::c3d::c3d_err;
-use crate::errors::{self, Kind, guard};
-use crate::model::{c3d_arg, model_error};
-
-/// A `GaitError` with the context `what`.
-pub(crate) fn gait_error(what: &str, e: &GaitError) -> PyErr {
-    match e {
-        GaitError::C3d { source, .. } => c3d_err(source),
-        GaitError::Model { source, .. } => model_error(&format!("{what}: {e}"), source),
-        _ => errors::err(Kind::Value, format!("{what}: {e}")),
-    }
-}
-
-/// The sides of `request` built from `c3d`'s markers (`wanted`, right first) and the plates
-/// given to the feet as the gait pipeline does it: both sides are built (the other one
-/// only tells its stance phases from the markers when the file has no events; its error
-/// is then ignored), in the pipeline's order.
-pub(crate) fn sides_with_forces(
-    c3d: &C3d,
-    request: &C3dRequest,
-    wanted: &[Side],
-    options: &GaitOptions,
-) -> Result<(Vec<SideTrial>, GroundForces), GaitError> {
-    let side0 = wanted[0];
-    let motion = MarkerTrajectories::from_c3d_subject(c3d, request.subject.as_deref()).map_err(
-        |source| GaitError::Model {
-            side: side0,
-            source,
-        },
-    )?;
-    let set = match &request.markerset {
-        MarkerSetChoice::Guess => {
-            let g = guess_markerset(&motion).map_err(|e| GaitError::MarkerSet {
-                reason: e.to_string(),
-            })?;
-            MarkerSet::bundled(&g.name).map_err(|e| GaitError::MarkerSet {
-                reason: e.to_string(),
-            })?
-        }
-        MarkerSetChoice::Named(n) => {
-            MarkerSet::named_or_file(n).map_err(|e| GaitError::MarkerSet {
-                reason: format!("{n}: {e}"),
-            })?
-        }
-        MarkerSetChoice::Set(s) => (**s).clone(),
-    };
-    let mut all = Vec::new();
-    for side in [Side::Right, Side::Left] {
-        let r = C3dRequest {
-            markerset: MarkerSetChoice::Set(Box::new(set.clone())),
-            sides: side.into(),
-            ..request.clone()
-        };
-        match build_request(&motion, &r) {
-            Ok(mut v) => all.push(v.remove(0)),
-            Err(source) if wanted.contains(&side) => {
-                return Err(GaitError::Model { side, source });
-            }
-            Err(_) => {}
-        }
-    }
-    // the pipeline's order: the sides asked for first (the vertical is the first one's)
-    all.sort_by_key(|s| !wanted.contains(&s.side));
-    let forces = ground_forces(c3d, &motion, &all, &set, options)?;
-    all.retain(|s| wanted.contains(&s.side));
-    Ok((all, forces))
-}
-
-fn mask_ranges(m: &[bool]) -> Vec<(usize, usize)> {
-    let mut out: Vec<(usize, usize)> = Vec::new();
-    for (i, &f) in m.iter().enumerate() {
-        match out.last_mut() {
-            Some(r) if f && r.1 == i => r.1 = i + 1,
-            _ if f => out.push((i, i + 1)),
-            _ => {}
-        }
-    }
-    out
-}
-
-fn ranges_list(r: &[std::ops::Range<usize>]) -> Vec<(usize, usize)> {
-    r.iter().map(|r| (r.start, r.end)).collect()
-}
-
-/// The `"forces"` entry of `trial_from_c3d(..., forces=True)`'s report.
-pub(crate) fn forces_report<'py>(
-    py: Python<'py>,
-    forces: &GroundForces,
-    side: Side,
-    wrench: &GroundWrench,
-) -> PyResult<Bound<'py, PyDict>> {
-    let d = PyDict::new(py);
-    d.set_item("contact", PyArray1::from_vec(py, wrench.contact.clone()))?;
-    d.set_item("flagged", PyArray1::from_vec(py, wrench.flagged.clone()))?;
-    d.set_item("lost", PyArray1::from_vec(py, forces.lost_mask.clone()))?;
-    d.set_item("flagged_frames", mask_ranges(&wrench.flagged))?;
-    d.set_item("lost_frames", ranges_list(&forces.lost))?;
-    let events: Vec<(&str, f64, &str)> = forces
-        .events_of(side)
-        .iter()
-        .map(|e| (e.kind.label(), e.frame, e.source.name()))
-        .collect();
-    d.set_item("events", events)?;
-    let plates = pyo3::types::PyList::empty(py);
-    for p in &forces.plate_summaries {
-        let pd = PyDict::new(py);
-        pd.set_item("plate", p.plate)?;
-        pd.set_item("negated", p.negated)?;
-        pd.set_item("contacts", p.contacts)?;
-        pd.set_item("rejected", p.rejected)?;
-        pd.set_item("right", p.frames[0])?;
-        pd.set_item("left", p.frames[1])?;
-        pd.set_item("ambiguous", p.frames[2])?;
-        pd.set_item("unassigned", p.frames[3])?;
-        pd.set_item("non_finite", p.non_finite)?;
-        plates.append(pd)?;
-    }
-    d.set_item("plates", plates)?;
-    d.set_item("notes", &forces.notes)?;
-    Ok(d)
-}
+use crate::errors::{self, guard};
+use crate::model::{c3d_arg, gait_error, model_error, sides_with_forces};
 
 /// `"file"`, `"plates"`, `"markers"`, or the sources joined by `+` (in that order).
 fn source_names(sources: impl Iterator<Item = EventSource>) -> String {

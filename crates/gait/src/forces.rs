@@ -9,19 +9,21 @@
 //! pipeline's ground wrench bit for bit.
 
 use std::ops::Range;
+use std::time::{Duration, Instant};
 
 use kid3d_c3d::{C3d, WarningCode};
 use kid3d_model::{MarkerSet, MarkerTrajectories, Side, SideTrial};
-use kid3d_rigid::signal::Butterworth;
+use kid3d_natcoord::Trial;
+use kid3d_rigid::signal::{Butterworth, FILTFILT_PAD};
+
+use crate::contact::ranges;
 
 use crate::assign::{Assignment, Foot, Owner, assign};
 use crate::error::{GaitError, Result};
 use crate::events::{
     EventSource, GaitEvent, file_events, merge_events, plate_events, stance_mask, zeni_events,
 };
-use crate::pipeline::{
-    Clock, GaitOptions, PlateSummary, Silent, fmt_ranges, foot_points, lowpass_points, zeni_points,
-};
+use crate::options::GaitOptions;
 use crate::plate::PlateLoad;
 use crate::wrench::{GroundWrench, ground_wrench};
 
@@ -136,9 +138,8 @@ pub fn ground_forces(
     options: &GaitOptions,
 ) -> Result<GroundForces> {
     options.validate()?;
-    let bw = crate::pipeline::lowpass(c3d.point_rate, options.fc)?;
-    let clock = Clock::new(&Silent);
-    ground_forces_timed(c3d, motion, sides, set, options, bw.as_ref(), &clock)
+    let bw = lowpass(c3d.point_rate, options.fc)?;
+    ground_forces_timed(c3d, motion, sides, set, options, bw.as_ref(), &NoStages)
 }
 
 /// [`ground_forces`] with the pipeline's clock and filter.
@@ -149,7 +150,7 @@ pub(crate) fn ground_forces_timed(
     set: &MarkerSet,
     options: &GaitOptions,
     bw: Option<&Butterworth>,
-    clock: &Clock<'_>,
+    clock: &dyn StageSink,
 ) -> Result<GroundForces> {
     let rate = c3d.point_rate;
     let n = c3d.n_frames;
@@ -165,7 +166,7 @@ pub(crate) fn ground_forces_timed(
     let mut plate_summaries = Vec::new();
 
     // 1. plates
-    let plates: Vec<PlateLoad> = clock.time("plates", || {
+    let plates: Vec<PlateLoad> = timed(clock, "plates", || {
         c3d.force_plates
             .iter()
             .map(|p| {
@@ -207,7 +208,7 @@ pub(crate) fn ground_forces_timed(
         );
         zeni_events(s.side, &h, &t, &p, &V::x(), rate, options.zeni_window)
     };
-    let (mut events, stance) = clock.time("events", || {
+    let (mut events, stance) = timed(clock, "events", || {
         let mut events: Vec<GaitEvent> = Vec::new();
         let mut stance: Vec<Option<Vec<bool>>> = Vec::new();
         for side in both {
@@ -235,7 +236,7 @@ pub(crate) fn ground_forces_timed(
 
     // 3. assignment
     let mut over_plates: Vec<(Side, Vec<bool>)> = Vec::new();
-    let assignment = clock.time("forces to feet", || {
+    let assignment = timed(clock, "forces to feet", || {
         let feet: Vec<Foot> = both
             .iter()
             .zip(stance)
@@ -332,4 +333,162 @@ pub(crate) fn ground_forces_timed(
         lost_mask,
         notes,
     })
+}
+
+/// Hears of the stages' times (the pipeline's clock).
+pub(crate) trait StageSink: Sync {
+    /// `stage` took `elapsed`.
+    fn record(&self, _stage: &str, _elapsed: Duration) {}
+}
+
+/// Hears nothing.
+struct NoStages;
+
+impl StageSink for NoStages {}
+
+fn timed<T>(sink: &dyn StageSink, stage: &str, f: impl FnOnce() -> T) -> T {
+    let start = Instant::now();
+    let out = f();
+    sink.record(stage, start.elapsed());
+    out
+}
+
+/// How a plate was used.
+#[derive(Clone, Debug, PartialEq)]
+pub struct PlateSummary {
+    /// The plate's number in the file (0-based).
+    pub plate: usize,
+    /// Whether its load was negated (the file gives the action on the plate).
+    pub negated: bool,
+    /// Contacts found.
+    pub contacts: usize,
+    /// Loaded runs rejected (too short).
+    pub rejected: usize,
+    /// Frames given to the right foot, to the left foot, ambiguous, unassigned.
+    pub frames: [usize; 4],
+    /// Frames whose load is not finite.
+    pub non_finite: usize,
+}
+
+impl PlateSummary {
+    fn default_for(plate: usize) -> Self {
+        PlateSummary {
+            plate,
+            negated: false,
+            contacts: 0,
+            rejected: 0,
+            frames: [0; 4],
+            non_finite: 0,
+        }
+    }
+}
+
+/// The foot's points over frames in the laboratory frame from the trial's labels: the
+/// marker set's foot markers and, when the set has them, the malleoli.
+pub(crate) fn foot_points(
+    motion: &MarkerTrajectories,
+    set: &MarkerSet,
+    side: Side,
+) -> (Vec<V>, usize, Vec<String>) {
+    let mut templates: Vec<String> = set
+        .segment_markers(1)
+        .map(<[String]>::to_vec)
+        .unwrap_or_default();
+    for lm in [
+        kid3d_model::Landmark::Calcaneus,
+        kid3d_model::Landmark::LateralMalleolus,
+        kid3d_model::Landmark::MedialMalleolus,
+    ] {
+        if let Some(t) = set.label_templates(lm).first()
+            && !templates.contains(t)
+        {
+            templates.push(t.clone());
+        }
+    }
+    let idx: Vec<usize> = templates
+        .iter()
+        .filter_map(|t| motion.index(&set.label(t, side)))
+        .collect();
+    let labels = idx.iter().map(|&k| motion.labels[k].clone()).collect();
+    let n = motion.n_frames();
+    if idx.is_empty() {
+        // no foot marker in the file: one missing point, never over a plate
+        return (vec![V::repeat(f64::NAN); n], 1, labels);
+    }
+    let mut pts = Vec::with_capacity(n * idx.len());
+    for i in 0..n {
+        for &j in &idx {
+            pts.push(motion.position(i, j));
+        }
+    }
+    (pts, idx.len(), labels)
+}
+
+/// The heel (most posterior foot marker along the foot's `u`), the toe (`rD` of the foot)
+/// and a pelvis point (`rP` of the pelvis) over frames, in the model frame, for Zeni's
+/// events.
+pub(crate) fn zeni_points(t: &Trial) -> (Vec<V>, Vec<V>, Vec<V>) {
+    let foot = &t.segments[1];
+    let nm = foot.markers.n_markers;
+    let n = t.n_frames();
+    let mut heel = Vec::with_capacity(n);
+    for i in 0..n {
+        let q = &foot.q[i];
+        let h = (0..nm)
+            .map(|k| foot.markers.positions[i * nm + k])
+            .filter(|p| p.iter().all(|x| x.is_finite()))
+            .min_by(|a, b| (a - q.rd).dot(&q.u).total_cmp(&(b - q.rd).dot(&q.u)));
+        heel.push(h.unwrap_or(V::repeat(f64::NAN)));
+    }
+    let toe = foot.q.iter().map(|q| q.rd).collect();
+    let pelvis = t.segments[4].q.iter().map(|q| q.rp).collect();
+    (heel, toe, pelvis)
+}
+
+pub(crate) fn lowpass_points(p: &[V], bw: Option<&Butterworth>) -> Vec<V> {
+    // each run of finite values on its own
+    let Some(bw) = bw else { return p.to_vec() };
+    let mut out = p.to_vec();
+    for r in ranges(p.len(), |i| p[i].iter().all(|x| x.is_finite())) {
+        if r.len() > FILTFILT_PAD + 1
+            && let Ok(y) = bw.filtfilt(&p[r.clone()])
+        {
+            out[r].copy_from_slice(&y);
+        }
+    }
+    out
+}
+
+/// The pipeline's low-pass filter at the point rate `rate` (none without a cut-off).
+pub(crate) fn lowpass(rate: f64, fc: Option<f64>) -> Result<Option<Butterworth>> {
+    match fc {
+        Some(fc) => Ok(Some(Butterworth::lowpass(rate, fc).map_err(|_| {
+            GaitError::InvalidOption {
+                name: "fc",
+                value: fc,
+                reason: "the cut-off frequency must lie strictly between 0 and half the point rate",
+            }
+        })?)),
+        None => Ok(None),
+    }
+}
+
+pub(crate) fn fmt_ranges(r: &[Range<usize>]) -> String {
+    let shown: Vec<String> = r
+        .iter()
+        .take(6)
+        .map(|r| {
+            if r.len() == 1 {
+                format!("{}", r.start)
+            } else {
+                format!("{}..{}", r.start, r.end)
+            }
+        })
+        .collect();
+    let more = if r.len() > 6 {
+        format!(" and {} more", r.len() - 6)
+    } else {
+        String::new()
+    };
+    format!("{}{more}", shown.join(", "))
 }

@@ -11,6 +11,7 @@
 //! * [`cycles`]: gait cycles and what was left out;
 //! * [`normalise`]: time normalisation to 101 points, mean ± SD;
 //! * [`power`]: joint power;
+//! * [`options`]: the pipeline's settings;
 //! * [`pipeline`]: the whole job on a trial whose sides the marker model has built;
 //! * [`output`]: the results as point channels of a copy of the C3D file;
 //! * [`synthesize`]: a force plate made from a known ground reaction.
@@ -22,6 +23,7 @@ pub mod error;
 pub mod events;
 pub mod forces;
 pub mod normalise;
+pub mod options;
 pub mod output;
 pub mod pipeline;
 pub mod plate;

@@ -37,136 +37,28 @@ use std::time::{Duration, Instant};
 use nalgebra::{Matrix3, Vector3};
 
 use kid3d_c3d::C3d;
-use kid3d_invdyn::{InverseDynamics, Method, inverse_dynamics};
-use kid3d_mbo::{Chain, multibody_optimisation};
+use kid3d_invdyn::{InverseDynamics, inverse_dynamics};
+use kid3d_mbo::multibody_optimisation;
 use kid3d_model::c3d::{C3dRequest, MarkerSetChoice, build_request, guess_markerset};
 use kid3d_model::{MarkerSet, MarkerTrajectories, Side, SideTrial};
 use kid3d_natcoord::joints::joint_kinematics;
 use kid3d_natcoord::{Markers, NaturalCoordinates, Segment, Trial};
-use kid3d_rigid::Compat;
 use kid3d_rigid::signal::{Butterworth, FILTFILT_PAD};
 
-use crate::assign::{AssignOptions, Assignment};
+use crate::assign::Assignment;
 use crate::contact::ranges;
 use crate::cycles::{Cycle, LeftOut, LeftOutReason, cycles};
 use crate::error::{GaitError, Result};
 use crate::events::{EventSource, GaitEvent, stance_mask};
-use crate::forces::{GroundForces, ground_forces_timed};
-use crate::normalise::{MeanSd, POINTS, mean_sd, normalise};
+pub use crate::forces::PlateSummary;
+use crate::forces::{GroundForces, StageSink, fmt_ranges, ground_forces_timed, lowpass};
+use crate::normalise::{MeanSd, mean_sd, normalise};
+pub use crate::options::GaitOptions;
 use crate::plate::PlateLoad;
 use crate::power::{angular_velocity, joint_power};
 use crate::wrench::{GroundWrench, ground_wrench};
 
 type V = Vector3<f64>;
-
-/// Settings of the gait pipeline, with documented defaults.
-///
-/// ```
-/// use kid3d_gait::pipeline::GaitOptions;
-/// let o = GaitOptions::default();
-/// assert_eq!(o.fc, Some(6.0));
-/// assert_eq!(o.points, 101);
-/// assert!(o.validate().is_ok());
-/// ```
-#[derive(Clone, Copy, Debug, PartialEq)]
-pub struct GaitOptions {
-    /// Joint models of the multibody optimisation (default SSS); `None` for none.
-    pub chain: Option<Chain>,
-    /// Inverse-dynamics method (default GC).
-    pub method: Method,
-    /// Cut-off frequency (Hz) of the low-pass filter of the inverse dynamics and of the
-    /// angular velocities of the joint power (default 6 Hz); `None` for no filter.
-    pub fc: Option<f64>,
-    /// Correct formulas (default) or the July 2016 toolbox's.
-    pub compat: Compat,
-    /// Contacts and assignment of the plates.
-    pub assign: AssignOptions,
-    /// The longest gap (s) of a segment filled by interpolation (default 0.1 s); longer
-    /// gaps cut the trial, and cycles across them are left out.
-    pub max_gap: f64,
-    /// How far (s) the stance phases of the events are widened for the assignment (default
-    /// 0.04 s from the file's events, three times that from the markers').
-    pub stance_tolerance: f64,
-    /// Half-width (s) of the window of the markers' events (default 0.25 s).
-    pub zeni_window: f64,
-    /// Plausible cycle durations (s), default 0.4 to 3 s.
-    pub cycle_durations: (f64, f64),
-    /// Points of a normalised cycle (default 101: 0 to 100 %).
-    pub points: usize,
-    /// The largest fraction of a cycle's frames whose load may be unknown (flagged: two
-    /// feet on one plate; load that reached no foot; stance without plate load) for the
-    /// cycle to be kept for the kinetics, with gaps there (default 0.25); beyond, it is left
-    /// out of the kinetics. 0 keeps only cycles whose every frame has its load.
-    pub max_unknown_load: f64,
-}
-
-impl Default for GaitOptions {
-    fn default() -> Self {
-        GaitOptions {
-            chain: Some(Chain::Sss),
-            method: Method::GC,
-            fc: Some(6.0),
-            compat: Compat::Correct,
-            assign: AssignOptions::default(),
-            max_gap: 0.1,
-            stance_tolerance: 0.04,
-            zeni_window: 0.25,
-            cycle_durations: (0.4, 3.0),
-            points: POINTS,
-            max_unknown_load: 0.25,
-        }
-    }
-}
-
-impl GaitOptions {
-    /// Checks the options.
-    ///
-    /// # Errors
-    /// [`GaitError::InvalidOption`] naming the option out of range.
-    pub fn validate(&self) -> Result<()> {
-        self.assign.validate()?;
-        let bad = |name, value, reason| {
-            Err(GaitError::InvalidOption {
-                name,
-                value,
-                reason,
-            })
-        };
-        if let Some(fc) = self.fc
-            && !(fc.is_finite() && fc > 0.0)
-        {
-            return bad(
-                "fc",
-                fc,
-                "the cut-off frequency must be finite and positive",
-            );
-        }
-        for (name, v) in [
-            ("max gap", self.max_gap),
-            ("stance tolerance", self.stance_tolerance),
-            ("Zeni window", self.zeni_window),
-        ] {
-            if !(v.is_finite() && v >= 0.0) {
-                return bad(name, v, "must be finite and not negative");
-            }
-        }
-        let (a, b) = self.cycle_durations;
-        if !(a.is_finite() && b.is_finite() && 0.0 <= a && a < b) {
-            return bad("cycle durations", a, "need 0 ≤ shortest < longest");
-        }
-        if !(0.0..=1.0).contains(&self.max_unknown_load) {
-            return bad(
-                "max unknown load",
-                self.max_unknown_load,
-                "a fraction of the cycle, 0 to 1",
-            );
-        }
-        if self.points < 2 {
-            return bad("points", self.points as f64, "need at least 2");
-        }
-        Ok(())
-    }
-}
 
 /// Joint names of a lower limb (joints 1..=3).
 pub const JOINTS: [&str; 3] = ["ankle", "knee", "hip"];
@@ -319,23 +211,6 @@ impl SideResult {
     }
 }
 
-/// How a plate was used.
-#[derive(Clone, Debug, PartialEq)]
-pub struct PlateSummary {
-    /// The plate's number in the file (0-based).
-    pub plate: usize,
-    /// Whether its load was negated (the file gives the action on the plate).
-    pub negated: bool,
-    /// Contacts found.
-    pub contacts: usize,
-    /// Loaded runs rejected (too short).
-    pub rejected: usize,
-    /// Frames given to the right foot, to the left foot, ambiguous, unassigned.
-    pub frames: [usize; 4],
-    /// Frames whose load is not finite.
-    pub non_finite: usize,
-}
-
 /// What the pipeline found and left out, and why.
 #[derive(Clone, Debug, Default, PartialEq)]
 pub struct Summary {
@@ -400,20 +275,23 @@ pub struct Silent;
 
 impl Observer for Silent {}
 
-pub(crate) struct Clock<'a> {
+struct Clock<'a> {
     observer: &'a dyn Observer,
     times: std::sync::Mutex<Vec<StageTime>>,
 }
 
-impl<'a> Clock<'a> {
-    pub(crate) fn new(observer: &'a dyn Observer) -> Self {
-        Clock {
-            observer,
-            times: std::sync::Mutex::new(Vec::new()),
-        }
+impl StageSink for Clock<'_> {
+    fn record(&self, stage: &str, elapsed: Duration) {
+        self.observer.stage(stage, elapsed);
+        self.times.lock().expect("not poisoned").push(StageTime {
+            stage: stage.to_string(),
+            elapsed,
+        });
     }
+}
 
-    pub(crate) fn time<T>(&self, stage: &str, f: impl FnOnce() -> T) -> T {
+impl Clock<'_> {
+    fn time<T>(&self, stage: &str, f: impl FnOnce() -> T) -> T {
         let start = Instant::now();
         let out = f();
         let elapsed = start.elapsed();
@@ -423,96 +301,6 @@ impl<'a> Clock<'a> {
             elapsed,
         });
         out
-    }
-}
-
-/// The foot's points over frames in the laboratory frame from the trial's labels: the
-/// marker set's foot markers and, when the set has them, the malleoli.
-pub(crate) fn foot_points(
-    motion: &MarkerTrajectories,
-    set: &MarkerSet,
-    side: Side,
-) -> (Vec<V>, usize, Vec<String>) {
-    let mut templates: Vec<String> = set
-        .segment_markers(1)
-        .map(<[String]>::to_vec)
-        .unwrap_or_default();
-    for lm in [
-        kid3d_model::Landmark::Calcaneus,
-        kid3d_model::Landmark::LateralMalleolus,
-        kid3d_model::Landmark::MedialMalleolus,
-    ] {
-        if let Some(t) = set.label_templates(lm).first()
-            && !templates.contains(t)
-        {
-            templates.push(t.clone());
-        }
-    }
-    let idx: Vec<usize> = templates
-        .iter()
-        .filter_map(|t| motion.index(&set.label(t, side)))
-        .collect();
-    let labels = idx.iter().map(|&k| motion.labels[k].clone()).collect();
-    let n = motion.n_frames();
-    if idx.is_empty() {
-        // no foot marker in the file: one missing point, never over a plate
-        return (vec![V::repeat(f64::NAN); n], 1, labels);
-    }
-    let mut pts = Vec::with_capacity(n * idx.len());
-    for i in 0..n {
-        for &j in &idx {
-            pts.push(motion.position(i, j));
-        }
-    }
-    (pts, idx.len(), labels)
-}
-
-/// The heel (most posterior foot marker along the foot's `u`), the toe (`rD` of the foot)
-/// and a pelvis point (`rP` of the pelvis) over frames, in the model frame, for Zeni's
-/// events.
-pub(crate) fn zeni_points(t: &Trial) -> (Vec<V>, Vec<V>, Vec<V>) {
-    let foot = &t.segments[1];
-    let nm = foot.markers.n_markers;
-    let n = t.n_frames();
-    let mut heel = Vec::with_capacity(n);
-    for i in 0..n {
-        let q = &foot.q[i];
-        let h = (0..nm)
-            .map(|k| foot.markers.positions[i * nm + k])
-            .filter(|p| p.iter().all(|x| x.is_finite()))
-            .min_by(|a, b| (a - q.rd).dot(&q.u).total_cmp(&(b - q.rd).dot(&q.u)));
-        heel.push(h.unwrap_or(V::repeat(f64::NAN)));
-    }
-    let toe = foot.q.iter().map(|q| q.rd).collect();
-    let pelvis = t.segments[4].q.iter().map(|q| q.rp).collect();
-    (heel, toe, pelvis)
-}
-
-pub(crate) fn lowpass_points(p: &[V], bw: Option<&Butterworth>) -> Vec<V> {
-    // each run of finite values on its own
-    let Some(bw) = bw else { return p.to_vec() };
-    let mut out = p.to_vec();
-    for r in ranges(p.len(), |i| p[i].iter().all(|x| x.is_finite())) {
-        if r.len() > FILTFILT_PAD + 1
-            && let Ok(y) = bw.filtfilt(&p[r.clone()])
-        {
-            out[r].copy_from_slice(&y);
-        }
-    }
-    out
-}
-
-/// The pipeline's low-pass filter at the point rate `rate` (none without a cut-off).
-pub(crate) fn lowpass(rate: f64, fc: Option<f64>) -> Result<Option<Butterworth>> {
-    match fc {
-        Some(fc) => Ok(Some(Butterworth::lowpass(rate, fc).map_err(|_| {
-            GaitError::InvalidOption {
-                name: "fc",
-                value: fc,
-                reason: "the cut-off frequency must lie strictly between 0 and half the point rate",
-            }
-        })?)),
-        None => Ok(None),
     }
 }
 
@@ -580,26 +368,6 @@ fn slice_trial(t: &Trial, r: Range<usize>) -> Trial {
         grf_force: t.grf_force[r.clone()].to_vec(),
         grf_moment: t.grf_moment[r].to_vec(),
     }
-}
-
-pub(crate) fn fmt_ranges(r: &[Range<usize>]) -> String {
-    let shown: Vec<String> = r
-        .iter()
-        .take(6)
-        .map(|r| {
-            if r.len() == 1 {
-                format!("{}", r.start)
-            } else {
-                format!("{}..{}", r.start, r.end)
-            }
-        })
-        .collect();
-    let more = if r.len() > 6 {
-        format!(" and {} more", r.len() - 6)
-    } else {
-        String::new()
-    };
-    format!("{}{more}", shown.join(", "))
 }
 
 /// The per-run computation of one side: optimisation, kinematics, dynamics, power.
@@ -673,7 +441,10 @@ pub fn analyse(
     observer: &dyn Observer,
 ) -> Result<GaitResult> {
     options.validate()?;
-    let clock = Clock::new(observer);
+    let clock = Clock {
+        observer,
+        times: std::sync::Mutex::new(Vec::new()),
+    };
     let rate = c3d.point_rate;
     let n = c3d.n_frames;
     let mut summary = Summary {
@@ -958,19 +729,6 @@ pub fn analyse_file(
         },
     );
     Ok(r)
-}
-
-impl PlateSummary {
-    pub(crate) fn default_for(plate: usize) -> Self {
-        PlateSummary {
-            plate,
-            negated: false,
-            contacts: 0,
-            rejected: 0,
-            frames: [0; 4],
-            non_finite: 0,
-        }
-    }
 }
 
 #[allow(clippy::too_many_arguments)]
