@@ -6,12 +6,17 @@ use pyo3::prelude::*;
 use pyo3::types::PyDict;
 
 use kid3d::c3d::C3d;
+use kid3d::gait::GaitError;
+use kid3d::gait::forces::{GroundForces, ground_forces};
+use kid3d::gait::pipeline::GaitOptions;
+use kid3d::gait::wrench::GroundWrench;
 use kid3d::model::centres::HipRegression;
 use kid3d::model::{
     C3dRequest, HipMethod, LabAxis, MarkerSet, MarkerSetChoice, MarkerTrajectories, ModelError,
     Options, Orientation, Sex, Side, SideTrial, Sides, build_request, build_side,
     build_side_with_static, guess_markerset,
 };
+use numpy::PyArray1;
 
 use crate::arrays::{self, input};
 use crate::c3d::{PyC3d, c3d_err};
@@ -264,8 +269,8 @@ pub fn guess_markerset_py(py: Python<'_>, c3d: &Bound<'_, PyAny>) -> PyResult<St
 }
 
 /// trial_from_c3d(c3d, markerset=None, side="right", *, static=None, mass=None, sex=None,
-/// hip="harrington", vertical=None, subject=None, ics=False, marker_diameter=None) -> (Trial,
-/// dict) | list[(Trial, dict)]
+/// hip="harrington", vertical=None, subject=None, ics=False, marker_diameter=None,
+/// forces=False) -> (Trial, dict) | list[(Trial, dict)]
 ///
 /// Builds a side's Trial from a C3D file's markers (c3d: a path or a kid3d.C3d), as
 /// trial_from_markers does, with the file's point rate, its vertical (POINT:Y_SCREEN) and
@@ -278,8 +283,23 @@ pub fn guess_markerset_py(py: Python<'_>, c3d: &Bound<'_, PyAny>) -> PyResult<St
 /// ICS. marker_diameter (m) overrides the file's (Plug-in Gait's chord and its Davis hip
 /// need one; Vicon's default is 0.014). hip="plug-in-gait" is Davis et al. 1991 with
 /// Plug-in Gait's angles, "davis" the paper's.
+///
+/// forces=True also gives each Trial its segment 0 (the force-plate construction: rP the
+/// centre of pressure, rD the plate's centre, u and w the plate's axes) and its ground
+/// wrench (Joint(1): the foot's action on the plates at the centre of pressure, the free
+/// moment), the plates given to the feet exactly as the gait pipeline (kid3d run) does
+/// (contact hysteresis, the foot over the plate, two plates under one foot summed; events
+/// from the file, else the plates' and the markers'; both sides are built for it). The
+/// Trial is in the toolbox's ICS (Y up), so inverse_dynamics needs no gravity argument.
+/// A plate loaded by two feet at once is ambiguous: those frames hold a zero wrench (the
+/// inverse dynamics needs a finite one) and the report's "forces" dict flags them, so
+/// that their kinetics can be discarded: "flagged" (bool per frame, the foot's load
+/// unknown), "lost" (bool per frame: plate load that reached no foot), "contact" (bool per
+/// frame), "flagged_frames" and "lost_frames" ((start, end) ranges), "events" ((label,
+/// frame, source) used for the stance phases), "plates" (per plate: contacts, frames per
+/// owner) and "notes".
 #[pyfunction]
-#[pyo3(signature = (c3d, markerset=None, side="right", *, r#static=None, mass=None, sex=None, hip="harrington", vertical=None, subject=None, ics=false, marker_diameter=None))]
+#[pyo3(signature = (c3d, markerset=None, side="right", *, r#static=None, mass=None, sex=None, hip="harrington", vertical=None, subject=None, ics=false, marker_diameter=None, forces=false))]
 #[allow(clippy::too_many_arguments)]
 pub fn trial_from_c3d<'py>(
     py: Python<'py>,
@@ -294,6 +314,7 @@ pub fn trial_from_c3d<'py>(
     subject: Option<&str>,
     ics: bool,
     marker_diameter: Option<f64>,
+    forces: bool,
 ) -> PyResult<Py<PyAny>> {
     let what = "trial_from_c3d";
     guard(what, || {
@@ -325,14 +346,32 @@ pub fn trial_from_c3d<'py>(
                 .static_c3d(st)
                 .map_err(|e| model_error(&format!("{what}: static"), &e))?;
         }
-        let built = errors::detach(py, what, || {
-            MarkerTrajectories::from_c3d_subject(&motion, request.subject.as_deref())
-                .and_then(|m| build_request(&m, &request))
-        })?
-        .map_err(|e| model_error(what, &e))?;
+        let (built, ground) = if forces {
+            let (mut built, ground) = errors::detach(py, what, || {
+                sides_with_forces(
+                    &motion,
+                    &request,
+                    sides.list(),
+                    &kid3d::gait::pipeline::GaitOptions::default(),
+                )
+            })?
+            .map_err(|e| gait_error(what, &e))?;
+            let wrenches: Vec<_> = built.iter_mut().map(|b| ground.attach(b)).collect();
+            (built, Some((ground, wrenches)))
+        } else {
+            let built = errors::detach(py, what, || {
+                MarkerTrajectories::from_c3d_subject(&motion, request.subject.as_deref())
+                    .and_then(|m| build_request(&m, &request))
+            })?
+            .map_err(|e| model_error(what, &e))?;
+            (built, None)
+        };
         let mut pairs = Vec::with_capacity(built.len());
-        for b in built {
+        for (k, b) in built.into_iter().enumerate() {
             let rep = report(py, &b)?;
+            if let Some((g, w)) = &ground {
+                rep.set_item("forces", forces_report(py, g, b.side, &w[k])?)?;
+            }
             let t = Bound::new(py, PyTrial::wrap(b.trial))?;
             pairs.push(arrays::tuple(py, vec![t.into_any(), rep.into_any()])?);
         }
@@ -342,4 +381,122 @@ pub fn trial_from_c3d<'py>(
             Ok(pairs.remove(0).into_any().unbind())
         }
     })
+}
+
+/// A `GaitError` with the context `what`.
+pub(crate) fn gait_error(what: &str, e: &GaitError) -> PyErr {
+    match e {
+        GaitError::C3d { source, .. } => c3d_err(source),
+        GaitError::Model { source, .. } => model_error(&format!("{what}: {e}"), source),
+        _ => errors::err(Kind::Value, format!("{what}: {e}")),
+    }
+}
+
+/// The sides of `request` built from `c3d`'s markers (`wanted`, right first) and the plates
+/// given to the feet as the gait pipeline does it: both sides are built (the other one
+/// only tells its stance phases from the markers when the file has no events; its error
+/// is then ignored), in the pipeline's order.
+pub(crate) fn sides_with_forces(
+    c3d: &C3d,
+    request: &C3dRequest,
+    wanted: &[Side],
+    options: &GaitOptions,
+) -> Result<(Vec<SideTrial>, GroundForces), GaitError> {
+    let side0 = wanted[0];
+    let motion = MarkerTrajectories::from_c3d_subject(c3d, request.subject.as_deref()).map_err(
+        |source| GaitError::Model {
+            side: side0,
+            source,
+        },
+    )?;
+    let set = match &request.markerset {
+        MarkerSetChoice::Guess => {
+            let g = guess_markerset(&motion).map_err(|e| GaitError::MarkerSet {
+                reason: e.to_string(),
+            })?;
+            MarkerSet::bundled(&g.name).map_err(|e| GaitError::MarkerSet {
+                reason: e.to_string(),
+            })?
+        }
+        MarkerSetChoice::Named(n) => {
+            MarkerSet::named_or_file(n).map_err(|e| GaitError::MarkerSet {
+                reason: format!("{n}: {e}"),
+            })?
+        }
+        MarkerSetChoice::Set(s) => (**s).clone(),
+    };
+    let mut all = Vec::new();
+    for side in [Side::Right, Side::Left] {
+        let r = C3dRequest {
+            markerset: MarkerSetChoice::Set(Box::new(set.clone())),
+            sides: side.into(),
+            ..request.clone()
+        };
+        match build_request(&motion, &r) {
+            Ok(mut v) => all.push(v.remove(0)),
+            Err(source) if wanted.contains(&side) => {
+                return Err(GaitError::Model { side, source });
+            }
+            Err(_) => {}
+        }
+    }
+    // the pipeline's order: the sides asked for first (the vertical is the first one's)
+    all.sort_by_key(|s| !wanted.contains(&s.side));
+    let forces = ground_forces(c3d, &motion, &all, &set, options)?;
+    all.retain(|s| wanted.contains(&s.side));
+    Ok((all, forces))
+}
+
+fn mask_ranges(m: &[bool]) -> Vec<(usize, usize)> {
+    let mut out: Vec<(usize, usize)> = Vec::new();
+    for (i, &f) in m.iter().enumerate() {
+        match out.last_mut() {
+            Some(r) if f && r.1 == i => r.1 = i + 1,
+            _ if f => out.push((i, i + 1)),
+            _ => {}
+        }
+    }
+    out
+}
+
+fn ranges_list(r: &[std::ops::Range<usize>]) -> Vec<(usize, usize)> {
+    r.iter().map(|r| (r.start, r.end)).collect()
+}
+
+/// The `"forces"` entry of `trial_from_c3d(..., forces=True)`'s report.
+pub(crate) fn forces_report<'py>(
+    py: Python<'py>,
+    forces: &GroundForces,
+    side: Side,
+    wrench: &GroundWrench,
+) -> PyResult<Bound<'py, PyDict>> {
+    let d = PyDict::new(py);
+    d.set_item("contact", PyArray1::from_vec(py, wrench.contact.clone()))?;
+    d.set_item("flagged", PyArray1::from_vec(py, wrench.flagged.clone()))?;
+    d.set_item("lost", PyArray1::from_vec(py, forces.lost_mask.clone()))?;
+    d.set_item("flagged_frames", mask_ranges(&wrench.flagged))?;
+    d.set_item("lost_frames", ranges_list(&forces.lost))?;
+    let events: Vec<(&str, f64, &str)> = forces
+        .events_of(side)
+        .iter()
+        .map(|e| (e.kind.label(), e.frame, e.source.name()))
+        .collect();
+    d.set_item("events", events)?;
+    let plates = pyo3::types::PyList::empty(py);
+    for p in &forces.plate_summaries {
+        let pd = PyDict::new(py);
+        pd.set_item("plate", p.plate)?;
+        pd.set_item("negated", p.negated)?;
+        pd.set_item("contacts", p.contacts)?;
+        pd.set_item("rejected", p.rejected)?;
+        pd.set_item("right", p.frames[0])?;
+        pd.set_item("left", p.frames[1])?;
+        pd.set_item("ambiguous", p.frames[2])?;
+        pd.set_item("unassigned", p.frames[3])?;
+        pd.set_item("non_finite", p.non_finite)?;
+        plates.append(pd)?;
+    }
+    d.set_item("plates", plates)?;
+    d.set_item("notes", &forces.notes)?;
+    Ok(d)
 }

@@ -27,144 +27,38 @@
 //! 6. **Cycles** between foot strikes; each kept for kinematics when all its frames are
 //!    known and for kinetics when, besides, every frame has its load; normalised to
 //!    [`GaitOptions::points`] points; mean ± SD.
+//!
+//! Steps 1–3 are [`crate::forces::ground_forces`], public so that a `Trial` can be given
+//! the pipeline's forces outside it (Python's `trial_from_c3d(..., forces=True)`).
 
 use std::ops::Range;
 use std::time::{Duration, Instant};
 
 use nalgebra::{Matrix3, Vector3};
 
-use kid3d_c3d::{C3d, WarningCode};
-use kid3d_invdyn::{InverseDynamics, Method, inverse_dynamics};
-use kid3d_mbo::{Chain, multibody_optimisation};
+use kid3d_c3d::C3d;
+use kid3d_invdyn::{InverseDynamics, inverse_dynamics};
+use kid3d_mbo::multibody_optimisation;
 use kid3d_model::c3d::{C3dRequest, MarkerSetChoice, build_request, guess_markerset};
 use kid3d_model::{MarkerSet, MarkerTrajectories, Side, SideTrial};
 use kid3d_natcoord::joints::joint_kinematics;
 use kid3d_natcoord::{Markers, NaturalCoordinates, Segment, Trial};
-use kid3d_rigid::Compat;
 use kid3d_rigid::signal::{Butterworth, FILTFILT_PAD};
 
-use crate::assign::{AssignOptions, Assignment, Foot, Owner, assign};
+use crate::assign::Assignment;
 use crate::contact::ranges;
 use crate::cycles::{Cycle, LeftOut, LeftOutReason, cycles};
 use crate::error::{GaitError, Result};
-use crate::events::{
-    EventSource, GaitEvent, file_events, merge_events, plate_events, stance_mask, zeni_events,
-};
-use crate::normalise::{MeanSd, POINTS, mean_sd, normalise};
+use crate::events::{EventSource, GaitEvent, stance_mask};
+pub use crate::forces::PlateSummary;
+use crate::forces::{GroundForces, StageSink, fmt_ranges, ground_forces_timed, lowpass};
+use crate::normalise::{MeanSd, mean_sd, normalise};
+pub use crate::options::GaitOptions;
 use crate::plate::PlateLoad;
 use crate::power::{angular_velocity, joint_power};
 use crate::wrench::{GroundWrench, ground_wrench};
 
 type V = Vector3<f64>;
-
-/// Settings of the gait pipeline, with documented defaults.
-///
-/// ```
-/// use kid3d_gait::pipeline::GaitOptions;
-/// let o = GaitOptions::default();
-/// assert_eq!(o.fc, Some(6.0));
-/// assert_eq!(o.points, 101);
-/// assert!(o.validate().is_ok());
-/// ```
-#[derive(Clone, Copy, Debug, PartialEq)]
-pub struct GaitOptions {
-    /// Joint models of the multibody optimisation (default SSS); `None` for none.
-    pub chain: Option<Chain>,
-    /// Inverse-dynamics method (default GC).
-    pub method: Method,
-    /// Cut-off frequency (Hz) of the low-pass filter of the inverse dynamics and of the
-    /// angular velocities of the joint power (default 6 Hz); `None` for no filter.
-    pub fc: Option<f64>,
-    /// Correct formulas (default) or the July 2016 toolbox's.
-    pub compat: Compat,
-    /// Contacts and assignment of the plates.
-    pub assign: AssignOptions,
-    /// The longest gap (s) of a segment filled by interpolation (default 0.1 s); longer
-    /// gaps cut the trial, and cycles across them are left out.
-    pub max_gap: f64,
-    /// How far (s) the stance phases of the events are widened for the assignment (default
-    /// 0.04 s from the file's events, three times that from the markers').
-    pub stance_tolerance: f64,
-    /// Half-width (s) of the window of the markers' events (default 0.25 s).
-    pub zeni_window: f64,
-    /// Plausible cycle durations (s), default 0.4 to 3 s.
-    pub cycle_durations: (f64, f64),
-    /// Points of a normalised cycle (default 101: 0 to 100 %).
-    pub points: usize,
-    /// The largest fraction of a cycle's frames whose load may be unknown (flagged: two
-    /// feet on one plate; load that reached no foot; stance without plate load) for the
-    /// cycle to be kept for the kinetics, with gaps there (default 0.25); beyond, it is left
-    /// out of the kinetics. 0 keeps only cycles whose every frame has its load.
-    pub max_unknown_load: f64,
-}
-
-impl Default for GaitOptions {
-    fn default() -> Self {
-        GaitOptions {
-            chain: Some(Chain::Sss),
-            method: Method::GC,
-            fc: Some(6.0),
-            compat: Compat::Correct,
-            assign: AssignOptions::default(),
-            max_gap: 0.1,
-            stance_tolerance: 0.04,
-            zeni_window: 0.25,
-            cycle_durations: (0.4, 3.0),
-            points: POINTS,
-            max_unknown_load: 0.25,
-        }
-    }
-}
-
-impl GaitOptions {
-    /// Checks the options.
-    ///
-    /// # Errors
-    /// [`GaitError::InvalidOption`] naming the option out of range.
-    pub fn validate(&self) -> Result<()> {
-        self.assign.validate()?;
-        let bad = |name, value, reason| {
-            Err(GaitError::InvalidOption {
-                name,
-                value,
-                reason,
-            })
-        };
-        if let Some(fc) = self.fc
-            && !(fc.is_finite() && fc > 0.0)
-        {
-            return bad(
-                "fc",
-                fc,
-                "the cut-off frequency must be finite and positive",
-            );
-        }
-        for (name, v) in [
-            ("max gap", self.max_gap),
-            ("stance tolerance", self.stance_tolerance),
-            ("Zeni window", self.zeni_window),
-        ] {
-            if !(v.is_finite() && v >= 0.0) {
-                return bad(name, v, "must be finite and not negative");
-            }
-        }
-        let (a, b) = self.cycle_durations;
-        if !(a.is_finite() && b.is_finite() && 0.0 <= a && a < b) {
-            return bad("cycle durations", a, "need 0 ≤ shortest < longest");
-        }
-        if !(0.0..=1.0).contains(&self.max_unknown_load) {
-            return bad(
-                "max unknown load",
-                self.max_unknown_load,
-                "a fraction of the cycle, 0 to 1",
-            );
-        }
-        if self.points < 2 {
-            return bad("points", self.points as f64, "need at least 2");
-        }
-        Ok(())
-    }
-}
 
 /// Joint names of a lower limb (joints 1..=3).
 pub const JOINTS: [&str; 3] = ["ankle", "knee", "hip"];
@@ -317,23 +211,6 @@ impl SideResult {
     }
 }
 
-/// How a plate was used.
-#[derive(Clone, Debug, PartialEq)]
-pub struct PlateSummary {
-    /// The plate's number in the file (0-based).
-    pub plate: usize,
-    /// Whether its load was negated (the file gives the action on the plate).
-    pub negated: bool,
-    /// Contacts found.
-    pub contacts: usize,
-    /// Loaded runs rejected (too short).
-    pub rejected: usize,
-    /// Frames given to the right foot, to the left foot, ambiguous, unassigned.
-    pub frames: [usize; 4],
-    /// Frames whose load is not finite.
-    pub non_finite: usize,
-}
-
 /// What the pipeline found and left out, and why.
 #[derive(Clone, Debug, Default, PartialEq)]
 pub struct Summary {
@@ -403,6 +280,16 @@ struct Clock<'a> {
     times: std::sync::Mutex<Vec<StageTime>>,
 }
 
+impl StageSink for Clock<'_> {
+    fn record(&self, stage: &str, elapsed: Duration) {
+        self.observer.stage(stage, elapsed);
+        self.times.lock().expect("not poisoned").push(StageTime {
+            stage: stage.to_string(),
+            elapsed,
+        });
+    }
+}
+
 impl Clock<'_> {
     fn time<T>(&self, stage: &str, f: impl FnOnce() -> T) -> T {
         let start = Instant::now();
@@ -415,82 +302,6 @@ impl Clock<'_> {
         });
         out
     }
-}
-
-/// The foot's points over frames in the laboratory frame from the trial's labels: the
-/// marker set's foot markers and, when the set has them, the malleoli.
-fn foot_points(
-    motion: &MarkerTrajectories,
-    set: &MarkerSet,
-    side: Side,
-) -> (Vec<V>, usize, Vec<String>) {
-    let mut templates: Vec<String> = set
-        .segment_markers(1)
-        .map(<[String]>::to_vec)
-        .unwrap_or_default();
-    for lm in [
-        kid3d_model::Landmark::Calcaneus,
-        kid3d_model::Landmark::LateralMalleolus,
-        kid3d_model::Landmark::MedialMalleolus,
-    ] {
-        if let Some(t) = set.label_templates(lm).first()
-            && !templates.contains(t)
-        {
-            templates.push(t.clone());
-        }
-    }
-    let idx: Vec<usize> = templates
-        .iter()
-        .filter_map(|t| motion.index(&set.label(t, side)))
-        .collect();
-    let labels = idx.iter().map(|&k| motion.labels[k].clone()).collect();
-    let n = motion.n_frames();
-    if idx.is_empty() {
-        // no foot marker in the file: one missing point, never over a plate
-        return (vec![V::repeat(f64::NAN); n], 1, labels);
-    }
-    let mut pts = Vec::with_capacity(n * idx.len());
-    for i in 0..n {
-        for &j in &idx {
-            pts.push(motion.position(i, j));
-        }
-    }
-    (pts, idx.len(), labels)
-}
-
-/// The heel (most posterior foot marker along the foot's `u`), the toe (`rD` of the foot)
-/// and a pelvis point (`rP` of the pelvis) over frames, in the model frame, for Zeni's
-/// events.
-fn zeni_points(t: &Trial) -> (Vec<V>, Vec<V>, Vec<V>) {
-    let foot = &t.segments[1];
-    let nm = foot.markers.n_markers;
-    let n = t.n_frames();
-    let mut heel = Vec::with_capacity(n);
-    for i in 0..n {
-        let q = &foot.q[i];
-        let h = (0..nm)
-            .map(|k| foot.markers.positions[i * nm + k])
-            .filter(|p| p.iter().all(|x| x.is_finite()))
-            .min_by(|a, b| (a - q.rd).dot(&q.u).total_cmp(&(b - q.rd).dot(&q.u)));
-        heel.push(h.unwrap_or(V::repeat(f64::NAN)));
-    }
-    let toe = foot.q.iter().map(|q| q.rd).collect();
-    let pelvis = t.segments[4].q.iter().map(|q| q.rp).collect();
-    (heel, toe, pelvis)
-}
-
-fn lowpass_points(p: &[V], bw: Option<&Butterworth>) -> Vec<V> {
-    // each run of finite values on its own
-    let Some(bw) = bw else { return p.to_vec() };
-    let mut out = p.to_vec();
-    for r in ranges(p.len(), |i| p[i].iter().all(|x| x.is_finite())) {
-        if r.len() > FILTFILT_PAD + 1
-            && let Ok(y) = bw.filtfilt(&p[r.clone()])
-        {
-            out[r].copy_from_slice(&y);
-        }
-    }
-    out
 }
 
 /// `mask` widened by `k` frames on each side.
@@ -557,26 +368,6 @@ fn slice_trial(t: &Trial, r: Range<usize>) -> Trial {
         grf_force: t.grf_force[r.clone()].to_vec(),
         grf_moment: t.grf_moment[r].to_vec(),
     }
-}
-
-fn fmt_ranges(r: &[Range<usize>]) -> String {
-    let shown: Vec<String> = r
-        .iter()
-        .take(6)
-        .map(|r| {
-            if r.len() == 1 {
-                format!("{}", r.start)
-            } else {
-                format!("{}..{}", r.start, r.end)
-            }
-        })
-        .collect();
-    let more = if r.len() > 6 {
-        format!(" and {} more", r.len() - 6)
-    } else {
-        String::new()
-    };
-    format!("{}{more}", shown.join(", "))
 }
 
 /// The per-run computation of one side: optimisation, kinematics, dynamics, power.
@@ -670,187 +461,22 @@ pub fn analyse(
         });
     };
     summary.body_mass = first.report.body_mass.0;
-    let up = first.rotation.transpose() * V::y();
-    let bw = match options.fc {
-        Some(fc) => Some(
-            Butterworth::lowpass(rate, fc).map_err(|_| GaitError::InvalidOption {
-                name: "fc",
-                value: fc,
-                reason: "the cut-off frequency must lie strictly between 0 and half the point rate",
-            })?,
-        ),
-        None => None,
-    };
+    let bw = lowpass(rate, options.fc)?;
 
-    // 1. plates
-    let plates: Vec<PlateLoad> = clock.time("plates", || {
-        c3d.force_plates
-            .iter()
-            .map(|p| {
-                let (pl, flipped) = PlateLoad::from_plate(p, &up);
-                if flipped {
-                    summary.notes.push(format!(
-                        "plate {}: its force points down in stance; read as the action on the plate and negated",
-                        p.index
-                    ));
-                }
-                (pl, flipped)
-            })
-            .map(|(p, f)| {
-                summary.plates.push(PlateSummary {
-                    plate: p.index,
-                    negated: f,
-                    ..PlateSummary::default_for(p.index)
-                });
-                p
-            })
-            .collect()
-    });
-    for w in c3d.warnings.iter().filter(|w| {
-        matches!(
-            w.code,
-            WarningCode::ForcePlate | WarningCode::ZeroBaseline | WarningCode::PlateOrigin
-        )
-    }) {
-        summary.notes.push(format!("C3D: {}", w.message));
-    }
-
-    // 2. events
-    let (file_ev, notes) = file_events(c3d);
+    // 1–3. plates, events, forces to feet
+    let GroundForces {
+        plates,
+        plate_summaries,
+        assignment,
+        events,
+        over_plates,
+        lost,
+        lost_mask,
+        notes,
+    } = ground_forces_timed(c3d, motion, &sides, set, options, bw.as_ref(), &clock)?;
+    summary.plates = plate_summaries;
     summary.notes.extend(notes);
-    let both = [Side::Right, Side::Left];
-    let zeni_of = |s: &SideTrial| -> Vec<GaitEvent> {
-        let (h, t, p) = zeni_points(&s.trial);
-        let (h, t, p) = (
-            lowpass_points(&h, bw.as_ref()),
-            lowpass_points(&t, bw.as_ref()),
-            lowpass_points(&p, bw.as_ref()),
-        );
-        zeni_events(s.side, &h, &t, &p, &V::x(), rate, options.zeni_window)
-    };
-    let (mut events, stance) = clock.time("events", || {
-        let mut events: Vec<GaitEvent> = Vec::new();
-        let mut stance: Vec<Option<Vec<bool>>> = Vec::new();
-        for side in both {
-            let mine: Vec<GaitEvent> = file_ev.iter().filter(|e| e.side == side).copied().collect();
-            if !mine.is_empty() {
-                stance.push(stance_mask(&mine, side, n, options.stance_tolerance * rate));
-                events.extend(mine);
-                continue;
-            }
-            let z = sides
-                .iter()
-                .find(|s| s.side == side)
-                .map(zeni_of)
-                .unwrap_or_default();
-            stance.push(stance_mask(
-                &z,
-                side,
-                n,
-                3.0 * options.stance_tolerance * rate,
-            ));
-            events.extend(z);
-        }
-        (events, stance)
-    });
-
-    // 3. assignment
-    let mut notes = Vec::new();
-    let mut over_plates: Vec<(Side, Vec<bool>)> = Vec::new();
-    let assignment = clock.time("forces to feet", || {
-        let feet: Vec<Foot> = both
-            .iter()
-            .zip(stance)
-            .map(|(&side, stance)| {
-                let (points, n_points, labels) = foot_points(motion, set, side);
-                if labels.is_empty() {
-                    notes.push(format!(
-                        "{side} foot: none of the marker set's foot markers is in the file; no plate load can reach it"
-                    ));
-                }
-                Foot {
-                    side,
-                    n_points,
-                    points,
-                    stance,
-                }
-            })
-            .collect();
-        for f in &feet {
-            let m = options.assign.over_margin;
-            let over: Vec<bool> = (0..n)
-                .map(|i| {
-                    plates.iter().any(|p| {
-                        f.frame(i)
-                            .iter()
-                            .filter(|q| q.iter().all(|x| x.is_finite()))
-                            .any(|q| p.outside_distance(q) <= m)
-                    })
-                })
-                .collect();
-            over_plates.push((f.side, over));
-        }
-        assign(&plates, &feet, rate, &options.assign)
-    })?;
-    summary.notes.append(&mut notes);
-    let lost = assignment.lost_frames();
-    let lost_mask: Vec<bool> = {
-        let mut m = vec![false; n];
-        for r in &lost {
-            m[r.clone()].fill(true);
-        }
-        m
-    };
-    if !lost.is_empty() {
-        summary.notes.push(format!(
-            "plate load reached no foot (no foot over the plate, or its markers missing) at frames {}",
-            fmt_ranges(&lost)
-        ));
-    }
     summary.lost = lost;
-    for (ps, pa) in summary.plates.iter_mut().zip(&assignment.plates) {
-        ps.contacts = pa.contacts.runs.len();
-        ps.rejected = pa.contacts.rejected.len();
-        ps.non_finite = pa.contacts.non_finite.iter().map(Range::len).sum();
-        for o in &pa.owner {
-            match o {
-                Owner::Foot(Side::Right) => ps.frames[0] += 1,
-                Owner::Foot(Side::Left) => ps.frames[1] += 1,
-                Owner::Ambiguous => ps.frames[2] += 1,
-                Owner::Unassigned => ps.frames[3] += 1,
-                Owner::NoContact => {}
-            }
-        }
-        if pa.contacts.runs.is_empty() {
-            summary
-                .notes
-                .push(format!("plate {}: no contact in the trial", pa.plate));
-        }
-        if !pa.contacts.non_finite.is_empty() {
-            summary.notes.push(format!(
-                "plate {}: non-finite load (channels out of range) at frames {}",
-                pa.plate,
-                fmt_ranges(&pa.contacts.non_finite)
-            ));
-        }
-    }
-
-    // events from the plates for sides without file events
-    for side in both {
-        if file_ev.iter().any(|e| e.side == side) {
-            continue;
-        }
-        let Some(w) = assignment.feet.iter().find(|f| f.side == side) else {
-            continue;
-        };
-        let min = (0.1 * rate).round() as usize;
-        let from_plates = plate_events(w, &lost_mask, min);
-        let markers: Vec<GaitEvent> = events.iter().filter(|e| e.side == side).copied().collect();
-        let merged = merge_events(&from_plates, &markers, 0.15 * rate);
-        events.retain(|e| e.side != side);
-        events.extend(merged);
-    }
-    events.sort_by(|a, b| a.frame.total_cmp(&b.frame));
 
     // 4–6 per side, in parallel
     let results: Vec<std::result::Result<SideResult, GaitError>> = clock.time("sides", || {
@@ -1103,19 +729,6 @@ pub fn analyse_file(
         },
     );
     Ok(r)
-}
-
-impl PlateSummary {
-    fn default_for(plate: usize) -> Self {
-        PlateSummary {
-            plate,
-            negated: false,
-            contacts: 0,
-            rejected: 0,
-            frames: [0; 4],
-            non_finite: 0,
-        }
-    }
 }
 
 #[allow(clippy::too_many_arguments)]
