@@ -228,21 +228,25 @@ pub fn print_run(o: &PipelineOutput, names: &[&str; 3]) {
 /// Where the files went: the CSV files, then the PNG plots (if any), by name.
 pub fn print_files(dir: &Path, files: &[PathBuf]) {
     let dir = dir.canonicalize().unwrap_or_else(|_| dir.to_path_buf());
-    let (plots, tables): (Vec<&PathBuf>, Vec<&PathBuf>) = files
-        .iter()
-        .partition(|f| f.extension().is_some_and(|e| e == "png"));
-    for (kind, group) in [("CSV files", tables), ("PNG plots", plots)] {
-        if kind == "PNG plots" && group.is_empty() {
-            continue;
-        }
-        println!("{kind} ({}) written to {}:", group.len(), dir.display());
-        let names: Vec<String> = group
+    let kind_of = |f: &PathBuf| match f.extension().and_then(|e| e.to_str()) {
+        Some("png") => "PNG plots",
+        Some("csv") => "CSV files",
+        Some("c3d") => "C3D files",
+        _ => "Other files",
+    };
+    for kind in ["CSV files", "C3D files", "Other files", "PNG plots"] {
+        let names: Vec<String> = files
             .iter()
+            .filter(|f| kind_of(f) == kind)
             .map(|f| {
                 f.file_name()
                     .map_or_else(|| f.display().to_string(), |n| n.to_string_lossy().into())
             })
             .collect();
+        if names.is_empty() && kind != "CSV files" {
+            continue;
+        }
+        println!("{kind} ({}) written to {}:", names.len(), dir.display());
         for chunk in names.chunks(4) {
             println!("  {}", chunk.join("  "));
         }
