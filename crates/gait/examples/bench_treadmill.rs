@@ -1,5 +1,6 @@
 //! The whole gait pipeline ([`analyse_c3d`]) on the treadmill trial of `../shared/c3d` and
-//! on it tiled to a long trial, with the time per stage:
+//! on it tiled to a long trial, with the time per stage (wall-clock; the sides are computed
+//! together in each stage):
 //!
 //! ```text
 //! cargo run --release -p kid3d-gait --example bench_treadmill [FRAMES]
@@ -63,12 +64,18 @@ fn run(c: &C3d) {
     );
     for s in &r.times {
         println!(
-            "  {:<16} {:>8.1} ms ({:.0} %)",
+            "  {:<18} {:>8.1} ms ({:.0} %)",
             s.stage,
             s.elapsed.as_secs_f64() * 1e3,
             100.0 * s.elapsed.as_secs_f64() / total
         );
     }
+    let staged: f64 = r.times.iter().map(|s| s.elapsed.as_secs_f64()).sum();
+    println!(
+        "  {:<18} {:>8.1} ms (between the stages)",
+        "rest",
+        (total - staged) * 1e3
+    );
 }
 
 fn main() {

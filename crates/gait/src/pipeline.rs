@@ -579,55 +579,159 @@ fn fmt_ranges(r: &[Range<usize>]) -> String {
     format!("{}{more}", shown.join(", "))
 }
 
-/// The per-run computation of one side: optimisation, kinematics, dynamics, power.
-struct RunOut {
+/// One run of frames of one side (step 5), carried through the stages: its trial (the
+/// run's frames), then the optimised trial, the angles, the inverse dynamics and the power.
+struct RunJob {
+    side: usize,
     range: Range<usize>,
     trial: Trial,
-    angles: [Vec<V>; 3],
-    id: InverseDynamics,
-    power: [Vec<f64>; 3],
     mbo_failed: Vec<usize>,
+    angles: [Vec<V>; 3],
+    id: Option<InverseDynamics>,
+    power: [Vec<f64>; 3],
 }
 
-fn run_frames(
-    t: &Trial,
-    r: Range<usize>,
-    rate: f64,
-    o: &GaitOptions,
-    bw: Option<&Butterworth>,
-) -> std::result::Result<RunOut, String> {
-    let sub = slice_trial(t, r.clone());
-    let (sub, mbo_failed) = match o.chain {
-        None => (sub, Vec::new()),
-        Some(chain) => {
-            let s = multibody_optimisation(&sub, chain)
-                .map_err(|e| format!("multibody optimisation ({}): {e}", chain.name()))?;
-            let failed = s.report.failed_frames();
-            (s.trial, failed)
+/// A run's outcome: the job, or the run's frames and what failed.
+type JobResult = std::result::Result<RunJob, (usize, Range<usize>, String)>;
+
+/// Applies `f` to every job still going (in parallel over jobs when `parallel`), turning
+/// its error into the run's.
+fn job_stage(
+    jobs: &mut [JobResult],
+    parallel: bool,
+    f: impl Fn(&mut RunJob) -> std::result::Result<(), String> + Sync,
+) {
+    let step = |j: &mut JobResult| {
+        if let Ok(job) = j
+            && let Err(e) = f(job)
+        {
+            *j = Err((job.side, job.range.clone(), e));
         }
     };
-    let jk = joint_kinematics(&sub).map_err(|e| format!("joint kinematics: {e}"))?;
-    let angles = [0, 1, 2].map(|k| jk[k].angles.clone());
+    if parallel {
+        use rayon::prelude::*;
+        jobs.par_iter_mut().for_each(step);
+    } else {
+        jobs.iter_mut().for_each(step);
+    }
+}
+
+/// The optimisation (default SSS) of a run's trial.
+fn optimise_run(job: &mut RunJob, o: &GaitOptions) -> std::result::Result<(), String> {
+    if let Some(chain) = o.chain {
+        let s = multibody_optimisation(&job.trial, chain)
+            .map_err(|e| format!("multibody optimisation ({}): {e}", chain.name()))?;
+        job.mbo_failed = s.report.failed_frames();
+        job.trial = s.trial;
+    }
+    Ok(())
+}
+
+/// The JCS angles of a run.
+fn kinematics_run(job: &mut RunJob) -> std::result::Result<(), String> {
+    let jk = joint_kinematics(&job.trial).map_err(|e| format!("joint kinematics: {e}"))?;
+    let mut jk = jk.into_iter();
+    job.angles = std::array::from_fn(|_| jk.next().map(|k| k.angles).unwrap_or_default());
+    Ok(())
+}
+
+/// The inverse dynamics of a run.
+fn dynamics_run(job: &mut RunJob, rate: f64, o: &GaitOptions) -> std::result::Result<(), String> {
     let options = kid3d_invdyn::Options::default()
         .with_f(rate)
         .with_fc(o.fc)
         .with_compat(o.compat);
-    let id = inverse_dynamics(&sub, o.method, &options)
+    let id = inverse_dynamics(&job.trial, o.method, &options)
         .map_err(|e| format!("inverse dynamics ({}): {e}", o.method.name()))?;
+    job.id = Some(id);
+    Ok(())
+}
+
+/// The joint power of a run: moment · relative angular velocity.
+fn power_run(
+    job: &mut RunJob,
+    rate: f64,
+    bw: Option<&Butterworth>,
+) -> std::result::Result<(), String> {
+    let id = job.id.as_ref().expect("the inverse dynamics ran");
     let omega: Vec<Vec<V>> = (1..=4)
         .map(|s| {
             let r = id.segments[s].r().unwrap_or_default();
             angular_velocity(r, rate, bw).map_err(|e| format!("angular velocity: {e}"))
         })
         .collect::<std::result::Result<_, _>>()?;
-    let power = [1, 2, 3].map(|j| joint_power(&id.joints[j].moment, &omega[j - 1], &omega[j]));
-    Ok(RunOut {
-        range: r,
-        trial: sub,
-        angles,
-        id,
-        power,
-        mbo_failed,
+    job.power = [1, 2, 3].map(|j| joint_power(&id.joints[j].moment, &omega[j - 1], &omega[j]));
+    Ok(())
+}
+
+/// Steps 5 and 6 on the prepared sides: each stage over every side's runs, timed.
+fn side_stages(
+    preps: Vec<Result<SidePrep>>,
+    over_plates: &[(Side, Vec<bool>)],
+    lost: &[bool],
+    rate: f64,
+    o: &GaitOptions,
+    bw: Option<&Butterworth>,
+    clock: &Clock<'_>,
+) -> Vec<Result<SideResult>> {
+    use rayon::prelude::*;
+    let mut jobs: Vec<JobResult> = clock.time("run trials", || {
+        let specs: Vec<(usize, Range<usize>)> = preps
+            .iter()
+            .enumerate()
+            .filter_map(|(k, p)| p.as_ref().ok().map(|p| (k, p)))
+            .flat_map(|(k, p)| p.runs.iter().map(move |r| (k, r.clone())))
+            .collect();
+        specs
+            .into_par_iter()
+            .map(|(k, r)| {
+                let p = preps[k].as_ref().expect("a prepared side");
+                Ok(RunJob {
+                    side: k,
+                    trial: slice_trial(&p.s.trial, r.clone()),
+                    range: r,
+                    mbo_failed: Vec::new(),
+                    angles: Default::default(),
+                    id: None,
+                    power: Default::default(),
+                })
+            })
+            .collect()
+    });
+    clock.time("optimisation", || {
+        job_stage(&mut jobs, false, |j| optimise_run(j, o));
+    });
+    clock.time("joint kinematics", || {
+        job_stage(&mut jobs, true, kinematics_run);
+    });
+    clock.time("inverse dynamics", || {
+        job_stage(&mut jobs, false, |j| dynamics_run(j, rate, o));
+    });
+    clock.time("joint power", || {
+        job_stage(&mut jobs, true, |j| power_run(j, rate, bw));
+    });
+    clock.time("cycles and curves", || {
+        let mut per_side: Vec<Vec<JobResult>> = preps.iter().map(|_| Vec::new()).collect();
+        for j in jobs {
+            let k = match &j {
+                Ok(job) => job.side,
+                Err((k, _, _)) => *k,
+            };
+            per_side[k].push(j);
+        }
+        preps
+            .into_par_iter()
+            .zip(per_side)
+            .map(|(p, jobs)| {
+                let p = p?;
+                let over = &over_plates
+                    .iter()
+                    .find(|(side, _)| *side == p.s.side)
+                    .expect("both feet")
+                    .1;
+                Ok(side_result(p, jobs, lost, over, rate, o))
+            })
+            .collect()
     })
 }
 
@@ -852,8 +956,10 @@ pub fn analyse(
     }
     events.sort_by(|a, b| a.frame.total_cmp(&b.frame));
 
-    // 4–6 per side, in parallel
-    let results: Vec<std::result::Result<SideResult, GaitError>> = clock.time("sides", || {
+    // 4–6: every stage over both sides, one level of parallelism per stage (the
+    // optimisation and the inverse dynamics are parallel inside; the other stages run the
+    // sides' runs in parallel); the stage times are wall-clock times of both sides together
+    let preps: Vec<Result<SidePrep>> = clock.time("gaps and runs", || {
         use rayon::prelude::*;
         sides
             .into_par_iter()
@@ -868,25 +974,19 @@ pub fn analyse(
                     .filter(|e| e.side == s.side)
                     .copied()
                     .collect();
-                let over = &over_plates
-                    .iter()
-                    .find(|(side, _)| *side == s.side)
-                    .expect("both feet")
-                    .1;
-                side_result(
-                    s,
-                    foot,
-                    &plates,
-                    ev,
-                    &lost_mask,
-                    over,
-                    rate,
-                    options,
-                    bw.as_ref(),
-                )
+                prepare_side(s, foot, &plates, ev, rate, options)
             })
             .collect()
     });
+    let results = side_stages(
+        preps,
+        &over_plates,
+        &lost_mask,
+        rate,
+        options,
+        bw.as_ref(),
+        &clock,
+    );
     let mut out_sides = Vec::new();
     let mut first_error = None;
     for r in results {
@@ -1118,29 +1218,37 @@ impl PlateSummary {
     }
 }
 
-#[allow(clippy::too_many_arguments)]
-fn side_result(
+/// A side after step 4: its trial with segment 0 and the ground wrench, gaps filled, and
+/// its runs of frames where every segment is known.
+struct SidePrep {
+    s: SideTrial,
+    ground: GroundWrench,
+    events: Vec<GaitEvent>,
+    filled: Vec<(usize, Vec<Range<usize>>)>,
+    runs: Vec<Range<usize>>,
+}
+
+/// Step 4 of a side: the ground wrench on segment 0, the gaps filled, the runs.
+fn prepare_side(
     s: SideTrial,
     foot: &crate::assign::FootWrench,
     plates: &[PlateLoad],
     events: Vec<GaitEvent>,
-    lost: &[bool],
-    over_plate: &[bool],
     rate: f64,
     o: &GaitOptions,
-    bw: Option<&Butterworth>,
-) -> Result<SideResult> {
+) -> Result<SidePrep> {
+    let mut s = s;
     let side = s.side;
     let n = s.trial.n_frames();
     let to_model = s.to_model();
     let ground = ground_wrench(foot, plates, &to_model);
-    let mut trial = s.trial;
+    let trial = &mut s.trial;
     trial.segments[0].q = ground.q.clone();
     trial.grf_force = ground.force.clone();
     trial.grf_moment = ground.moment.clone();
 
     // 4. gaps
-    let filled = fill_gaps(&mut trial, (o.max_gap * rate).round() as usize);
+    let filled = fill_gaps(trial, (o.max_gap * rate).round() as usize);
     let known: Vec<bool> = (0..n)
         .map(|i| trial.segments[1..].iter().all(|seg| seg.q[i].is_finite()))
         .collect();
@@ -1157,8 +1265,37 @@ fn side_result(
             ),
         });
     }
+    Ok(SidePrep {
+        s,
+        ground,
+        events,
+        filled,
+        runs,
+    })
+}
 
-    // 5. per run
+/// The rest of a side once its runs have gone through step 5: the runs' results in the
+/// side's frames, the kinetics' validity, step 6.
+fn side_result(
+    p: SidePrep,
+    jobs: Vec<JobResult>,
+    lost: &[bool],
+    over_plate: &[bool],
+    rate: f64,
+    o: &GaitOptions,
+) -> SideResult {
+    let SidePrep {
+        s,
+        ground,
+        events,
+        filled,
+        runs: _,
+    } = p;
+    let side = s.side;
+    let mut trial = s.trial;
+    let n = trial.n_frames();
+
+    // 5. the runs' results
     let nan3 = V::repeat(f64::NAN);
     let mut angles: [Vec<V>; 3] = std::array::from_fn(|_| vec![nan3; n]);
     let mut moments = angles.clone();
@@ -1169,23 +1306,18 @@ fn side_result(
     let mut kin_valid = vec![false; n];
     let mut failed_frames = Vec::new();
     let mut run_errors: Vec<(Range<usize>, String)> = Vec::new();
-    let outs: Vec<std::result::Result<RunOut, (Range<usize>, String)>> = {
-        use rayon::prelude::*;
-        runs.par_iter()
-            .map(|r| run_frames(&trial, r.clone(), rate, o, bw).map_err(|e| (r.clone(), e)))
-            .collect()
-    };
-    for out in outs {
+    for out in jobs {
         match out {
-            Err(e) => run_errors.push(e),
+            Err((_, r, e)) => run_errors.push((r, e)),
             Ok(ro) => {
                 let r = ro.range.clone();
+                let id = ro.id.as_ref().expect("the inverse dynamics ran");
                 for (k, seg) in ro.trial.segments.iter().enumerate().skip(1) {
                     trial.segments[k].q[r.clone()].copy_from_slice(&seg.q);
                 }
                 for j in 0..3 {
                     angles[j][r.clone()].copy_from_slice(&ro.angles[j]);
-                    let w = &ro.id.joints[j + 1];
+                    let w = &id.joints[j + 1];
                     moments[j][r.clone()].copy_from_slice(&w.moment_jcs);
                     forces[j][r.clone()].copy_from_slice(&w.force_jcs);
                     moments_ics[j][r.clone()].copy_from_slice(&w.moment);
@@ -1197,6 +1329,8 @@ fn side_result(
             }
         }
     }
+    run_errors.sort_by_key(|(r, _)| r.start);
+    failed_frames.sort_unstable();
     let mbo_failed = ranges(n, |i| failed_frames.binary_search(&i).is_ok());
     // segments whose frames are not in a computed run are NaN in the result
     for (i, &v) in kin_valid.iter().enumerate() {
@@ -1365,7 +1499,7 @@ fn side_result(
         });
     }
     left_out.sort_by(|a, b| a.start.total_cmp(&b.start));
-    Ok(SideResult {
+    SideResult {
         side,
         rotation: s.rotation,
         mirrored: s.mirrored,
@@ -1388,7 +1522,7 @@ fn side_result(
         curves,
         mbo_failed,
         filled,
-    })
+    }
 }
 
 #[cfg(test)]
