@@ -3,8 +3,11 @@
 //! together in each stage):
 //!
 //! ```text
-//! cargo run --release -p kid3d-gait --example bench_treadmill [FRAMES]
+//! cargo run --release -p kid3d-gait --example bench_treadmill [FRAMES [TILED.c3d]]
 //! ```
+//!
+//! With a second argument, the tiled trial is also written there, for timing the whole
+//! `kid3d run TILED.c3d` (its CSV, plots and results C3D) on it.
 //!
 //! Tiling repeats the trial's markers, plates and events end to end (each copy shifted in
 //! time); the points jump back at each seam, where the optimisation and the filter see a
@@ -90,5 +93,10 @@ fn main() {
         .and_then(|a| a.parse().ok())
         .unwrap_or(100_000);
     run(&c);
-    run(&tile(&c, frames));
+    let tiled = tile(&c, frames);
+    run(&tiled);
+    if let Some(out) = std::env::args().nth(2) {
+        kid3d_c3d::write(&tiled, &out).expect("the tiled trial written");
+        println!("tiled trial written to {out}");
+    }
 }

@@ -35,7 +35,7 @@ use nalgebra::{Matrix3, Vector3};
 
 use kid3d_c3d::{C3d, WarningCode};
 use kid3d_invdyn::{InverseDynamics, Method, inverse_dynamics};
-use kid3d_mbo::{Chain, multibody_optimisation};
+use kid3d_mbo::{Chain, Model, Options as MboOptions, Solver};
 use kid3d_model::c3d::{C3dRequest, MarkerSetChoice, build_request, guess_markerset};
 use kid3d_model::{MarkerSet, MarkerTrajectories, Side, SideTrial};
 use kid3d_natcoord::joints::joint_kinematics;
@@ -96,6 +96,12 @@ pub struct GaitOptions {
     /// cycle to be kept for the kinetics, with gaps there (default 0.25); beyond, it is left
     /// out of the kinetics. 0 keeps only cycles whose every frame has its load.
     pub max_unknown_load: f64,
+    /// Start the optimisation of each frame from the previous frame's optimum when that
+    /// converged ([`kid3d_mbo::Options::warm_start`]; default `false`: every frame starts
+    /// from the marker model's `Q`, as the toolbox). It reaches the same optimum within the
+    /// solver's tolerance in fewer iterations (tests `warm_start_*`: the treadmill and the
+    /// synthetic trial, `Q` and joint moments against the cold start).
+    pub warm_start: bool,
 }
 
 impl Default for GaitOptions {
@@ -112,6 +118,7 @@ impl Default for GaitOptions {
             cycle_durations: (0.4, 3.0),
             points: POINTS,
             max_unknown_load: 0.25,
+            warm_start: false,
         }
     }
 }
@@ -493,6 +500,16 @@ fn lowpass_points(p: &[V], bw: Option<&Butterworth>) -> Vec<V> {
     out
 }
 
+/// The runs of frames of `frames` where `pred` holds (frame numbers of the trial):
+/// `ranges(n, |i| frames.contains(&i) && pred(i))` without going over the whole trial.
+fn ranges_in(frames: Range<usize>, pred: impl Fn(usize) -> bool) -> Vec<Range<usize>> {
+    let start = frames.start;
+    ranges(frames.len(), |k| pred(start + k))
+        .into_iter()
+        .map(|r| r.start + start..r.end + start)
+        .collect()
+}
+
 /// `mask` widened by `k` frames on each side.
 fn dilate(mask: &[bool], k: usize) -> Vec<bool> {
     let n = mask.len();
@@ -619,7 +636,9 @@ fn job_stage(
 /// The optimisation (default SSS) of a run's trial.
 fn optimise_run(job: &mut RunJob, o: &GaitOptions) -> std::result::Result<(), String> {
     if let Some(chain) = o.chain {
-        let s = multibody_optimisation(&job.trial, chain)
+        let s = Model::toolbox(&job.trial, chain)
+            .and_then(|m| Solver::new(&m, MboOptions::default().warm_start(o.warm_start)))
+            .and_then(|solver| solver.solve(&job.trial))
             .map_err(|e| format!("multibody optimisation ({}): {e}", chain.name()))?;
         job.mbo_failed = s.report.failed_frames();
         job.trial = s.trial;
@@ -1413,7 +1432,7 @@ fn side_result(
         if !bad.is_empty() && kinetic_ok {
             kinetic_gaps.push((
                 kept.len(),
-                ranges(n, |i| frames.contains(&i) && !kinetics_valid[i]),
+                ranges_in(frames.clone(), |i| !kinetics_valid[i]),
             ));
         }
         if !kinetic_ok {
@@ -1432,7 +1451,7 @@ fn side_result(
             if unloaded > 0 {
                 what.push(format!("{unloaded} stance frames without plate load"));
             }
-            let r = ranges(n, |i| frames.contains(&i) && !kinetics_valid[i]);
+            let r = ranges_in(frames.clone(), |i| !kinetics_valid[i]);
             what.push(format!("at frames {}", fmt_ranges(&r)));
             left_out.push(LeftOut {
                 side,

@@ -204,3 +204,56 @@ fn the_c3d_route_gives_the_mat_routes_joint_moments() {
         }
     }
 }
+
+/// The warm start of the optimisation reaches the cold start's optimum within the solver's
+/// tolerance on the synthetic trial through the C3D route: the same frames converge, `Q`
+/// within 1e-12 and the joint moments within 1e-8 N m (measured: some 1.3e-14 and 3e-12 N m).
+#[test]
+fn warm_start_gives_the_cold_starts_result_on_the_synthetic_trial() {
+    let s = synthetic_gait(DEFAULT_SEED);
+    let mass: f64 = (1..=4)
+        .map(|k| s.trial.segments[k].inertial.unwrap().mass)
+        .sum();
+    let c3d = synthetic_c3d(&s);
+    let set = MarkerSet::bundled("toolbox-gait").unwrap();
+    let motion = MarkerTrajectories::from_c3d(&c3d).unwrap();
+    let run = |warm_start: bool| {
+        let options = GaitOptions {
+            warm_start,
+            ..GaitOptions::default()
+        };
+        analyse(
+            &c3d,
+            &motion,
+            vec![side_trial(&s, mass)],
+            &set,
+            &options,
+            &Silent,
+        )
+        .unwrap()
+    };
+    let (cold, warm) = (run(false), run(true));
+    let (a, b) = (&cold.sides[0], &warm.sides[0]);
+    assert_eq!(a.mbo_failed, b.mbo_failed);
+    assert_eq!(a.kinetics_valid, b.kinetics_valid);
+    let mut dq = 0.0f64;
+    for k in 1..=4 {
+        for (x, y) in a.trial.segments[k].q.iter().zip(&b.trial.segments[k].q) {
+            for (x, y) in x.to_array().iter().zip(y.to_array()) {
+                assert!(x.is_finite() && y.is_finite());
+                dq = dq.max((x - y).abs());
+            }
+        }
+    }
+    let mut dm = 0.0f64;
+    for j in 0..3 {
+        for (x, y) in a.moments_ics[j].iter().zip(&b.moments_ics[j]) {
+            let d = (x - y).amax();
+            assert!(d.is_finite());
+            dm = dm.max(d);
+        }
+    }
+    eprintln!("warm vs cold start: max |ΔQ| = {dq:.1e}, max |Δ moment| = {dm:.1e} N m");
+    assert!(dq < 1e-12, "|ΔQ| = {dq:e}");
+    assert!(dm < 1e-8, "|Δ moment| = {dm:e} N m");
+}

@@ -285,3 +285,71 @@ fn the_treadmill_trial_end_to_end_against_the_labs_outputs() {
         assert!(f.rms_mean < rms_max, "{}: RMS = {}", f.name, f.rms_mean);
     }
 }
+
+/// The largest difference of `Q` (segments 1–4) and of the ICS joint moments (N m, frames
+/// whose kinetics are known) between two results of one side, which must agree on which
+/// frames are known, optimised and loaded.
+fn q_and_moment_difference(a: &SideResult, b: &SideResult) -> (f64, f64) {
+    assert_eq!(a.mbo_failed, b.mbo_failed, "{} side", a.side);
+    assert_eq!(a.kinematics_valid, b.kinematics_valid, "{} side", a.side);
+    assert_eq!(a.kinetics_valid, b.kinetics_valid, "{} side", a.side);
+    let mut dq = 0.0f64;
+    for k in 1..=4 {
+        for (i, (x, y)) in a.trial.segments[k]
+            .q
+            .iter()
+            .zip(&b.trial.segments[k].q)
+            .enumerate()
+        {
+            let (x, y) = (x.to_array(), y.to_array());
+            for c in 0..12 {
+                assert_eq!(
+                    x[c].is_finite(),
+                    y[c].is_finite(),
+                    "segment {k} frame {i} known in one result only"
+                );
+                if x[c].is_finite() {
+                    dq = dq.max((x[c] - y[c]).abs());
+                }
+            }
+        }
+    }
+    let mut dm = 0.0f64;
+    for j in 0..3 {
+        for (i, &known) in a.kinetics_valid.iter().enumerate() {
+            if known {
+                let d = (a.moments_ics[j][i] - b.moments_ics[j][i]).amax();
+                assert!(d.is_finite(), "joint {} frame {i}", j + 1);
+                dm = dm.max(d);
+            }
+        }
+    }
+    (dq, dm)
+}
+
+/// The warm start of the optimisation (each frame from the previous frame's optimum) reaches
+/// the cold start's optimum within the solver's tolerance on the treadmill trial, both
+/// legs: the same frames converge, `Q` within 1e-12 and the joint moments within 1e-8 N m
+/// (measured: some 3e-15 and 1.5e-12 N m).
+#[test]
+fn warm_start_gives_the_cold_starts_result_on_the_treadmill_trial() {
+    let Some(path) = shared("gaitalytics_treadmill_events.c3d") else {
+        return;
+    };
+    let c3d = kid3d_c3d::read(&path).unwrap();
+    let cold = analyse_c3d(&c3d, &GaitRequest::default(), &Silent).unwrap();
+    let mut request = GaitRequest::default();
+    request.options.warm_start = true;
+    let warm = analyse_c3d(&c3d, &request, &Silent).unwrap();
+    assert_eq!(cold.sides.len(), 2);
+    assert_eq!(warm.sides.len(), 2);
+    for (a, b) in cold.sides.iter().zip(&warm.sides) {
+        let (dq, dm) = q_and_moment_difference(a, b);
+        eprintln!(
+            "{} side: warm vs cold start, max |ΔQ| = {dq:.1e}, max |Δ moment| = {dm:.1e} N m",
+            a.side
+        );
+        assert!(dq < 1e-12, "{} side: |ΔQ| = {dq:e}", a.side);
+        assert!(dm < 1e-8, "{} side: |Δ moment| = {dm:e} N m", a.side);
+    }
+}
