@@ -176,6 +176,11 @@ enum Command {
         /// No low-pass filtering (data already smooth).
         #[arg(long)]
         no_filter: bool,
+        /// C3D: start each frame's optimisation from the previous frame's optimum (the same
+        /// optimum within the solver's tolerance, in fewer iterations; default: from the
+        /// marker model's, as the toolbox).
+        #[arg(long)]
+        warm_start: bool,
         /// `toolbox` reproduces the July 2016 toolbox, defects included.
         #[arg(long, value_enum, default_value = "correct")]
         compat: CompatArg,
@@ -311,6 +316,7 @@ fn run(cli: Cli) -> Result<(), Box<dyn std::error::Error>> {
             f,
             fc,
             no_filter,
+            warm_start,
             compat,
             limb,
             out,
@@ -377,6 +383,7 @@ fn run(cli: Cli) -> Result<(), Box<dyn std::error::Error>> {
                         CompatArg::Correct => Compat::Correct,
                         CompatArg::Toolbox => Compat::Toolbox2016,
                     },
+                    warm_start,
                     ..Default::default()
                 };
                 let run = cli::gait::C3dRun {

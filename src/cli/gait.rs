@@ -288,25 +288,38 @@ pub fn write_outputs(
     out: &Path,
 ) -> Result<Vec<PathBuf>, String> {
     csv::ensure_dir(out)?;
-    let mut files = Vec::new();
+    // the tables are independent: built and written on their own threads (the per-frame
+    // tables of a long trial are large), listed in order
+    let mut jobs: Vec<(String, Box<dyn Fn() -> csv::Table + Send + Sync + '_>)> = Vec::new();
     for s in &r.sides {
         let side = side_name(s.side);
-        files.push(csv::write_in(
-            out,
-            &format!("frames_{side}.csv"),
-            &frames_table(s, r.summary.rate),
-        )?);
-        files.push(csv::write_in(
-            out,
-            &format!("cycles_{side}.csv"),
-            &cycles_table(s, r.summary.body_mass, points),
-        )?);
+        jobs.push((
+            format!("frames_{side}.csv"),
+            Box::new(move || frames_table(s, r.summary.rate)),
+        ));
+        jobs.push((
+            format!("cycles_{side}.csv"),
+            Box::new(move || cycles_table(s, r.summary.body_mass, points)),
+        ));
     }
-    files.push(csv::write_in(
-        out,
-        "cycles_mean_sd.csv",
-        &mean_sd_table(r, points),
-    )?);
+    jobs.push((
+        "cycles_mean_sd.csv".into(),
+        Box::new(move || mean_sd_table(r, points)),
+    ));
+    let written: Vec<Result<PathBuf, String>> = std::thread::scope(|scope| {
+        let handles: Vec<_> = jobs
+            .iter()
+            .map(|(name, table)| scope.spawn(move || csv::write_in(out, name, &table())))
+            .collect();
+        handles
+            .into_iter()
+            .map(|h| {
+                h.join()
+                    .unwrap_or_else(|_| Err("a CSV writer panicked".into()))
+            })
+            .collect()
+    });
+    let mut files = written.into_iter().collect::<Result<Vec<_>, _>>()?;
     for (q, file, what) in [
         (Quantity::Angle, "cycles_angles.png", "joint angles"),
         (Quantity::Moment, "cycles_moments.png", "joint moments"),

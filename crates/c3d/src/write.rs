@@ -495,48 +495,73 @@ impl C3d {
         kind: PointKind,
         values: &[[f64; 3]],
     ) -> Result<usize> {
-        if values.len() != self.n_frames {
-            return Err(bad(
-                &format!("point {label}"),
-                format!("{} values for {} frames", values.len(), self.n_frames),
-            ));
-        }
-        if label.trim().is_empty() || self.point_labels.iter().any(|l| l == label) {
-            return Err(bad(
-                &format!("point {label:?}"),
-                "the label is empty or already used".into(),
-            ));
+        Ok(self.add_points(&[(label, kind, values)])?[0])
+    }
+
+    /// Appends several point channels as [`C3d::add_point`] would one after the other
+    /// (labels, kinds and values in SI units), rebuilding the interleaved points once rather
+    /// than once a channel. Returns the points' indices.
+    ///
+    /// # Errors
+    /// As [`C3d::add_point`], for the first channel at fault (nothing is added then); a
+    /// label given twice is already used.
+    pub fn add_points(
+        &mut self,
+        channels: &[(&str, PointKind, &[[f64; 3]])],
+    ) -> Result<Vec<usize>> {
+        for (k, &(label, _, values)) in channels.iter().enumerate() {
+            if values.len() != self.n_frames {
+                return Err(bad(
+                    &format!("point {label}"),
+                    format!("{} values for {} frames", values.len(), self.n_frames),
+                ));
+            }
+            if label.trim().is_empty()
+                || self.point_labels.iter().any(|l| l == label)
+                || channels[..k].iter().any(|c| c.0 == label)
+            {
+                return Err(bad(
+                    &format!("point {label:?}"),
+                    "the label is empty or already used".into(),
+                ));
+            }
         }
         let np = self.point_labels.len();
+        let added = channels.len();
         let n = self.n_frames;
-        let unit = self
-            .parameters
-            .get("POINT", kind.units_parameter())
-            .and_then(|p| p.string_value())
-            .and_then(|u| si_factor(kind, &u))
-            .or_else(|| si_factor(kind, kind.default_file_unit()))
-            .map(|(_, si)| si)
-            .unwrap_or_default();
-        let mut points = Vec::with_capacity(n * (np + 1));
-        let mut residuals = Vec::with_capacity(n * (np + 1));
-        let mut cameras = Vec::with_capacity(n * (np + 1));
-        for (i, v) in values.iter().enumerate() {
+        let mut points = Vec::with_capacity(n * (np + added));
+        let mut residuals = Vec::with_capacity(n * (np + added));
+        let mut cameras = Vec::with_capacity(n * (np + added));
+        for i in 0..n {
             points.extend_from_slice(&self.points[i * np..(i + 1) * np]);
             residuals.extend_from_slice(&self.residuals[i * np..(i + 1) * np]);
             cameras.extend_from_slice(&self.cameras[i * np..(i + 1) * np]);
-            let missing = v.iter().any(|x| x.is_nan());
-            points.push(if missing { [f64::NAN; 3] } else { *v });
-            residuals.push(if missing { f64::NAN } else { 0.0 });
-            cameras.push(0);
+            for &(_, _, values) in channels {
+                let v = &values[i];
+                let missing = v.iter().any(|x| x.is_nan());
+                points.push(if missing { [f64::NAN; 3] } else { *v });
+                residuals.push(if missing { f64::NAN } else { 0.0 });
+                cameras.push(0);
+            }
         }
         self.points = points;
         self.residuals = residuals;
         self.cameras = cameras;
-        self.point_labels.push(label.to_string());
-        self.point_descriptions.push(String::new());
-        self.point_kinds.push(kind);
-        self.point_units.push(unit);
-        Ok(np)
+        for &(label, kind, _) in channels {
+            let unit = self
+                .parameters
+                .get("POINT", kind.units_parameter())
+                .and_then(|p| p.string_value())
+                .and_then(|u| si_factor(kind, &u))
+                .or_else(|| si_factor(kind, kind.default_file_unit()))
+                .map(|(_, si)| si)
+                .unwrap_or_default();
+            self.point_labels.push(label.to_string());
+            self.point_descriptions.push(String::new());
+            self.point_kinds.push(kind);
+            self.point_units.push(unit);
+        }
+        Ok((np..np + added).collect())
     }
 
     /// Replaces the analog channels: `samples_per_frame` samples a point frame, one label

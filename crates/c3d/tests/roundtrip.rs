@@ -209,3 +209,53 @@ fn every_shared_file_round_trips() {
         failures.join("\n")
     );
 }
+
+/// Several points added at once are the points added one after the other, bit for bit
+/// (values, residuals, camera masks, labels, kinds, units), and a bad channel adds nothing.
+#[test]
+fn points_added_at_once_equal_points_added_one_by_one() {
+    let a = reread(&support::trial(12, 3, false, 2, 2));
+    let mut centre: Vec<[f64; 3]> = (0..12).map(|i| [0.1 * i as f64, 0.2, 0.9]).collect();
+    centre[4] = [f64::NAN; 3];
+    let moment: Vec<[f64; 3]> = (0..12).map(|i| [0.5 * i as f64, -2.0, 40.0]).collect();
+    let mut one = a.clone();
+    one.add_point("LKJC", PointKind::Marker, &centre).unwrap();
+    one.add_point("LKneeMoment", PointKind::Moment, &moment)
+        .unwrap();
+    let mut all = a.clone();
+    let index = all
+        .add_points(&[
+            ("LKJC", PointKind::Marker, &centre),
+            ("LKneeMoment", PointKind::Moment, &moment),
+        ])
+        .unwrap();
+    assert_eq!(index, vec![3, 4]);
+    let bits =
+        |c: &kid3d_c3d::C3d| -> Vec<u64> { flat(&c.points).iter().map(|x| x.to_bits()).collect() };
+    assert_eq!(bits(&one), bits(&all));
+    let rbits =
+        |c: &kid3d_c3d::C3d| -> Vec<u64> { c.residuals.iter().map(|x| x.to_bits()).collect() };
+    assert_eq!(rbits(&one), rbits(&all));
+    assert_eq!(one.cameras, all.cameras);
+    assert_eq!(one.point_labels, all.point_labels);
+    assert_eq!(one.point_kinds, all.point_kinds);
+    assert_eq!(one.point_units, all.point_units);
+    // a label given twice, or a wrong length: an error, and nothing added
+    let mut bad = a.clone();
+    assert!(
+        bad.add_points(&[
+            ("X", PointKind::Marker, &centre),
+            ("X", PointKind::Marker, &centre)
+        ])
+        .is_err()
+    );
+    assert!(
+        bad.add_points(&[
+            ("Y", PointKind::Marker, &centre),
+            ("Z", PointKind::Marker, &centre[1..])
+        ])
+        .is_err()
+    );
+    assert_eq!(bad.n_points(), 3);
+    assert_eq!(bad.points.len(), a.points.len());
+}

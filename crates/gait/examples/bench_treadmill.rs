@@ -9,6 +9,9 @@
 //! With a second argument, the tiled trial is also written there, for timing the whole
 //! `kid3d run TILED.c3d` (its CSV, plots and results C3D) on it.
 //!
+//! The long trial is run twice: as `kid3d run` does by default, then with
+//! [`GaitOptions::warm_start`](kid3d_gait::pipeline::GaitOptions::warm_start).
+//!
 //! Tiling repeats the trial's markers, plates and events end to end (each copy shifted in
 //! time); the points jump back at each seam, where the optimisation and the filter see a
 //! step, as a long session with a few resets would.
@@ -55,14 +58,36 @@ fn tile(c: &C3d, frames: usize) -> C3d {
     t
 }
 
-fn run(c: &C3d) {
+/// The process's CPU time (user and system, s) from `/proc/self/stat`, where there is one:
+/// on a shared machine, the wall-clock time depends on the other processes, this less so.
+fn cpu_time() -> Option<f64> {
+    let stat = std::fs::read_to_string("/proc/self/stat").ok()?;
+    let after = &stat[stat.rfind(')')? + 2..];
+    let f: Vec<&str> = after.split_whitespace().collect();
+    let ticks: f64 = f.get(11)?.parse::<f64>().ok()? + f.get(12)?.parse::<f64>().ok()?;
+    Some(ticks / 100.0)
+}
+
+fn run(c: &C3d, warm_start: bool) {
+    let mut request = GaitRequest::default();
+    request.options.warm_start = warm_start;
+    let cpu0 = cpu_time();
     let start = Instant::now();
-    let r = analyse_c3d(c, &GaitRequest::default(), &Silent).expect("the pipeline");
+    let r = analyse_c3d(c, &request, &Silent).expect("the pipeline");
     let total = start.elapsed().as_secs_f64();
+    let cpu = match (cpu0, cpu_time()) {
+        (Some(a), Some(b)) => format!(
+            ", CPU time {:.2} s on {} threads",
+            b - a,
+            rayon::current_num_threads()
+        ),
+        _ => String::new(),
+    };
     let cycles: usize = r.sides.iter().map(|s| s.cycles.len()).sum();
     println!(
-        "{} frames, both legs, {cycles} cycles: {total:.3} s ({:.0} frames/s)",
+        "{} frames, both legs, {cycles} cycles{}: {total:.3} s ({:.0} frames/s{cpu})",
         c.n_frames,
+        if warm_start { ", warm start" } else { "" },
         c.n_frames as f64 / total
     );
     for s in &r.times {
@@ -92,11 +117,15 @@ fn main() {
         .nth(1)
         .and_then(|a| a.parse().ok())
         .unwrap_or(100_000);
-    run(&c);
+    run(&c, false);
     let tiled = tile(&c, frames);
-    run(&tiled);
+    run(&tiled, false);
+    run(&tiled, true);
     if let Some(out) = std::env::args().nth(2) {
-        kid3d_c3d::write(&tiled, &out).expect("the tiled trial written");
-        println!("tiled trial written to {out}");
+        // a C3D holds at most 255 events: the file's cycles come from the plates' contacts
+        let mut file = tiled;
+        file.events.clear();
+        kid3d_c3d::write(&file, &out).expect("the tiled trial written");
+        println!("tiled trial written to {out} (without its events)");
     }
 }

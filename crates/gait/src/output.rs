@@ -149,7 +149,7 @@ fn side_channels(c3d: &C3d, s: &SideResult, mass: f64) -> Result<Vec<(Channel, V
 /// mass is unknown; [`GaitError::C3d`] when a label is already taken.
 pub fn results_c3d(c3d: &C3d, result: &GaitResult) -> Result<(C3d, Vec<Channel>)> {
     let mut out = c3d.clone();
-    let mut channels = Vec::new();
+    let mut all = Vec::new();
     for s in &result.sides {
         if s.angles[0].len() != c3d.n_frames {
             return Err(GaitError::Shape {
@@ -158,16 +158,21 @@ pub fn results_c3d(c3d: &C3d, result: &GaitResult) -> Result<(C3d, Vec<Channel>)
                 got: s.angles[0].len(),
             });
         }
-        for (ch, values) in side_channels(c3d, s, result.summary.body_mass)? {
-            let k = out
-                .add_point(&ch.label, ch.kind, &values)
-                .map_err(|source| GaitError::C3d {
-                    path: "results".into(),
-                    source,
-                })?;
-            out.point_descriptions[k] = ch.description.clone();
-            channels.push(ch);
-        }
+        all.extend(side_channels(c3d, s, result.summary.body_mass)?);
+    }
+    // every channel at once: the interleaved points are rebuilt once
+    let list: Vec<(&str, PointKind, &[[f64; 3]])> = all
+        .iter()
+        .map(|(ch, values)| (ch.label.as_str(), ch.kind, values.as_slice()))
+        .collect();
+    let index = out.add_points(&list).map_err(|source| GaitError::C3d {
+        path: "results".into(),
+        source,
+    })?;
+    let mut channels = Vec::with_capacity(all.len());
+    for (k, (ch, _)) in index.into_iter().zip(all) {
+        out.point_descriptions[k] = ch.description.clone();
+        channels.push(ch);
     }
     Ok((out, channels))
 }
