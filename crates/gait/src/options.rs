@@ -48,6 +48,12 @@ pub struct GaitOptions {
     /// cycle to be kept for the kinetics, with gaps there (default 0.25); beyond, it is left
     /// out of the kinetics. 0 keeps only cycles whose every frame has its load.
     pub max_unknown_load: f64,
+    /// Start the optimisation of each frame from the previous frame's optimum when that
+    /// converged ([`kid3d_mbo::Options::warm_start`]; default `false`: every frame starts
+    /// from the marker model's `Q`, as the toolbox). It reaches the same optimum within the
+    /// solver's tolerance in fewer iterations (tests `warm_start_*`: the treadmill and the
+    /// synthetic trial, `Q` and joint moments against the cold start).
+    pub warm_start: bool,
 }
 
 impl Default for GaitOptions {
@@ -64,6 +70,7 @@ impl Default for GaitOptions {
             cycle_durations: (0.4, 3.0),
             points: POINTS,
             max_unknown_load: 0.25,
+            warm_start: false,
         }
     }
 }
