@@ -409,22 +409,7 @@ pub(crate) fn sides_with_forces(
             source,
         },
     )?;
-    let set = match &request.markerset {
-        MarkerSetChoice::Guess => {
-            let g = guess_markerset(&motion).map_err(|e| GaitError::MarkerSet {
-                reason: e.to_string(),
-            })?;
-            MarkerSet::bundled(&g.name).map_err(|e| GaitError::MarkerSet {
-                reason: e.to_string(),
-            })?
-        }
-        MarkerSetChoice::Named(n) => {
-            MarkerSet::named_or_file(n).map_err(|e| GaitError::MarkerSet {
-                reason: format!("{n}: {e}"),
-            })?
-        }
-        MarkerSetChoice::Set(s) => (**s).clone(),
-    };
+    let (set, _) = kid3d::gait::pipeline::marker_set(&request.markerset, &motion)?;
     let mut all = Vec::new();
     for side in [Side::Right, Side::Left] {
         let r = C3dRequest {

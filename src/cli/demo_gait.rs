@@ -19,9 +19,8 @@ use nalgebra::Vector3;
 
 use kid3d::gait::normalise::{mean_sd, normalise};
 use kid3d::gait::pipeline::{GaitOptions, GaitResult, JOINTS, Silent, analyse};
-use kid3d::model::build::{BuildReport, SideTrial};
-use kid3d::model::{Limb, MarkerSet, MarkerTrajectories, Sex, Side};
-use kid3d::natcoord::NaturalCoordinates;
+use kid3d::gait::synthesize::known_right_side;
+use kid3d::model::{MarkerSet, MarkerTrajectories};
 use kid3d::synth::{DEFAULT_SEED, SyntheticTrial, Truth};
 
 use super::csv;
@@ -106,45 +105,6 @@ pub fn gait_rows(
         .collect()
 }
 
-/// The right side as the marker model hands it over, by construction: segments 1–4 of the
-/// embedded trial, segment 0 and the wrench unknown (NaN: nothing of the MAT trial's wrench
-/// can leak in; the pipeline gives them from the plate).
-fn side_trial(s: &SyntheticTrial) -> SideTrial {
-    let mut trial = s.trial.clone();
-    let n = trial.n_frames();
-    // the subject's whole mass (the file's PROCESSING:Bodymass), for the outputs per kg
-    let mass = kid3d::synth::model::GaitModel::standard().subject.mass;
-    trial.segments[0].q = vec![NaturalCoordinates::from_array([f64::NAN; 12]); n];
-    trial.grf_force = vec![Vector3::repeat(f64::NAN); n];
-    trial.grf_moment = vec![Vector3::repeat(f64::NAN); n];
-    SideTrial {
-        side: Side::Right,
-        trial,
-        rotation: nalgebra::Matrix3::identity(),
-        mirrored: false,
-        centres: Vec::new(),
-        report: BuildReport {
-            marker_set: "toolbox-gait".into(),
-            side: Side::Right,
-            limb: Limb::Lower,
-            n_frames: n,
-            substitutions: Vec::new(),
-            constructions: Vec::new(),
-            missing: Vec::new(),
-            incomplete: Vec::new(),
-            pelvic_dimensions: None,
-            body_mass: (mass, "the synthetic subject"),
-            sex: (Sex::Male, "the synthetic subject"),
-            segment_length: [0.0; 4],
-            length_range: [0.0; 4],
-            inertia_rotation: [0.0; 4],
-            calibrated: Vec::new(),
-            orientation: "the file's ICS axes".into(),
-            notes: Vec::new(),
-        },
-    }
-}
-
 /// The C3D route into `out/gait`: writes the synthesized C3D, the pipeline's CSV files,
 /// plots, summary and results C3D, prints the table; returns the folder and its files.
 ///
@@ -175,7 +135,12 @@ pub fn gait_route(
         analyse(
             &c3d,
             &motion,
-            vec![side_trial(synthetic)],
+            vec![known_right_side(
+                &synthetic.trial,
+                // the subject's whole mass (the file's PROCESSING:Bodymass), for the outputs per kg
+                kid3d::synth::model::GaitModel::standard().subject.mass,
+                "the synthetic subject",
+            )],
             &set,
             &options,
             &Silent,

@@ -717,6 +717,29 @@ pub struct GaitRequest {
     pub options: GaitOptions,
 }
 
+/// The marker set `choice` names for `motion`: bundled by name or read from a file, given,
+/// or guessed from the labels ([`guess_markerset`]; then with the guess's description).
+///
+/// # Errors
+/// [`GaitError::MarkerSet`] when the name or file gives no set, or no set fits the labels.
+pub fn marker_set(
+    choice: &MarkerSetChoice,
+    motion: &MarkerTrajectories,
+) -> Result<(MarkerSet, Option<String>)> {
+    let bad = |reason: String| GaitError::MarkerSet { reason };
+    match choice {
+        MarkerSetChoice::Guess => {
+            let g = guess_markerset(motion).map_err(|e| bad(e.to_string()))?;
+            let set = MarkerSet::bundled(&g.name).map_err(|e| bad(e.to_string()))?;
+            Ok((set, Some(g.describe())))
+        }
+        MarkerSetChoice::Named(n) => MarkerSet::named_or_file(n)
+            .map(|s| (s, None))
+            .map_err(|e| bad(format!("{n}: {e}"))),
+        MarkerSetChoice::Set(s) => Ok(((**s).clone(), None)),
+    }
+}
+
 /// The whole job on a C3D trial already read: the marker model builds each side asked for
 /// (a side it cannot build is reported in [`Summary::failed_sides`] and the other goes
 /// on), then [`analyse`].
@@ -738,24 +761,8 @@ pub fn analyse_c3d(
             side: side0,
             source,
         })?;
-    let mut notes = Vec::new();
-    let set = match &request.model.markerset {
-        MarkerSetChoice::Guess => {
-            let g = guess_markerset(&motion).map_err(|e| GaitError::MarkerSet {
-                reason: e.to_string(),
-            })?;
-            notes.push(g.describe());
-            MarkerSet::bundled(&g.name).map_err(|e| GaitError::MarkerSet {
-                reason: e.to_string(),
-            })?
-        }
-        MarkerSetChoice::Named(n) => {
-            MarkerSet::named_or_file(n).map_err(|e| GaitError::MarkerSet {
-                reason: format!("{n}: {e}"),
-            })?
-        }
-        MarkerSetChoice::Set(s) => (**s).clone(),
-    };
+    let (set, guessed) = marker_set(&request.model.markerset, &motion)?;
+    let mut notes: Vec<String> = guessed.into_iter().collect();
     let build = |side: Side| {
         let r = C3dRequest {
             markerset: MarkerSetChoice::Set(Box::new(set.clone())),

@@ -13,6 +13,9 @@
 use nalgebra::{Matrix3, Vector3};
 
 use kid3d_c3d::{C3d, Parameter, ParameterData, length_factor};
+use kid3d_model::build::{BuildReport, SideTrial};
+use kid3d_model::{Limb, Sex, Side};
+use kid3d_natcoord::{NaturalCoordinates, Trial};
 
 use crate::error::{GaitError, Result};
 
@@ -175,4 +178,52 @@ pub fn add_force_plate(
         ParameterData::Int16((1..=6).collect()),
     ));
     Ok(centre)
+}
+
+/// A right lower limb handed to [`crate::pipeline::analyse`] by construction, as the marker
+/// model would hand it over: segments 1–4 of `trial` (already in the model frame: the
+/// laboratory → model rotation is the identity, nothing mirrored), segment 0 and the ground
+/// wrench unknown (NaN, so that nothing of `trial`'s own wrench can reach the results: the
+/// pipeline gives them from the plates), a male subject of `mass` kg (for the outputs per
+/// kg), `source` saying where the mass and sex come from.
+///
+/// ```
+/// use kid3d_gait::synthesize::known_right_side;
+/// let trial = kid3d_synth::synthetic_gait(kid3d_synth::DEFAULT_SEED).trial;
+/// let side = known_right_side(&trial, 75.0, "the synthetic subject");
+/// assert!(side.trial.grf_force.iter().all(|f| f.iter().all(|x| x.is_nan())));
+/// assert_eq!(side.trial.segments[1].q, trial.segments[1].q);
+/// ```
+pub fn known_right_side(trial: &Trial, mass: f64, source: &'static str) -> SideTrial {
+    let mut trial = trial.clone();
+    let n = trial.n_frames();
+    trial.segments[0].q = vec![NaturalCoordinates::from_array([f64::NAN; 12]); n];
+    trial.grf_force = vec![V::repeat(f64::NAN); n];
+    trial.grf_moment = vec![V::repeat(f64::NAN); n];
+    SideTrial {
+        side: Side::Right,
+        trial,
+        rotation: Matrix3::identity(),
+        mirrored: false,
+        centres: Vec::new(),
+        report: BuildReport {
+            marker_set: "toolbox-gait".into(),
+            side: Side::Right,
+            limb: Limb::Lower,
+            n_frames: n,
+            substitutions: Vec::new(),
+            constructions: Vec::new(),
+            missing: Vec::new(),
+            incomplete: Vec::new(),
+            pelvic_dimensions: None,
+            body_mass: (mass, source),
+            sex: (Sex::Male, source),
+            segment_length: [0.0; 4],
+            length_range: [0.0; 4],
+            inertia_rotation: [0.0; 4],
+            calibrated: Vec::new(),
+            orientation: "by construction: the trial's own axes".into(),
+            notes: Vec::new(),
+        },
+    }
 }

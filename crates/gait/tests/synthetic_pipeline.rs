@@ -15,12 +15,11 @@ use nalgebra::Vector3;
 use kid3d_c3d::{C3d, PointKind, ReadOptions};
 use kid3d_gait::output::{SUFFIX, results_c3d};
 use kid3d_gait::pipeline::{GaitOptions, Silent, analyse, plane_components};
-use kid3d_gait::synthesize::{GroundReaction, add_force_plate};
+use kid3d_gait::synthesize::{GroundReaction, add_force_plate, known_right_side};
 use kid3d_invdyn::{Method, inverse_dynamics};
 use kid3d_mbo::{Chain, multibody_optimisation};
-use kid3d_model::build::{BuildReport, SideTrial};
-use kid3d_model::{Limb, MarkerSet, MarkerTrajectories, Sex, Side};
-use kid3d_natcoord::{NaturalCoordinates, Trial};
+use kid3d_model::{MarkerSet, MarkerTrajectories};
+use kid3d_natcoord::Trial;
 use kid3d_synth::c3d::{GaitMarkers, gait_c3d};
 use kid3d_synth::model::GaitModel;
 use kid3d_synth::{DEFAULT_SEED, SyntheticTrial, synthetic_gait};
@@ -47,42 +46,6 @@ fn synthetic_c3d(s: &SyntheticTrial) -> C3d {
     kid3d_c3d::from_bytes(&bytes, &ReadOptions::default()).unwrap()
 }
 
-/// The right side as the marker model hands it over: segments 1–4 of the trial, segment 0
-/// and the wrench unknown (NaN, so that nothing of the MAT trial's wrench can leak in).
-fn side_trial(s: &SyntheticTrial, mass: f64) -> SideTrial {
-    let mut trial: Trial = s.trial.clone();
-    let n = trial.n_frames();
-    trial.segments[0].q = vec![NaturalCoordinates::from_array([f64::NAN; 12]); n];
-    trial.grf_force = vec![V::repeat(f64::NAN); n];
-    trial.grf_moment = vec![V::repeat(f64::NAN); n];
-    SideTrial {
-        side: Side::Right,
-        trial,
-        rotation: nalgebra::Matrix3::identity(),
-        mirrored: false,
-        centres: Vec::new(),
-        report: BuildReport {
-            marker_set: "toolbox-gait".into(),
-            side: Side::Right,
-            limb: Limb::Lower,
-            n_frames: n,
-            substitutions: Vec::new(),
-            constructions: Vec::new(),
-            missing: Vec::new(),
-            incomplete: Vec::new(),
-            pelvic_dimensions: None,
-            body_mass: (mass, "options"),
-            sex: (Sex::Male, "default"),
-            segment_length: [0.0; 4],
-            length_range: [0.0; 4],
-            inertia_rotation: [0.0; 4],
-            calibrated: Vec::new(),
-            orientation: "by construction".into(),
-            notes: Vec::new(),
-        },
-    }
-}
-
 fn mat_route(trial: &Trial, rate: f64) -> Vec<Vec<V>> {
     let opt = multibody_optimisation(trial, Chain::Sss).unwrap().trial;
     let options = kid3d_invdyn::Options::default()
@@ -107,7 +70,7 @@ fn the_c3d_route_gives_the_mat_routes_joint_moments() {
     let r = analyse(
         &c3d,
         &motion,
-        vec![side_trial(&s, mass)],
+        vec![known_right_side(&s.trial, mass, "options")],
         &set,
         &GaitOptions::default(),
         &Silent,
@@ -225,7 +188,7 @@ fn warm_start_gives_the_cold_starts_result_on_the_synthetic_trial() {
         analyse(
             &c3d,
             &motion,
-            vec![side_trial(&s, mass)],
+            vec![known_right_side(&s.trial, mass, "options")],
             &set,
             &options,
             &Silent,
